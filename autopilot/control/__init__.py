@@ -1,0 +1,36 @@
+"""Desired velocities (eqs. 9, 15-17) and the sliding-mode laws (pure functions)."""
+
+from autopilot.control.gains import (
+    SCHEMES,
+    TERMINAL_SCHEMES,
+    ControllerConfig,
+    FTSMCGains,
+    Guards,
+    KinematicGains,
+    NTSMCGains,
+    SMCGains,
+    TSMCGains,
+    default_config,
+    load_gains,
+)
+from autopilot.control.laws import LawOutput, LawStatus, law_step, surfaces
+from autopilot.control.reference import RefSample
+
+__all__ = [
+    "SCHEMES",
+    "TERMINAL_SCHEMES",
+    "ControllerConfig",
+    "FTSMCGains",
+    "Guards",
+    "KinematicGains",
+    "LawOutput",
+    "LawStatus",
+    "NTSMCGains",
+    "RefSample",
+    "SMCGains",
+    "TSMCGains",
+    "default_config",
+    "law_step",
+    "load_gains",
+    "surfaces",
+]

@@ -1,0 +1,263 @@
+"""Sliding surfaces and control laws: TSMC (18)-(25), FTSMC (33)-(36), NTSMC (44)-(49), SMC.
+
+Every law shares the desired velocities of eq. (9) and their derivatives (15)-(17) and
+imposes, through the nominal model of eq. (2), the reaching dynamics ``S' = -W sat(S)``
+with the boundary layer of eq. (59) (NTSMC: ``S' = -W rho(.) sat(S)``, eqs. 52-55).
+Notation: ``sig(x, a) = sign(x) |x|**a``; ``eu~`` is the integral of ``eu``.
+
+Surge channel (relative degree one in tau_u)::
+
+    tau_u = -Xu u - a23 v r + (ud' - [surge terms] - W1 sat(S1)) / M1
+
+Sway channel (relative degree two in tau_r; see ERRATA for the derivation)::
+
+    ev'' = M2 (Yv v' + a13 u' r) - Gamma + (M2 a13 u + ud) M3 (Nr r + a12 u v + tau_r)
+    tau_r = -Nr r - a12 u v
+            + (M2 (-Yv v' - a13 u' r) + Gamma - [sway terms] - W2 sat(S2)) / (M3 (M2 a13 u + ud))
+
+``u'`` in the sway channel is the model's surge acceleration with the tau_u just computed;
+``v'`` is always the model's ``M2 (Yv v + a13 u r)`` from the measured state.
+
+A law never returns NaN or inf. When its assumptions break (non-finite input,
+``ud <= ud_min``, ``M2 a13 u + ud < divisor_min``, non-finite result) it returns zero
+controls with a :class:`LawStatus` other than ``OK`` and a reason; the caller reports it
+with the time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from enum import IntEnum
+from math import copysign, cos, isfinite, sin, tanh
+from typing import NamedTuple
+
+from autopilot.control.gains import (
+    ControllerConfig,
+    FTSMCGains,
+    KinematicGains,
+    NTSMCGains,
+    SMCGains,
+    TSMCGains,
+)
+from autopilot.control.reference import RefSample
+from autopilot.model.vehicle import VehicleParams
+
+State = tuple[float, float, float, float, float, float]
+
+
+class LawStatus(IntEnum):
+    """Outcome of one law step. Anything but ``OK`` comes with zero controls."""
+
+    OK = 0
+    NONFINITE_INPUT = 1
+    UD_NONPOSITIVE = 2
+    DIVISOR_SMALL = 3
+    NONFINITE_OUTPUT = 4
+
+
+class LawOutput(NamedTuple):
+    """Result of one law step.
+
+    tau_u (N), tau_r (N m): controls (zero unless ``status`` is OK).
+    s1, s2: sliding variables; eu, ev (m/s): velocity errors; ud, vd (m/s): desired velocities.
+    eu_int_next: the integral eu~ advanced by one step (forward Euler).
+    """
+
+    tau_u: float
+    tau_r: float
+    s1: float
+    s2: float
+    eu: float
+    ev: float
+    ud: float
+    vd: float
+    eu_int_next: float
+    status: LawStatus
+    reason: str
+
+
+def sig(x: float, a: float) -> float:
+    """``sign(x) |x|**a``: the real odd root the paper writes as ``x**(q/p)``."""
+    return copysign(abs(x) ** a, x)
+
+
+def sat(s: float, phi: float) -> float:
+    """Boundary-layer saturation of eq. (59): ``clip(s/phi, -1, 1)``."""
+    z = s / phi
+    return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)
+
+
+class Kinematics(NamedTuple):
+    """Desired velocities (9) and the parts of (15)-(17) that do not depend on tau."""
+
+    ud: float
+    vd: float
+    ud1: float
+    vd1: float
+    eu: float
+    ev: float
+    v1: float
+    ev1: float
+
+
+def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State) -> Kinematics:
+    """Desired velocities ud, vd (eq. 9), their derivatives (eq. 15) and the errors.
+
+    ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``.
+    """
+    return Kinematics(*_kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)[:8])
+
+
+def _kin(kx, ky, lx, ly, p, ref, x):
+    xp, yp, psi, u, v, r = x
+    xd, yd, xd1, yd1, xd2, yd2, _, _ = ref
+    c = cos(psi)
+    s = sin(psi)
+    xe1 = u * c - v * s - xd1
+    ye1 = u * s + v * c - yd1
+    thx = tanh(kx * (xp - xd) / lx)
+    thy = tanh(ky * (yp - yd) / ly)
+    chx = xd1 - lx * thx
+    chy = yd1 - ly * thy
+    ud = c * chx + s * chy
+    vd = c * chy - s * chx
+    sx = 1.0 - thx * thx
+    sy = 1.0 - thy * thy
+    Y1 = kx * xe1 * sx
+    Y2 = ky * ye1 * sy
+    ax = xd2 - Y1
+    ay = yd2 - Y2
+    ud1 = r * vd + c * ax + s * ay
+    vd1 = c * ay - s * ax - r * ud
+    v1 = p.M2 * (p.Yv_kg_s * v + p.a13 * u * r)
+    eu = u - ud
+    ev = v - vd
+    return (ud, vd, ud1, vd1, eu, ev, v1, v1 - vd1,
+            c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2)
+
+
+def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2):
+    """Gamma of eq. (17) (reference jerk in its first two terms, see ERRATA)."""
+    _, _, _, u, v, r = x
+    _, _, _, _, xd2, yd2, xd3, yd3 = ref
+    xdd = u1 * c - v1 * s - (u * s + v * c) * r
+    ydd = u1 * s + v1 * c + (u * c - v * s) * r
+    Y1d = kx * sx * (xdd - xd2 - 2.0 * (kx / lx) * thx * xe1 * xe1)
+    Y2d = ky * sy * (ydd - yd2 - 2.0 * (ky / ly) * thy * ye1 * ye1)
+    return (-xd3 * s + yd3 * c - xd2 * r * c - yd2 * r * s - ud1 * r
+            + Y1 * r * c + Y2 * r * s + Y1d * s - Y2d * c)
+
+
+def surfaces(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
+             eu_int: float) -> tuple[float, float]:
+    """Sliding variables (S1, S2) of ``cfg.scheme`` at one state: eqs. (18)-(19),
+    (33)-(34), (44)-(45), or the linear SMC surfaces."""
+    kk = _kin(cfg.kinematics.kx, cfg.kinematics.ky, cfg.kinematics.lx, cfg.kinematics.ly,
+              p, ref, x)
+    eu, ev, ev1 = kk[4], kk[5], kk[7]
+    g = cfg.gains
+    if isinstance(g, TSMCGains):
+        return eu + g.beta1 * sig(eu_int, g.q1 / g.p1), ev1 + g.beta2 * sig(ev, g.q2 / g.p2)
+    if isinstance(g, FTSMCGains):
+        return (eu + g.alpha1 * eu_int + g.beta1 * sig(eu_int, g.q1 / g.p1),
+                ev1 + g.alpha2 * ev + g.beta2 * sig(ev, g.q2 / g.p2))
+    if isinstance(g, NTSMCGains):
+        return eu_int + g.c1 * sig(eu, g.p1 / g.q1), ev + g.c2 * sig(ev1, g.p2 / g.q2)
+    assert isinstance(g, SMCGains)
+    return eu + g.lambda1 * eu_int, ev1 + g.lambda2 * ev
+
+
+LawFn = Callable[[RefSample, State, float, float], LawOutput]
+
+
+def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
+    """Compile ``cfg`` and the nominal model ``p`` into a fast step function.
+
+    The returned ``step(ref, state, eu_int, dt) -> LawOutput`` is pure: same inputs, same
+    output; its only state is the integral ``eu_int`` passed in and returned advanced.
+    """
+    g = cfg.gains
+    kx, ky, lx, ly = cfg.kinematics.kx, cfg.kinematics.ky, cfg.kinematics.lx, cfg.kinematics.ly
+    floor = cfg.guards.singular_floor
+    div_min = cfg.guards.divisor_min_m_s
+    ud_min = cfg.guards.ud_min_m_s
+    M1, M2, M3 = p.M1, p.M2, p.M3
+    Xu, Yv, Nr = p.Xu_kg_s, p.Yv_kg_s, p.Nr_kg_m2_s
+    a12, a13, a23 = p.a12, p.a13, p.a23
+    phi = g.phi
+    W1, W2 = g.W1, g.W2
+    if isinstance(g, TSMCGains | FTSMCGains):
+        scheme = 0
+        al1 = g.alpha1 if isinstance(g, FTSMCGains) else 0.0
+        al2 = g.alpha2 if isinstance(g, FTSMCGains) else 0.0
+        b1, b2 = g.beta1, g.beta2
+        ga1, ga2 = g.q1 / g.p1, g.q2 / g.p2
+    elif isinstance(g, NTSMCGains):
+        scheme = 1
+        c1, c2 = g.c1, g.c2
+        r1, r2 = g.p1 / g.q1, g.p2 / g.q2          # p/q in (1, 2)
+        k1, k2 = (g.q1 / g.p1) / c1, (g.q2 / g.p2) / c2
+        e1, e2 = 2.0 - r1, 2.0 - r2
+    else:
+        scheme = 2
+        lam1, lam2 = g.lambda1, g.lambda2
+
+    def step(ref: RefSample, x: State, eu_int: float, dt: float) -> LawOutput:
+        if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int
+                        + ref[0] + ref[1] + ref[2] + ref[3] + ref[4] + ref[5] + ref[6] + ref[7]):
+            return LawOutput(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, eu_int,
+                             LawStatus.NONFINITE_INPUT, "non-finite state or reference input")
+        (ud, vd, ud1, vd1, eu, ev, v1, ev1,
+         c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2) = _kin(kx, ky, lx, ly, p, ref, x)
+        u, v, r = x[3], x[4], x[5]
+        if scheme == 0:
+            # TSMC/FTSMC: |x|**(gamma-1) is singular at 0; the base is floored (Guards).
+            aeu = abs(eu_int)
+            aev = abs(ev)
+            s1 = eu + al1 * eu_int + b1 * copysign(aeu ** ga1, eu_int)
+            s2 = ev1 + al2 * ev + b2 * copysign(aev ** ga2, ev)
+            surge = al1 * eu + b1 * ga1 * eu * (aeu if aeu > floor else floor) ** (ga1 - 1.0)
+            sway = al2 * ev1 + b2 * ga2 * ev1 * (aev if aev > floor else floor) ** (ga2 - 1.0)
+        elif scheme == 1:
+            s1 = eu_int + c1 * copysign(abs(eu) ** r1, eu)
+            s2 = ev + c2 * copysign(abs(ev1) ** r2, ev1)
+            surge = k1 * copysign(abs(eu) ** e1, eu)
+            sway = k2 * copysign(abs(ev1) ** e2, ev1)
+        else:
+            s1 = eu + lam1 * eu_int
+            s2 = ev1 + lam2 * ev
+            surge = lam1 * eu
+            sway = lam2 * ev1
+        z1 = s1 / phi
+        z2 = s2 / phi
+        sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)
+        sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)
+        tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
+        if ud <= ud_min:
+            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.UD_NONPOSITIVE,
+                             f"desired surge ud = {ud:.4g} m/s <= {ud_min:g} m/s "
+                             "(the laws assume the vehicle moves forward)")
+        den = M2 * a13 * u + ud
+        if den < div_min:
+            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.DIVISOR_SMALL,
+                             f"yaw-law divisor M2 a13 u + ud = {den:.4g} m/s < {div_min:g} m/s "
+                             f"(u = {u:.4g} m/s, ud = {ud:.4g} m/s)")
+        u1 = M1 * (Xu * u + a23 * v * r + tau_u)
+        gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy,
+                     Y1, Y2)
+        tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
+                                         - W2 * sat2) / (M3 * den)
+        if not isfinite(tau_u + tau_r):
+            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int,
+                             LawStatus.NONFINITE_OUTPUT,
+                             f"non-finite control (tau_u = {tau_u}, tau_r = {tau_r})")
+        return LawOutput(tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu,
+                         LawStatus.OK, "")
+
+    return step
+
+
+def law_step(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
+             eu_int: float, dt: float) -> LawOutput:
+    """One step of ``cfg.scheme`` (convenience form of :func:`make_law`, slower)."""
+    return make_law(cfg, p)(ref, x, eu_int, dt)

@@ -1,0 +1,12 @@
+"""Vehicle parameters and the horizontal-plane equations of motion (paper eqs. 1-2)."""
+
+from autopilot.model.dynamics import body_accelerations, state_derivative
+from autopilot.model.vehicle import VehicleParams, load_vehicle, vehicle_names
+
+__all__ = [
+    "VehicleParams",
+    "body_accelerations",
+    "load_vehicle",
+    "state_derivative",
+    "vehicle_names",
+]

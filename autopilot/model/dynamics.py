@@ -1,0 +1,60 @@
+"""Horizontal-plane equations of motion of the REMUS AUV, paper eqs. (1)-(2).
+
+State ``x = (x, y, psi, u, v, r)``: north and east position (m) in the earth-fixed NED frame,
+yaw (rad, from north towards east), body surge and sway velocity (m/s), yaw rate (rad/s).
+Inputs: surge force ``tau_u`` (N) and yaw moment ``tau_r`` (N m). This single implementation
+is the controller's nominal model and the simulator's truth model.
+
+Plain floats and tuples are used on purpose: the functions run several hundred thousand
+times per simulated minute, and scalar ``math`` is several times faster than NumPy here.
+"""
+
+from __future__ import annotations
+
+from math import cos, sin
+
+from autopilot.model.vehicle import VehicleParams
+
+State = tuple[float, float, float, float, float, float]
+
+
+def body_accelerations(
+    u: float, v: float, r: float, tau_u: float, tau_r: float, p: VehicleParams
+) -> tuple[float, float, float]:
+    """Body accelerations ``(u', v', r')`` of paper eq. (2).
+
+    u' = M1 (Xu u + a23 v r + tau_u)
+    v' = M2 (Yv v + a13 u r)
+    r' = M3 (Nr r + a12 u v + tau_r)
+
+    Units: m/s^2, m/s^2, rad/s^2.
+    """
+    return (
+        p.M1 * (p.Xu_kg_s * u + p.a23 * v * r + tau_u),
+        p.M2 * (p.Yv_kg_s * v + p.a13 * u * r),
+        p.M3 * (p.Nr_kg_m2_s * r + p.a12 * u * v + tau_r),
+    )
+
+
+def state_derivative(
+    state: State,
+    tau_u: float,
+    tau_r: float,
+    p: VehicleParams,
+    d1: float = 0.0,
+    d2: float = 0.0,
+) -> State:
+    """Time derivative of the state, paper eqs. (1)-(2), with the disturbances of eq. (61).
+
+    ``d1`` (m/s^2) is added to u' and ``d2`` (rad/s^2) to r'.
+    """
+    _, _, psi, u, v, r = state
+    c, s = cos(psi), sin(psi)
+    return (
+        u * c - v * s,
+        u * s + v * c,
+        r,
+        p.M1 * (p.Xu_kg_s * u + p.a23 * v * r + tau_u) + d1,
+        p.M2 * (p.Yv_kg_s * v + p.a13 * u * r),
+        p.M3 * (p.Nr_kg_m2_s * r + p.a12 * u * v + tau_r) + d2,
+    )

@@ -1,0 +1,1 @@
+"""Ground-station side tools: offline experiments, mission upload, MCAP logging, analysis."""

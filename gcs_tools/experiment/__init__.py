@@ -1,0 +1,1 @@
+"""`auv-experiment`: plant and controller in one process, the paper's reproduction."""
