@@ -1,0 +1,147 @@
+"""UDP MAVLink endpoint on loopback.
+
+The sim owns the port (default 127.0.0.1:14550) and relays every datagram to every other
+peer that has sent it something recently; a client joins by sending (its heartbeat) to that
+port from its own ephemeral port. This module only ever talks to loopback addresses: a
+non-loopback target is refused.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import select
+import socket
+import time
+from collections.abc import Iterator
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+BAD_DATA = "BAD_DATA"
+
+
+def check_loopback(host: str) -> str:
+    """Return ``host`` as an IPv4 loopback address string, or raise ValueError."""
+    if host == "localhost":
+        host = "127.0.0.1"
+    try:
+        addr = ipaddress.ip_address(host)
+    except ValueError:
+        raise ValueError(f"address {host!r}: expected a loopback IP such as 127.0.0.1") from None
+    if not addr.is_loopback or addr.version != 4:
+        raise ValueError(f"address {host!r}: only IPv4 loopback (127.0.0.0/8) is allowed")
+    return host
+
+
+def parse_endpoint(text: str, default_port: int) -> tuple[str, int]:
+    """'127.0.0.1:14550', ':14550', '14550' or '127.0.0.1' -> (host, port), loopback only."""
+    if ":" in text:
+        host, port_s = text.rsplit(":", 1)
+    elif text.isdigit():
+        host, port_s = "", text
+    else:
+        host, port_s = text, str(default_port)
+    host = host or "127.0.0.1"
+    try:
+        port = int(port_s)
+    except ValueError:
+        raise ValueError(f"endpoint {text!r}: port {port_s!r} is not a number") from None
+    if not 0 < port < 65536:
+        raise ValueError(f"endpoint {text!r}: port {port} outside 1..65535")
+    return check_loopback(host), port
+
+
+class MavUdp:
+    """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
+
+    ``send(msg)`` packs with this endpoint's system/component ids; ``recv(timeout)``
+    returns the decoded messages of the datagrams waiting (bad frames are dropped and
+    counted in ``bad_frames``).
+    """
+
+    def __init__(self, remote: tuple[str, int], sysid: int, compid: int,
+                 bind_port: int = 0) -> None:
+        self.remote = (check_loopback(remote[0]), int(remote[1]))
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        self.sock.bind(("127.0.0.1", bind_port))
+        self.sock.setblocking(False)
+        self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.mav.robust_parsing = True
+        self.parser = mavlink2.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.bad_frames = 0
+        self.rx_datagrams = 0
+
+    @property
+    def local_port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def send(self, msg) -> None:
+        """Pack and send one message to the remote port (drops silently if refused)."""
+        self.send_bytes(msg.pack(self.mav))
+
+    def send_bytes(self, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, self.remote)
+        except OSError:
+            pass  # nobody listening yet; UDP semantics
+
+    def datagrams(self, timeout: float = 0.0) -> Iterator[bytes]:
+        """Yield waiting datagrams, waiting up to ``timeout`` s for the first one."""
+        if timeout > 0:
+            ready, _, _ = select.select([self.sock], [], [], timeout)
+            if not ready:
+                return
+        while True:
+            try:
+                data, _addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:
+                continue
+            self.rx_datagrams += 1
+            yield data
+
+    def decode(self, data: bytes) -> list:
+        """Decode every frame of one datagram; bad frames are counted and dropped."""
+        try:
+            msgs = self.parser.parse_buffer(data) or []
+        except Exception:  # pymavlink raises on some malformed input despite robust mode
+            self.bad_frames += 1
+            self.parser = mavlink2.MAVLink(None)
+            self.parser.robust_parsing = True
+            return []
+        good = []
+        for m in msgs:
+            if m.get_type() == BAD_DATA:
+                self.bad_frames += 1
+            else:
+                good.append(m)
+        return good
+
+    def recv(self, timeout: float = 0.0) -> list:
+        """Decoded messages of all waiting datagrams (waits up to ``timeout`` s)."""
+        out: list = []
+        for data in self.datagrams(timeout):
+            out.extend(self.decode(data))
+        return out
+
+    def recv_until(self, predicate, timeout: float) -> object | None:
+        """Receive until ``predicate(msg)`` holds; return that message or None on timeout."""
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            for m in self.recv(min(left, 0.05)):
+                if predicate(m):
+                    return m
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def __enter__(self) -> MavUdp:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
