@@ -129,6 +129,11 @@ class NTSMCGains:
 
     def __post_init__(self) -> None:
         _check_law(self, ("c1", "c2", "W1", "W2", "phi"), (("q1", "p1"), ("q2", "p2")))
+        # The law needs sig(x, 2 - p/q) with a positive exponent: 1 < p/q < 2.
+        for q, p in (("q1", "p1"), ("q2", "p2")):
+            if getattr(self, p) >= 2 * getattr(self, q):
+                fail(p, f"{p} < 2 {q} (p/q < 2, else the NTSMC law is singular)",
+                     getattr(self, p))
 
 
 @dataclass(frozen=True)

@@ -70,7 +70,8 @@ class VehicleParams:
         for name in ("Xu_kg_s", "Yv_kg_s", "Nr_kg_m2_s"):
             if getattr(self, name) >= 0:
                 fail(name, "a negative damping coefficient (< 0)", getattr(self, name))
-        for name, rigid in (("Xudot_kg", "m_kg"), ("Yvdot_kg", "m_kg"), ("Nrdot_kg_m2", "Iz_kg_m2")):
+        pairs = (("Xudot_kg", "m_kg"), ("Yvdot_kg", "m_kg"), ("Nrdot_kg_m2", "Iz_kg_m2"))
+        for name, rigid in pairs:
             if getattr(self, rigid) - getattr(self, name) <= 0:
                 fail(name, f"{rigid} - {name} > 0 (positive total inertia)", getattr(self, name))
         for name in ("tau_u_max_N", "tau_r_max_Nm"):

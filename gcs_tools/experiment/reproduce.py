@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.control.gains import TERMINAL_SCHEMES, load_gains
-from autopilot.model.vehicle import load_vehicle
 from autopilot.control.theory import ftsm_settling_time, reaching_time, tsm_settling_time
+from autopilot.model.vehicle import load_vehicle
 from gcs_tools.experiment.case import Case, run_case
 from gcs_tools.experiment.runner import RunResult
 from gcs_tools.plots import standard_figures
