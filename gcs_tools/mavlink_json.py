@@ -8,7 +8,9 @@ dialect's CRC_EXTRA, zero-padding of truncated MAVLink 2 payloads, signature ski
 then formats the JSON text through a per-message ``%``-template whose arguments are picked
 from the unpacked payload tuple by one ``operator.itemgetter`` call: a few microseconds.
 The output is byte-identical to ``json.dumps(d, separators=(",", ":"))`` of pymavlink's
-``to_dict()`` (minus ``mavpackettype``) with non-finite floats as ``null`` (tested).
+``to_dict()`` (minus ``mavpackettype``) with non-finite floats as ``null`` (tested); strings
+are cut at the first NUL like pymavlink's, but decoded as UTF-8 (pymavlink: ASCII), so
+non-ASCII text survives.
 
 The pymavlink message classes remain the one source of truth for layouts and CRC_EXTRA.
 """
@@ -171,7 +173,8 @@ class MessageCodec:
 
 
 def _decode_chars(raw: bytes) -> str:
-    return raw.rstrip(b"\x00").decode(errors="backslashreplace")
+    """A ``char[N]`` field as text: up to the first NUL, UTF-8, bad bytes as U+FFFD."""
+    return raw.split(b"\x00", 1)[0].decode("utf-8", errors="replace")
 
 
 class UnknownCodec:

@@ -15,8 +15,8 @@ The JSON form of a message (what the MCAP logger writes, see :mod:`gcs_tools.mav
 - integers as JSON integers (range of the C type); ``float``/``double`` as numbers, with NaN
   and +-inf written as ``null`` (JSON has no NaN; MAVLink uses NaN for "unset");
 - numeric arrays (``float controls[16]``) as arrays of fixed length;
-- ``char[N]`` as a string (trailing NULs stripped, at most N characters; bytes that are not
-  UTF-8 appear as backslash escapes, like pymavlink's ``to_dict``).
+- ``char[N]`` as a string: the bytes up to the first NUL decoded as UTF-8, invalid bytes
+  as U+FFFD (at most N characters).
 """
 
 from __future__ import annotations

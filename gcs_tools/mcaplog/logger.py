@@ -39,6 +39,8 @@ from gcs_tools.mcaplog.clock import SimClock
 COMPRESSIONS = ("zstd", "lz4", "none")
 PROFILE = ""  # no MCAP profile: JSON messages with jsonschema schemas
 MAVLINK_TOPIC = "/mavlink/{sysid}/{compid}/{name}"
+DRAIN_LIMIT_S = 0.5
+"""On stop, datagrams already queued are still logged, for at most this long."""
 METADATA_NAME = "auv-gcs.log"
 STATS_METADATA_NAME = "auv-gcs.log.stats"
 TIME_RULE = ("log_time: sim time in ns, the running maximum of time_boot_ms/time_usec of "
@@ -424,6 +426,12 @@ def run_logger(settings: LoggerSettings, stop: threading.Event | None = None,
                 k += 1
                 if not k & 63 and monotonic() >= due:
                     break
+        # what already waits in the socket buffer belongs to the run: drain it (bounded)
+        drain_end = monotonic() + DRAIN_LIMIT_S
+        for k, data in enumerate(udp.datagrams(timeout=0.0), 1):
+            add(data, wall_ns())
+            if not k & 63 and monotonic() >= drain_end:
+                break
         stats = logger.close()
     if printer is not None:
         printer.show(stats, time.monotonic())

@@ -14,11 +14,15 @@ from __future__ import annotations
 import argparse
 import math
 import select
+import signal
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -298,6 +302,46 @@ def send_session(msgs: Sequence[SentMessage], target: tuple[str, int],
         if own:
             sock.close()
     return time.perf_counter() - start
+
+
+class LoggerProcess:
+    """``auv-gcs log`` in a subprocess; always killed on exit of the ``with`` block.
+
+    Parameters
+    ----------
+    out : Path
+        MCAP file to write.
+    args : sequence of str
+        Further ``auv-gcs log`` arguments (``--udp``, ``--bind-port``, ...).
+    """
+
+    def __init__(self, out: Path, args: Sequence[str] = ()) -> None:
+        self.cmd = [sys.executable, "-m", "gcs_tools.gcs_cli", "log", "--out", str(out),
+                    *args]
+        self.proc: subprocess.Popen | None = None
+        self.stderr = ""
+
+    def __enter__(self) -> LoggerProcess:
+        self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        return self
+
+    def send_signal(self, signum: int) -> None:
+        self.proc.send_signal(signum)
+
+    def wait(self, timeout: float = 20.0) -> int:
+        """Wait for exit, collect stderr, return the exit status."""
+        _out, self.stderr = self.proc.communicate(timeout=timeout)
+        return self.proc.returncode
+
+    def stop(self, signum: int = signal.SIGINT, timeout: float = 20.0) -> int:
+        self.send_signal(signum)
+        return self.wait(timeout)
+
+    def __exit__(self, *exc) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.communicate(timeout=10)
 
 
 def main(argv: list[str] | None = None) -> int:
