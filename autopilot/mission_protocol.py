@@ -1,0 +1,1034 @@
+"""MAVLink mission microservice, vehicle side, as a sans-IO state machine.
+
+Spec: https://mavlink.io/en/services/mission.html (the "Mission Protocol" page); section
+names below are that page's headings: *Upload a Mission to the Vehicle* [upload],
+*Download a Mission from the Vehicle* [download], *Set Current Mission Item* [current],
+*Clear Missions* [clear], *Canceling Operations* [cancel], *Timeouts and Retries* [timeout],
+*Errors/Completion* [errors], *Frames & Positional Information* [frames], *Deprecated
+Types: MISSION_ITEM* [legacy]; message and enum texts are those of pymavlink 2.4.50's
+``common.xml``.
+
+`MissionServer` is driven by the process loop: ``handle(msg, now)`` for every decoded
+message, ``tick(now)`` regularly (every loop pass is fine; `next_deadline` says when it
+matters), and a ``send(msg)`` callback that packs with the vehicle's ids and transmits.
+``now`` is seconds on any monotonic clock; nothing here reads a clock, sleeps or touches a
+socket. The mission model is not imported: a ``validate(items)`` callback accepts or
+refuses a fully received mission.
+
+The module also holds what both ends share: `MissionItem` (the MISSION_ITEM_INT form of an
+item), the MISSION_ITEM <-> MISSION_ITEM_INT conversion, the MAV_MISSION_RESULT words, and
+the STATUSTEXT wording a refusal is explained with (``mission item <seq>: <reason>``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import logging
+import math
+import re
+import struct
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.link.ids import VEHICLE_COMPID, VEHICLE_SYSID
+
+_log = logging.getLogger(__name__)
+
+MISSION_TYPE_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+MISSION_TYPE_ALL = mavlink2.MAV_MISSION_TYPE_ALL
+INT32_MIN = -(2**31)
+INT32_MAX = 2**31 - 1
+UINT16_MAX = 65535
+STATUSTEXT_LEN = 50          # STATUSTEXT.text is char[50]
+_MAX_STATUSTEXT_CHARS = 200  # a refusal reason longer than this is cut (4 chunks)
+
+GLOBAL_FRAMES = frozenset({
+    mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+})
+"""Frames whose x/y are latitude/longitude: degrees * 1e7 in MISSION_ITEM_INT [frames]."""
+
+LOCAL_FRAMES = frozenset({
+    mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_LOCAL_ENU,
+    mavlink2.MAV_FRAME_LOCAL_OFFSET_NED, mavlink2.MAV_FRAME_BODY_NED,
+    mavlink2.MAV_FRAME_BODY_OFFSET_NED, mavlink2.MAV_FRAME_BODY_FRD,
+    mavlink2.MAV_FRAME_LOCAL_FRD, mavlink2.MAV_FRAME_LOCAL_FLU,
+})
+"""Frames whose x/y are metres: metres * 1e4 in MISSION_ITEM_INT [frames]."""
+
+RESULT_WORDS = MappingProxyType({
+    mavlink2.MAV_MISSION_ACCEPTED: "mission accepted",
+    mavlink2.MAV_MISSION_ERROR:
+        "generic error, or the vehicle is not accepting mission commands right now (busy)",
+    mavlink2.MAV_MISSION_UNSUPPORTED_FRAME: "coordinate frame is not supported",
+    mavlink2.MAV_MISSION_UNSUPPORTED: "command or mission type is not supported",
+    mavlink2.MAV_MISSION_NO_SPACE: "mission has more items than the vehicle can store",
+    mavlink2.MAV_MISSION_INVALID: "one of the parameters has an invalid value",
+    mavlink2.MAV_MISSION_INVALID_PARAM1: "param1 is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM2: "param2 is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM3: "param3 is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM4: "param4 is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM5_X: "x/latitude (param5) is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM6_Y: "y/longitude (param6) is invalid",
+    mavlink2.MAV_MISSION_INVALID_PARAM7: "z/altitude (param7) is invalid",
+    mavlink2.MAV_MISSION_INVALID_SEQUENCE: "mission item received out of sequence",
+    mavlink2.MAV_MISSION_DENIED: "not accepting mission commands from this partner",
+    mavlink2.MAV_MISSION_OPERATION_CANCELLED: "the mission operation was cancelled",
+})
+"""Plain words for each MAV_MISSION_RESULT (after common.xml's descriptions)."""
+
+_PARAM_RESULTS = (
+    mavlink2.MAV_MISSION_INVALID_PARAM1, mavlink2.MAV_MISSION_INVALID_PARAM2,
+    mavlink2.MAV_MISSION_INVALID_PARAM3, mavlink2.MAV_MISSION_INVALID_PARAM4,
+)
+_REFUSAL_RE = re.compile(r"^mission item (\d+): (.+)$", re.S)
+SET_CURRENT_REFUSED = "mission set current refused"
+"""Start of the STATUSTEXT a refused MISSION_SET_CURRENT is answered with [current]."""
+
+
+def result_name(code: int) -> str:
+    """The MAV_MISSION_RESULT enum name of ``code`` (``MAV_MISSION_RESULT(99)`` if unknown)."""
+    entry = mavlink2.enums["MAV_MISSION_RESULT"].get(code)
+    if entry is None or code == mavlink2.MAV_MISSION_RESULT_ENUM_END:
+        return f"MAV_MISSION_RESULT({code})"
+    return entry.name
+
+
+def is_error_result(code: int) -> bool:
+    """True for a MAV_MISSION_RESULT that reports a failure (every known code but ACCEPTED)."""
+    return code in RESULT_WORDS and code != mavlink2.MAV_MISSION_ACCEPTED
+
+
+def describe_result(code: int, seq: int | None = None, reason: str | None = None) -> str:
+    """One line for a MAV_MISSION_RESULT, e.g.
+
+    ``'MAV_MISSION_INVALID_PARAM5_X: item 3: x/latitude is invalid (NaN or inf)'``.
+
+    Parameters
+    ----------
+    code : int
+        MAV_MISSION_RESULT value (MISSION_ACK.type).
+    seq : int or None
+        The offending item, when known.
+    reason : str or None
+        The vehicle's own explanation; the enum's plain words are used when it is missing.
+    """
+    words = reason or RESULT_WORDS.get(code, "unknown mission result")
+    where = f"item {seq}: " if seq is not None else ""
+    return f"{result_name(code)}: {where}{words}"
+
+
+def refusal_text(seq: int | None, reason: str) -> str:
+    """The STATUSTEXT wording of a refusal: ``'mission item 3: <reason>'`` (or
+    ``'mission refused: <reason>'`` when no single item is at fault)."""
+    if seq is None:
+        return f"mission refused: {reason}"
+    return f"mission item {seq}: {reason}"
+
+
+def parse_refusal_text(text: str) -> tuple[int, str] | None:
+    """Inverse of `refusal_text` for the per-item form: ``(seq, reason)`` or None."""
+    m = _REFUSAL_RE.match(text)
+    if m is None:
+        return None
+    return int(m.group(1)), m.group(2)
+
+
+def statustext_messages(text: str, severity: int, chunk_id: int) -> list:
+    """STATUSTEXT message(s) carrying ``text``, chunked as common.xml's STATUSTEXT says.
+
+    A text of at most 50 bytes goes in one message with ``id`` 0. A longer one is cut into
+    50-byte chunks sharing ``chunk_id`` (1..65535) with ``chunk_seq`` 0, 1, ...; the last
+    chunk is shorter than 50 bytes (an empty chunk ends a text whose length is a multiple
+    of 50), since a NUL in ``text`` marks the last chunk. Text is sent as ASCII ('?' for
+    anything else) and cut at 200 characters.
+    """
+    data = text[:_MAX_STATUSTEXT_CHARS].encode("ascii", errors="replace")
+    if len(data) <= STATUSTEXT_LEN:
+        return [mavlink2.MAVLink_statustext_message(severity, data, 0, 0)]
+    if not 1 <= chunk_id <= UINT16_MAX:
+        raise ValueError(f"chunk_id {chunk_id}: expected 1..65535")
+    chunks = [data[i:i + STATUSTEXT_LEN] for i in range(0, len(data), STATUSTEXT_LEN)]
+    if len(chunks[-1]) == STATUSTEXT_LEN:
+        chunks.append(b"")
+    return [mavlink2.MAVLink_statustext_message(severity, c, chunk_id, i)
+            for i, c in enumerate(chunks)]
+
+
+def _check_int(name: str, value: object, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{name}: expected an int, got {value!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name}: {value} outside {lo}..{hi}")
+    return value
+
+
+def _f32_bits(value: float) -> bytes:
+    return struct.pack("<f", value)
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One mission item in MISSION_ITEM_INT form (spec: Mission Items, [frames]).
+
+    Attributes
+    ----------
+    command : int
+        MAV_CMD (uint16).
+    frame : int
+        MAV_FRAME of x, y, z (uint8).
+    param1, param2, param3, param4 : float
+        Command parameters (float32 on the wire; NaN means "use the default").
+    x, y : int
+        int32. Global frames: latitude/longitude in degrees * 1e7. Local frames: metres
+        * 1e4. MAV_FRAME_MISSION: the raw integer param5/param6. INT32_MAX means "unset".
+    z : float
+        float32: altitude in metres (global frames) or z in metres (local frames), or raw
+        param7.
+    autocontinue : int
+        1: continue to the next item when this one completes; 0: pause.
+    current : int
+        1 if this is the current item (meaningful on download, [download]).
+    seq : int
+        Position in the mission (uint16). The client sends item i with seq i whatever
+        this field says; the server stores seq == index.
+    mission_type : int
+        MAV_MISSION_TYPE (0: flight plan).
+
+    Floats are coerced with ``float``; ints are range-checked so that every item packs.
+    """
+
+    command: int = mavlink2.MAV_CMD_NAV_WAYPOINT
+    frame: int = mavlink2.MAV_FRAME_GLOBAL_INT
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = 0.0
+    x: int = 0
+    y: int = 0
+    z: float = 0.0
+    autocontinue: int = 1
+    current: int = 0
+    seq: int = 0
+    mission_type: int = MISSION_TYPE_MISSION
+
+    def __post_init__(self) -> None:
+        _check_int("MissionItem.command", self.command, 0, UINT16_MAX)
+        _check_int("MissionItem.frame", self.frame, 0, 255)
+        _check_int("MissionItem.x", self.x, INT32_MIN, INT32_MAX)
+        _check_int("MissionItem.y", self.y, INT32_MIN, INT32_MAX)
+        _check_int("MissionItem.autocontinue", self.autocontinue, 0, 255)
+        _check_int("MissionItem.current", self.current, 0, 255)
+        _check_int("MissionItem.seq", self.seq, 0, UINT16_MAX)
+        _check_int("MissionItem.mission_type", self.mission_type, 0, 255)
+        for name in ("param1", "param2", "param3", "param4", "z"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise TypeError(f"MissionItem.{name}: expected a number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+
+    @classmethod
+    def from_int_msg(cls, msg) -> MissionItem:
+        """The item carried by a decoded MISSION_ITEM_INT message."""
+        return cls(command=msg.command, frame=msg.frame, param1=msg.param1,
+                   param2=msg.param2, param3=msg.param3, param4=msg.param4,
+                   x=msg.x, y=msg.y, z=msg.z, autocontinue=msg.autocontinue,
+                   current=msg.current, seq=msg.seq,
+                   mission_type=getattr(msg, "mission_type", MISSION_TYPE_MISSION))
+
+    def to_int_msg(self, target_system: int, target_component: int, *,
+                   seq: int | None = None, current: int | None = None,
+                   mission_type: int | None = None):
+        """A MISSION_ITEM_INT message for this item (``seq``/``current``/``mission_type``
+        override the item's own fields)."""
+        return mavlink2.MAVLink_mission_item_int_message(
+            target_system, target_component, self.seq if seq is None else seq, self.frame,
+            self.command, self.current if current is None else current, self.autocontinue,
+            self.param1, self.param2, self.param3, self.param4, self.x, self.y, self.z,
+            self.mission_type if mission_type is None else mission_type)
+
+    def to_legacy_msg(self, target_system: int, target_component: int, *,
+                      seq: int | None = None, current: int | None = None):
+        """A (deprecated) MISSION_ITEM message: x/y unscaled back to degrees or metres
+        (INT32_MAX, "unset", becomes NaN, the float form's "unset") [legacy], [frames].
+
+        Degrees in a float32 keep about 7 significant digits (~0.5 m at 45 deg), which is
+        why MISSION_ITEM is deprecated.
+        """
+        scale = position_scale(self.frame) or 1.0
+        x = math.nan if self.x == INT32_MAX else self.x / scale
+        y = math.nan if self.y == INT32_MAX else self.y / scale
+        return mavlink2.MAVLink_mission_item_message(
+            target_system, target_component, self.seq if seq is None else seq, self.frame,
+            self.command, self.current if current is None else current, self.autocontinue,
+            self.param1, self.param2, self.param3, self.param4, x, y, self.z,
+            self.mission_type)
+
+    def wire_equal(self, other: MissionItem) -> bool:
+        """True if both items encode to the same MISSION_ITEM_INT payload (float32 bits
+        compared, so NaN equals NaN and 0.1 equals float32(0.1))."""
+        floats = ("param1", "param2", "param3", "param4", "z")
+        ints = ("command", "frame", "x", "y", "autocontinue", "current", "seq",
+                "mission_type")
+        return (all(getattr(self, n) == getattr(other, n) for n in ints)
+                and all(_f32_bits(getattr(self, n)) == _f32_bits(getattr(other, n))
+                        for n in floats))
+
+    def replace(self, **changes) -> MissionItem:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+
+def position_scale(frame: int) -> float | None:
+    """Factor from MISSION_ITEM float x/y to MISSION_ITEM_INT int x/y [frames].
+
+    1e7 for global frames (degrees), 1e4 for local frames (metres), 1 for
+    MAV_FRAME_MISSION (param5/6 are not positions, sent as-is), None for a reserved or
+    unknown frame.
+    """
+    if frame in GLOBAL_FRAMES:
+        return 1e7
+    if frame in LOCAL_FRAMES:
+        return 1e4
+    if frame == mavlink2.MAV_FRAME_MISSION:
+        return 1.0
+    return None
+
+
+class MissionRefused(Exception):
+    """A refusal of a mission or an item, with the MAV_MISSION_RESULT the ACK carries.
+
+    The validator raises (or returns) one to refuse a mission; the server builds them for
+    the checks it makes itself.
+
+    Parameters
+    ----------
+    result : int
+        MAV_MISSION_RESULT error code (not MAV_MISSION_ACCEPTED).
+    seq : int or None
+        The offending item (index in the mission), if one is at fault.
+    reason : str
+        Short words for a person ("x/latitude is invalid (NaN or inf)"); sent in a
+        STATUSTEXT as ``mission item <seq>: <reason>``.
+    """
+
+    def __init__(self, result: int, seq: int | None = None, reason: str = "") -> None:
+        if not is_error_result(result):
+            raise ValueError(f"MissionRefused: result {result} is not a MAV_MISSION_RESULT "
+                             "error code")
+        if seq is not None:
+            _check_int("MissionRefused.seq", seq, 0, UINT16_MAX)
+        self.result = result
+        self.seq = seq
+        self.reason = reason or RESULT_WORDS[result]
+        super().__init__(describe_result(result, seq, self.reason))
+
+
+def check_item(item: MissionItem) -> MissionRefused | None:
+    """The protocol-level checks every arriving item gets, before any validator.
+
+    - param1..param4: NaN is accepted (common.xml, MISSION_ITEM_INT: "NaN ... may be used
+      in float ... params to indicate optional/default values"); +-inf is refused with
+      MAV_MISSION_INVALID_PARAM1..4 (no command gives inf a meaning).
+    - z (param7): NaN or inf is refused with MAV_MISSION_INVALID_PARAM7 (a deviation from
+      the "NaN = default" rule: a vehicle must never guess an altitude/depth).
+    - x, y are integers here and always finite (INT32_MAX, "unset", goes to the validator).
+    """
+    for k, code in enumerate(_PARAM_RESULTS, start=1):
+        if math.isinf(getattr(item, f"param{k}")):
+            return MissionRefused(code, item.seq, f"param{k} is invalid (inf)")
+    if not math.isfinite(item.z):
+        return MissionRefused(mavlink2.MAV_MISSION_INVALID_PARAM7, item.seq,
+                              "z/altitude is invalid (NaN or inf)")
+    return None
+
+
+def _scaled(value: float, scale: float, code: int, seq: int, what: str,
+            nan_as_unset: bool) -> int:
+    if nan_as_unset and math.isnan(value):
+        return INT32_MAX
+    if not math.isfinite(value):
+        raise MissionRefused(code, seq, f"{what} is invalid (NaN or inf)")
+    scaled = round(value * scale)
+    if not INT32_MIN <= scaled <= INT32_MAX:
+        raise MissionRefused(code, seq, f"{what} is out of range ({value:g})")
+    return scaled
+
+
+def item_from_legacy(msg, *, nan_as_unset: bool = False) -> MissionItem:
+    """Convert a decoded (deprecated) MISSION_ITEM to the MISSION_ITEM_INT form [legacy].
+
+    x/y become round(x * 1e7) for global frames (degrees -> degE7) and round(x * 1e4) for
+    local frames (metres -> 1e-4 m), and round(x) for MAV_FRAME_MISSION [frames]; the
+    frame number is kept. With ``nan_as_unset`` a NaN x/y becomes INT32_MAX (the INT
+    form's "unset"; what a GCS does with a downloaded item) instead of being refused.
+
+    Raises
+    ------
+    MissionRefused
+        MAV_MISSION_INVALID_PARAM5_X / _PARAM6_Y for a NaN, inf or out-of-int32 x / y (the
+        float form's "NaN = unset" is refused, like a NaN z), MAV_MISSION_UNSUPPORTED_FRAME
+        for a frame without a known scale.
+    """
+    seq = msg.seq
+    scale = position_scale(msg.frame)
+    if scale is None:
+        raise MissionRefused(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME, seq,
+                             f"frame {msg.frame} is not supported")
+    for k, code in enumerate(_PARAM_RESULTS, start=1):
+        if math.isinf(getattr(msg, f"param{k}")):
+            raise MissionRefused(code, seq, f"param{k} is invalid (inf)")
+    x = _scaled(msg.x, scale, mavlink2.MAV_MISSION_INVALID_PARAM5_X, seq, "x/latitude",
+                nan_as_unset)
+    y = _scaled(msg.y, scale, mavlink2.MAV_MISSION_INVALID_PARAM6_Y, seq, "y/longitude",
+                nan_as_unset)
+    return MissionItem(command=msg.command, frame=msg.frame, param1=msg.param1,
+                       param2=msg.param2, param3=msg.param3, param4=msg.param4, x=x, y=y,
+                       z=msg.z, autocontinue=msg.autocontinue, current=msg.current, seq=seq,
+                       mission_type=getattr(msg, "mission_type", MISSION_TYPE_MISSION))
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: expected a positive finite number of seconds, got {value!r}")
+
+
+@dataclass(frozen=True)
+class MissionServerSettings:
+    """Timeouts, retries and limits of the vehicle side (validated on construction).
+
+    Attributes
+    ----------
+    item_timeout_s : float
+        Wait for a requested MISSION_ITEM_INT before re-requesting it. Spec [timeout]:
+        "Timeout (mission items): 250 ms".
+    max_retries : int
+        Re-requests of one item with nothing heard from the uploader before the upload is
+        abandoned. Spec [timeout]: "Retries (max): 5". The count restarts whenever the
+        uploader is heard (it is alive, so the link, not the partner, lost the message).
+    stall_timeout_s : float
+        Abandon an upload that has made no progress (no new item) for this long even though
+        the uploader keeps talking, so that a partner stuck re-sending the wrong item cannot
+        hold the vehicle forever. 9 s = 6 x the spec's default timeout of 1500 ms.
+    max_items : int
+        The most items a mission may have; a larger MISSION_COUNT gets
+        MAV_MISSION_NO_SPACE [upload]. 1..65535 (MISSION_COUNT.count is a uint16).
+    final_ack_linger_s : float
+        How long the final MISSION_ACK of an upload (and its STATUSTEXT) is re-sent when the
+        uploader re-sends an item, i.e. it did not hear the ACK [cancel]. The uploader's own
+        retries last 6 x 250 ms, so 3 s covers them with margin.
+    legacy_request_reply_int : bool
+        How to answer the deprecated MISSION_REQUEST. False (default): with MISSION_ITEM, as
+        the mission page says ("must also support MISSION_ITEM and MISSION_REQUEST in the
+        same way") and as a GCS that only knows MISSION_ITEM needs. True: with
+        MISSION_ITEM_INT, as common.xml's deprecation note of MISSION_REQUEST says.
+    """
+
+    item_timeout_s: float = 0.25
+    max_retries: int = 5
+    stall_timeout_s: float = 9.0
+    max_items: int = 500
+    final_ack_linger_s: float = 3.0
+    legacy_request_reply_int: bool = False
+
+    def __post_init__(self) -> None:
+        _positive("MissionServerSettings.item_timeout_s", self.item_timeout_s)
+        _positive("MissionServerSettings.stall_timeout_s", self.stall_timeout_s)
+        _positive("MissionServerSettings.final_ack_linger_s", self.final_ack_linger_s)
+        if isinstance(self.max_retries, bool) or not isinstance(self.max_retries, int) \
+                or self.max_retries < 0:
+            raise ValueError("MissionServerSettings.max_retries: expected an int >= 0, got "
+                             f"{self.max_retries!r}")
+        if isinstance(self.max_items, bool) or not isinstance(self.max_items, int) \
+                or not 1 <= self.max_items <= UINT16_MAX:
+            raise ValueError("MissionServerSettings.max_items: expected an int in 1..65535, "
+                             f"got {self.max_items!r}")
+        if self.stall_timeout_s <= self.item_timeout_s:
+            raise ValueError("MissionServerSettings.stall_timeout_s: must exceed "
+                             f"item_timeout_s ({self.item_timeout_s} s), got "
+                             f"{self.stall_timeout_s}")
+        if not isinstance(self.legacy_request_reply_int, bool):
+            raise ValueError("MissionServerSettings.legacy_request_reply_int: expected a bool")
+
+
+class ServerState(enum.Enum):
+    """What the vehicle side is doing. Downloads are stateless reads and never block."""
+
+    IDLE = "idle"
+    RECEIVING = "receiving"  # an upload is in progress with one partner
+
+
+class Transfer(enum.Enum):
+    """The mission-changing operations a `TransferOutcome` reports."""
+
+    UPLOAD = "upload"
+    CLEAR = "clear"
+
+
+@dataclass(frozen=True)
+class TransferOutcome:
+    """How an upload or clear ended, for logs (``on_outcome`` callback).
+
+    Attributes
+    ----------
+    transfer : Transfer
+    partner : tuple of int
+        (system id, component id) of the ground station.
+    result : int
+        MAV_MISSION_RESULT sent in the final MISSION_ACK.
+    count : int
+        Items announced (0 for a clear).
+    seq : int or None
+        Offending item of a refusal, or the item being waited for when abandoned.
+    reason : str
+        Words for a person.
+    """
+
+    transfer: Transfer
+    partner: tuple[int, int]
+    result: int
+    count: int
+    seq: int | None
+    reason: str
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == mavlink2.MAV_MISSION_ACCEPTED
+
+    def describe(self) -> str:
+        return describe_result(self.result, self.seq, self.reason)
+
+
+@dataclass
+class _Upload:
+    """The one upload in progress (private, mutable)."""
+
+    partner: tuple[int, int]
+    count: int
+    items: list[MissionItem]
+    deadline: float
+    last_progress: float
+    retries: int = 0
+
+    @property
+    def expected(self) -> int:
+        return len(self.items)
+
+
+@dataclass(frozen=True)
+class _FinalAck:
+    """The last upload's final answer, re-sent if the uploader re-sends an item."""
+
+    partner: tuple[int, int]
+    messages: tuple
+    until: float
+
+
+Validator = Callable[[tuple[MissionItem, ...]], object]
+OnMission = Callable[[tuple[MissionItem, ...], object], None]
+
+_DOWNLOAD_PARTNERS_KEPT = 16
+
+
+class MissionServer:
+    """Vehicle side of the mission microservice (sans-IO).
+
+    Parameters
+    ----------
+    send : callable(msg) -> None
+        Transmit one pymavlink message (the caller packs it with the vehicle's ids).
+        Replies carry the partner's (sysid, compid) as target; MISSION_CURRENT and
+        STATUSTEXT are broadcasts.
+    validate : callable(items) -> object
+        Called with the complete mission (a tuple of `MissionItem`, seq == index,
+        mission_type 0), and with an empty tuple for a clear (MISSION_CLEAR_ALL or a
+        count-0 upload). Return any object to accept (it comes back in ``on_mission``);
+        raise or return a `MissionRefused` to refuse with its MAV_MISSION_RESULT and seq.
+        Any other exception refuses with MAV_MISSION_ERROR (logged); the old mission stays.
+    on_mission : callable(items, accepted) -> None
+        Called after a mission replaced the old one (the MISSION_ACK has been sent):
+        ``items`` as validated, ``accepted`` the validator's object; ``()`` after a clear.
+    settings : MissionServerSettings
+    on_current : callable(seq, reset) -> None, optional
+        Called when a ground station sets the current item (MISSION_SET_CURRENT, or the
+        command layer's `do_set_mission_current`); ``reset`` is MAV_CMD param2 (jump
+        counters). Not called by `set_current`, which is the executor's own move.
+    on_outcome : callable(TransferOutcome) -> None, optional
+        Called when an upload or clear ends, however it ends (for logs).
+    sysid, compid : int
+        The vehicle's ids; only messages whose target_system is ``sysid`` or 0 and whose
+        target_component is ``compid`` or 0 are handled.
+
+    Notes
+    -----
+    Rules beyond the spec's sequence diagrams (spec sections in the module docstring):
+
+    - One upload at a time. A MISSION_COUNT or MISSION_CLEAR_ALL from another partner while
+      an upload is in progress is refused with MAV_MISSION_ERROR ("not accepting mission
+      commands at all right now", what PX4 answers too) and a STATUSTEXT naming the busy
+      partner; the upload in progress is not disturbed. A new MISSION_COUNT from the same
+      partner with the same count is a retry (the expected item is re-requested); with a
+      different count it restarts the upload. MISSION_REQUEST_LIST or MISSION_CLEAR_ALL from
+      the uploader, or any MISSION_ACK from it, abandons its upload [cancel].
+    - An upload is abandoned (MISSION_ACK MAV_MISSION_OPERATION_CANCELLED to the uploader,
+      old mission kept) after ``max_retries`` re-requests with nothing heard, or after
+      ``stall_timeout_s`` without progress [timeout].
+    - An item whose seq is ahead of the expected one is dropped and the expected one is
+      re-requested [upload]; an older seq (a duplicate) is ignored, which avoids the
+      "sorcerer's apprentice" doubling a re-request per duplicate would cause.
+    - Downloads are read-only and stateless: MISSION_REQUEST_LIST is answered with
+      MISSION_COUNT and every MISSION_REQUEST_INT/MISSION_REQUEST with seq < count is
+      answered, from any partner, also while an upload is in progress (the old mission is
+      still in force) and without a final MISSION_ACK (MAVProxy sends none). If the mission
+      is replaced between a partner's MISSION_REQUEST_LIST and its next request, that
+      request gets MAV_MISSION_OPERATION_CANCELLED, so no download mixes two missions.
+    - MISSION_ITEM_INT.current on download is 1 for the current item only [download];
+      every other field is returned exactly as uploaded. After an accepted upload the
+      current item is 0.
+    - Fence and rally (MAV_MISSION_TYPE_FENCE/RALLY) are not stored: MISSION_COUNT,
+      MISSION_REQUEST_LIST, MISSION_REQUEST(_INT) and MISSION_CLEAR_ALL for them get
+      MAV_MISSION_UNSUPPORTED. MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL clears the
+      mission (all there is).
+    """
+
+    def __init__(self, send: Callable[[object], None], validate: Validator,
+                 on_mission: OnMission, *,
+                 settings: MissionServerSettings | None = None,
+                 on_current: Callable[[int, bool], None] | None = None,
+                 on_outcome: Callable[[TransferOutcome], None] | None = None,
+                 sysid: int = VEHICLE_SYSID, compid: int = VEHICLE_COMPID) -> None:
+        self._send = send
+        self._validate = validate
+        self._on_mission = on_mission
+        self._on_current = on_current
+        self._on_outcome = on_outcome
+        self.settings = settings if settings is not None else MissionServerSettings()
+        self.sysid = _check_int("MissionServer.sysid", sysid, 1, 255)
+        self.compid = _check_int("MissionServer.compid", compid, 1, 255)
+        self._items: tuple[MissionItem, ...] = ()
+        self._accepted: object = None
+        self._current = 0
+        self._generation = 0
+        self._mission_state = mavlink2.MISSION_STATE_NO_MISSION
+        self._mission_mode = 0
+        self._upload: _Upload | None = None
+        self._final_ack: _FinalAck | None = None
+        self._downloads: OrderedDict[tuple[int, int], int] = OrderedDict()
+        self._text_id = 0
+
+    # ----------------------------------------------------------------- read-only state
+    @property
+    def state(self) -> ServerState:
+        return ServerState.IDLE if self._upload is None else ServerState.RECEIVING
+
+    @property
+    def items(self) -> tuple[MissionItem, ...]:
+        """The mission in force (as accepted; ``current`` fields as uploaded)."""
+        return self._items
+
+    @property
+    def accepted(self) -> object:
+        """The validator's object for the mission in force (None before any)."""
+        return self._accepted
+
+    @property
+    def current_seq(self) -> int:
+        return self._current
+
+    @property
+    def generation(self) -> int:
+        """Incremented every time the mission in force is replaced or cleared."""
+        return self._generation
+
+    @property
+    def upload_partner(self) -> tuple[int, int] | None:
+        return None if self._upload is None else self._upload.partner
+
+    def next_deadline(self) -> float | None:
+        """The earliest ``now`` at which `tick` has something to do (None: nothing)."""
+        up = self._upload
+        if up is None:
+            return None
+        return min(up.deadline, up.last_progress + self.settings.stall_timeout_s)
+
+    # ----------------------------------------------------------------- driving
+    def handle(self, msg, now: float) -> bool:
+        """Process one decoded message; True if it was a mission message for this vehicle.
+
+        Parameters
+        ----------
+        msg : pymavlink message
+            Must carry its header (``get_srcSystem``), i.e. come from a parser.
+        now : float
+            Monotonic time in seconds.
+        """
+        mtype = msg.get_type()
+        if mtype not in _HANDLED:
+            return False
+        if msg.target_system not in (0, self.sysid) \
+                or msg.target_component not in (0, self.compid):
+            return False
+        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        if partner == (self.sysid, self.compid):
+            return False
+        match mtype:
+            case "MISSION_COUNT":
+                self._on_count(msg, partner, now)
+            case "MISSION_ITEM_INT" | "MISSION_ITEM":
+                self._on_item(msg, partner, now)
+            case "MISSION_REQUEST_LIST":
+                self._on_request_list(msg, partner, now)
+            case "MISSION_REQUEST_INT" | "MISSION_REQUEST":
+                self._on_request(msg, partner)
+            case "MISSION_ACK":
+                self._on_ack(msg, partner, now)
+            case "MISSION_CLEAR_ALL":
+                self._on_clear_all(msg, partner, now)
+            case "MISSION_SET_CURRENT":
+                self._on_set_current(msg)
+        return True
+
+    def tick(self, now: float) -> None:
+        """Re-request the expected item after ``item_timeout_s``; abandon the upload after
+        ``max_retries`` silent re-requests or ``stall_timeout_s`` without progress."""
+        up = self._upload
+        if up is None:
+            return
+        if now - up.last_progress >= self.settings.stall_timeout_s:
+            self._abandon(now, f"no progress for {self.settings.stall_timeout_s:g} s")
+        elif now >= up.deadline:
+            if up.retries >= self.settings.max_retries:
+                self._abandon(now, f"no reply after {up.retries} re-requests")
+            else:
+                up.retries += 1
+                self._request(up, now)
+
+    # ----------------------------------------------------------------- upload
+    def _on_count(self, msg, partner, now: float) -> None:
+        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mtype != MISSION_TYPE_MISSION:
+            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        up = self._upload
+        if up is not None and up.partner != partner:
+            self._busy(partner, mtype)
+            return
+        if up is not None and up.count == msg.count:
+            up.retries = 0          # the uploader re-sent its count: re-request, keep items
+            self._request(up, now)
+            return
+        if up is not None:
+            self._upload = None     # same partner, new count: start over
+        self._final_ack = None
+        if msg.count > self.settings.max_items:
+            self._finish(Transfer.UPLOAD, partner, msg.count, now, MissionRefused(
+                mavlink2.MAV_MISSION_NO_SPACE, None,
+                f"{msg.count} items exceed the limit of {self.settings.max_items}"))
+            return
+        if msg.count == 0:
+            self._replace(Transfer.UPLOAD, partner, (), now)  # [upload]: count 0 == clear
+            return
+        self._upload = _Upload(partner=partner, count=msg.count, items=[], deadline=now,
+                               last_progress=now)
+        self._request(self._upload, now)
+
+    def _on_item(self, msg, partner, now: float) -> None:
+        if getattr(msg, "mission_type", MISSION_TYPE_MISSION) != MISSION_TYPE_MISSION:
+            return
+        up = self._upload
+        if up is None or up.partner != partner:
+            fa = self._final_ack
+            if fa is not None and fa.partner == partner and now <= fa.until:
+                for m in fa.messages:   # the uploader missed our final answer
+                    self._send(m)
+            return
+        up.retries = 0
+        if msg.seq < up.expected:
+            return                      # duplicate: already have it
+        if msg.seq > up.expected or msg.seq >= up.count:
+            self._request(up, now)      # out of sequence: re-request the expected item
+            return
+        try:
+            item = (item_from_legacy(msg) if msg.get_type() == "MISSION_ITEM"
+                    else MissionItem.from_int_msg(msg))
+        except MissionRefused as refusal:
+            self._finish(Transfer.UPLOAD, partner, up.count, now, refusal)
+            return
+        item = item.replace(seq=msg.seq, mission_type=MISSION_TYPE_MISSION)
+        refusal = check_item(item)
+        if refusal is not None:
+            self._finish(Transfer.UPLOAD, partner, up.count, now, refusal)
+            return
+        up.items.append(item)
+        up.last_progress = now
+        if up.expected < up.count:
+            self._request(up, now)
+            return
+        items = tuple(up.items)
+        self._replace(Transfer.UPLOAD, partner, items, now)
+
+    def _request(self, up: _Upload, now: float) -> None:
+        self._send(mavlink2.MAVLink_mission_request_int_message(
+            up.partner[0], up.partner[1], up.expected, MISSION_TYPE_MISSION))
+        up.deadline = now + self.settings.item_timeout_s
+
+    def _abandon(self, now: float, why: str) -> None:
+        up = self._upload
+        assert up is not None
+        self._finish(Transfer.UPLOAD, up.partner, up.count, now, MissionRefused(
+            mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.expected,
+            f"upload abandoned, {why}"), per_item_text=False)
+
+    # ----------------------------------------------------------------- outcomes
+    def _replace(self, transfer: Transfer, partner, items: tuple[MissionItem, ...],
+                 now: float, mission_type: int = MISSION_TYPE_MISSION) -> None:
+        """Validate ``items`` and, if accepted, make them the mission in force."""
+        count = len(items)
+        try:
+            verdict = self._validate(items)
+        except MissionRefused as refusal:
+            verdict = refusal
+        except Exception as exc:  # a validator bug must not kill the vehicle loop
+            _log.exception("mission validator raised")
+            verdict = MissionRefused(mavlink2.MAV_MISSION_ERROR, None,
+                                     f"validator failed: {type(exc).__name__}")
+        if isinstance(verdict, MissionRefused):
+            if verdict.seq is not None and verdict.seq >= max(count, 1):
+                verdict = MissionRefused(verdict.result, None, verdict.reason)
+            self._finish(transfer, partner, count, now, verdict, mission_type=mission_type)
+            return
+        self._upload = None
+        self._items = items
+        self._accepted = verdict
+        self._generation += 1
+        self._current = 0
+        self._mission_state = (mavlink2.MISSION_STATE_NOT_STARTED if items
+                               else mavlink2.MISSION_STATE_NO_MISSION)
+        ack = mavlink2.MAVLink_mission_ack_message(
+            partner[0], partner[1], mavlink2.MAV_MISSION_ACCEPTED, mission_type)
+        self._final_ack = _FinalAck(partner, (ack,), now + self.settings.final_ack_linger_s)
+        self._send(ack)
+        self._send(self.mission_current_msg())
+        self._report(TransferOutcome(transfer, partner, mavlink2.MAV_MISSION_ACCEPTED, count,
+                                     None, RESULT_WORDS[mavlink2.MAV_MISSION_ACCEPTED]))
+        self._on_mission(items, verdict)
+
+    def _finish(self, transfer: Transfer, partner, count: int, now: float,
+                refusal: MissionRefused, *, per_item_text: bool = True,
+                mission_type: int = MISSION_TYPE_MISSION) -> None:
+        """End an upload/clear with an error: STATUSTEXT + MISSION_ACK; old mission kept."""
+        self._upload = None
+        if per_item_text:
+            text = refusal_text(refusal.seq, refusal.reason)
+        else:
+            text = f"mission {refusal.reason}"
+        msgs = (*self._statustext(text, mavlink2.MAV_SEVERITY_ERROR),
+                mavlink2.MAVLink_mission_ack_message(partner[0], partner[1], refusal.result,
+                                                     mission_type))
+        self._final_ack = _FinalAck(partner, msgs, now + self.settings.final_ack_linger_s)
+        for m in msgs:
+            self._send(m)
+        self._report(TransferOutcome(transfer, partner, refusal.result, count, refusal.seq,
+                                     refusal.reason))
+
+    def _report(self, outcome: TransferOutcome) -> None:
+        (_log.info if outcome.accepted else _log.warning)(
+            "mission %s from %d/%d: %s", outcome.transfer.value, *outcome.partner,
+            outcome.describe())
+        if self._on_outcome is not None:
+            self._on_outcome(outcome)
+
+    def _busy(self, partner, mission_type: int) -> None:
+        assert self._upload is not None
+        other = self._upload.partner
+        for m in self._statustext(f"mission busy: upload from {other[0]}/{other[1]}",
+                                  mavlink2.MAV_SEVERITY_WARNING):
+            self._send(m)
+        self._ack(partner, mavlink2.MAV_MISSION_ERROR, mission_type)
+
+    def _ack(self, partner, result: int, mission_type: int) -> None:
+        self._send(mavlink2.MAVLink_mission_ack_message(partner[0], partner[1], result,
+                                                        mission_type))
+
+    def _statustext(self, text: str, severity: int) -> list:
+        self._text_id = self._text_id % UINT16_MAX + 1
+        return statustext_messages(text, severity, self._text_id)
+
+    # ----------------------------------------------------------------- download
+    def _on_request_list(self, msg, partner, now: float) -> None:
+        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mtype != MISSION_TYPE_MISSION:
+            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        up = self._upload
+        if up is not None and up.partner == partner:
+            self._upload = None         # the uploader gave up and now downloads
+            self._report(TransferOutcome(
+                Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
+                up.expected, "upload abandoned by the partner (it started a download)"))
+        self._downloads[partner] = self._generation
+        self._downloads.move_to_end(partner)
+        while len(self._downloads) > _DOWNLOAD_PARTNERS_KEPT:
+            self._downloads.popitem(last=False)
+        self._send(mavlink2.MAVLink_mission_count_message(
+            partner[0], partner[1], len(self._items), MISSION_TYPE_MISSION))
+
+    def _on_request(self, msg, partner) -> None:
+        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mtype != MISSION_TYPE_MISSION:
+            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        started = self._downloads.get(partner)
+        if started is not None and started != self._generation:
+            del self._downloads[partner]
+            for m in self._statustext("mission changed during download",
+                                      mavlink2.MAV_SEVERITY_WARNING):
+                self._send(m)
+            self._ack(partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, mtype)
+            return
+        seq = msg.seq
+        if seq >= len(self._items):
+            for m in self._statustext(
+                    f"mission item {seq} requested, mission has {len(self._items)}",
+                    mavlink2.MAV_SEVERITY_WARNING):
+                self._send(m)
+            self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            return
+        item = self._items[seq]
+        current = int(seq == self._current)
+        if msg.get_type() == "MISSION_REQUEST" and not self.settings.legacy_request_reply_int:
+            self._send(item.to_legacy_msg(partner[0], partner[1], seq=seq, current=current))
+        else:
+            self._send(item.to_int_msg(partner[0], partner[1], seq=seq, current=current))
+
+    def _on_ack(self, msg, partner, now: float) -> None:
+        if getattr(msg, "mission_type", MISSION_TYPE_MISSION) != MISSION_TYPE_MISSION:
+            return
+        up = self._upload
+        if up is not None and up.partner == partner:
+            self._upload = None         # the uploader cancelled [cancel]
+            self._report(TransferOutcome(
+                Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
+                up.expected, f"upload cancelled by the partner ({result_name(msg.type)})"))
+            return
+        self._downloads.pop(partner, None)  # the downloader's final ACK [download]
+
+    # ----------------------------------------------------------------- clear, current
+    def _on_clear_all(self, msg, partner, now: float) -> None:
+        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mtype not in (MISSION_TYPE_MISSION, MISSION_TYPE_ALL):
+            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        up = self._upload
+        if up is not None and up.partner != partner:
+            self._busy(partner, mtype)
+            return
+        if up is not None:
+            self._upload = None
+            self._report(TransferOutcome(
+                Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
+                up.expected, "upload abandoned by the partner (it cleared the mission)"))
+        self._replace(Transfer.CLEAR, partner, (), now, mission_type=mtype)
+
+    def _on_set_current(self, msg) -> None:
+        seq = msg.seq
+        if self.set_current(seq) and self._on_current is not None:
+            self._on_current(seq, False)
+
+    def set_current(self, seq: int) -> bool:
+        """Make ``seq`` the current item and broadcast MISSION_CURRENT [current].
+
+        For the executor (it moved on) and for MISSION_SET_CURRENT. Out of range (or no
+        mission): nothing changes, a STATUSTEXT says why, False is returned.
+        """
+        n = len(self._items)
+        if not 0 <= seq < n:
+            for m in self._statustext(f"{SET_CURRENT_REFUSED}: seq {seq}, {n} items",
+                                      mavlink2.MAV_SEVERITY_WARNING):
+                self._send(m)
+            return False
+        self._current = seq
+        self._send(self.mission_current_msg())
+        return True
+
+    def do_set_mission_current(self, param1: float, param2: float = 0.0) -> int:
+        """MAV_CMD_DO_SET_MISSION_CURRENT for the command layer; returns the MAV_RESULT.
+
+        param1: item to make current, -1 for "keep the current item" (to reset only);
+        param2: 1 to reset the mission (jump counters), 0 not to. Per common.xml:
+        MAV_RESULT_FAILED if the item is out of range or there is no mission;
+        MAV_RESULT_DENIED for a param1 that is not an integer >= -1 or a param2 other than
+        0/1. On success MISSION_CURRENT is broadcast (whether or not the item changed) and
+        ``on_current(seq, reset)`` is called.
+        """
+        if not (math.isfinite(param1) and param1 == int(param1) and param1 >= -1) \
+                or param2 not in (0.0, 1.0):
+            return mavlink2.MAV_RESULT_DENIED
+        seq = self._current if int(param1) == -1 else int(param1)
+        if not self.set_current(seq):
+            return mavlink2.MAV_RESULT_FAILED
+        if self._on_current is not None:
+            self._on_current(seq, param2 == 1.0)
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def set_mission_state(self, mission_state: int, mission_mode: int | None = None) -> None:
+        """Record the executor's MISSION_STATE (and mission_mode: 0 unknown, 1 in mission
+        mode, 2 suspended) for the MISSION_CURRENT messages this server builds.
+
+        An accepted upload resets the state to MISSION_STATE_NOT_STARTED, a clear to
+        MISSION_STATE_NO_MISSION (common.xml, MISSION_STATE).
+        """
+        if mission_state not in mavlink2.enums["MISSION_STATE"] \
+                or mission_state == mavlink2.MISSION_STATE_ENUM_END:
+            raise ValueError(f"mission_state {mission_state}: not a MISSION_STATE")
+        if mission_mode is not None and mission_mode not in (0, 1, 2):
+            raise ValueError(f"mission_mode {mission_mode}: expected 0, 1 or 2")
+        self._mission_state = mission_state
+        if mission_mode is not None:
+            self._mission_mode = mission_mode
+
+    def install(self, items: Sequence[MissionItem], accepted: object = None) -> None:
+        """Put a mission in force without the protocol (e.g. one loaded at start-up and
+        validated by the caller). Items are re-numbered seq == index; no callback runs;
+        an upload in progress is not affected (it replaces this one if it succeeds)."""
+        items = tuple(it.replace(seq=i, mission_type=MISSION_TYPE_MISSION)
+                      for i, it in enumerate(items))
+        if len(items) > self.settings.max_items:
+            raise ValueError(f"install: {len(items)} items exceed max_items "
+                             f"{self.settings.max_items}")
+        self._items = items
+        self._accepted = accepted
+        self._generation += 1
+        self._current = 0
+        self._mission_state = (mavlink2.MISSION_STATE_NOT_STARTED if items
+                               else mavlink2.MISSION_STATE_NO_MISSION)
+
+    # ----------------------------------------------------------------- messages to stream
+    def mission_current_msg(self):
+        """MISSION_CURRENT (seq, total, mission_state, mission_mode), to stream at ~1 Hz.
+
+        ``total`` is the number of items, UINT16_MAX when there is no mission (common.xml).
+        """
+        total = len(self._items) if self._items else UINT16_MAX
+        return mavlink2.MAVLink_mission_current_message(
+            self._current, total, self._mission_state, self._mission_mode)
+
+    @staticmethod
+    def mission_item_reached_msg(seq: int):
+        """MISSION_ITEM_REACHED for item ``seq``, to broadcast when the vehicle reaches it
+        (spec: Monitor Mission Progress)."""
+        return mavlink2.MAVLink_mission_item_reached_message(
+            _check_int("mission_item_reached_msg.seq", seq, 0, UINT16_MAX))
+
+
+_HANDLED = frozenset({
+    "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
+    "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_CLEAR_ALL",
+    "MISSION_SET_CURRENT",
+})
