@@ -19,7 +19,8 @@ Frames (``frame_id`` values) and how MAVLink's NED maps to Foxglove's z-up 3D pa
 
 Topics (schema): ``/tf`` (foxglove.FrameTransform), ``/vehicle/pose`` (foxglove.PoseInFrame,
 in ``ned``), ``/vehicle/location`` (foxglove.LocationFix, from GLOBAL_POSITION_INT),
-``/reference/path`` (foxglove.PosesInFrame: history of POSITION_TARGET_LOCAL_NED positions),
+``/reference/path`` (foxglove.PosesInFrame: history of POSITION_TARGET_LOCAL_NED positions;
+a reference with z ignored in ``type_mask`` is drawn at the vehicle's depth),
 ``/mission/waypoints`` (foxglove.PosesInFrame: the mission items seen on the wire) and
 ``/log`` (foxglove.Log, from STATUSTEXT). Every ``timestamp`` is the log time (sim time) of
 the MAVLink message it comes from.
@@ -75,7 +76,8 @@ FRAME_LOCAL_NED = 1
 FRAME_LOCAL_ENU = 4
 GLOBAL_ABSOLUTE_FRAMES = frozenset({0, 5})            # MAV_FRAME_GLOBAL(_INT): altitude MSL
 GLOBAL_RELATIVE_FRAMES = frozenset({3, 6, 10, 11})    # relative / terrain altitude
-TYPEMASK_POSITION_IGNORE = 0b111
+TYPEMASK_XY_IGNORE = 0b011
+TYPEMASK_Z_IGNORE = 0b100
 TYPEMASK_YAW_IGNORE = 1024
 STATUSTEXT_LEN = 50
 HDG_UNKNOWN = 65535
@@ -239,6 +241,7 @@ class FoxgloveDeriver:
         self._attitude: tuple[int, tuple[float, ...]] | None = None  # (time_boot_ms, q)
         self._pending_pos: tuple[int, int, tuple[float, ...]] | None = None  # (ms, t_ns, xyz)
         self._next_static_tf_ns: int | None = None
+        self._vehicle_z: float | None = None
         self._path: list[tuple[tuple[float, float, float], bytes]] = []  # (xyz, pose JSON)
         self._path_dirty = False
         self._next_path_ns = 0
@@ -294,6 +297,7 @@ class FoxgloveDeriver:
         if self._pending_pos is not None:  # no ATTITUDE came for the previous one
             self._emit_pose(out)
         self._pending_pos = (f["time_boot_ms"], t_ns, (f["x"], f["y"], f["z"]))
+        self._vehicle_z = f["z"]
         if self._attitude is not None and self._attitude[0] == f["time_boot_ms"]:
             self._emit_pose(out)
 
@@ -312,9 +316,14 @@ class FoxgloveDeriver:
 
     # reference path ----------------------------------------------------------------------
     def _on_position_target_local_ned(self, sysid, compid, f, t_ns, out) -> None:
-        if f["type_mask"] & TYPEMASK_POSITION_IGNORE or not _finite(f["x"], f["y"], f["z"]):
+        mask = f["type_mask"]
+        if mask & TYPEMASK_XY_IGNORE or not _finite(f["x"], f["y"]):
             return
-        xyz = (f["x"], f["y"], f["z"])
+        if mask & TYPEMASK_Z_IGNORE or not _finite(f["z"]):  # a 2-D reference: at the
+            z = self._vehicle_z if self._vehicle_z is not None else 0.0  # vehicle's depth
+        else:
+            z = f["z"]
+        xyz = (f["x"], f["y"], z)
         if self._path and math.dist(self._path[-1][0], xyz) < self.settings.path_spacing_m:
             return
         if not f["type_mask"] & TYPEMASK_YAW_IGNORE and _finite(f["yaw"]):

@@ -200,7 +200,19 @@ def test_reference_path_thinned_bounded_and_periodic():
     xs = [p["position"]["x"] for p in last["poses"]]
     assert len(xs) < 10 and xs[0] == 0.0 and xs == sorted(xs)  # decimated, whole path kept
     assert xs[-1] == pytest.approx(19.0, abs=1e-9)
-    # ignored position bits: no point
+    # x/y ignored: no point
     d2 = fx.FoxgloveDeriver()
-    d2.feed(*VEHICLE, "POSITION_TARGET_LOCAL_NED", target(0, 5, 5, mask=0b111), 0)
+    d2.feed(*VEHICLE, "POSITION_TARGET_LOCAL_NED", target(0, 5, 5, mask=0b011), 0)
     assert d2.finish(1) == []
+
+
+def test_planar_reference_is_drawn_at_the_vehicle_depth():
+    # the autopilot's 2-D reference: z (and yaw) ignored, as its type_mask 3364 says
+    d = fx.FoxgloveDeriver()
+    d.feed(*VEHICLE, "LOCAL_POSITION_NED", lpn(0, z=7.5), 0)
+    out = d.feed(*VEHICLE, "POSITION_TARGET_LOCAL_NED", target(0, 1.0, 2.0, mask=3364), 0)
+    [path] = [m for m in check(out + d.finish(1)) if m["topic"] == fx.TOPIC_REFERENCE_PATH]
+    [p] = path["poses"]
+    assert p["position"] == {"x": 1.0, "y": 2.0, "z": 7.5}
+    # yaw ignored: heading from the reference velocity (vx = 1, vy = 0 -> north)
+    assert p["orientation"] == {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
