@@ -141,6 +141,21 @@ def test_sigterm_and_duration_finish_the_file(tmp_path, relay, sender, how):
     assert sum(c.topic.startswith("/mavlink/") for _, c, _ in records) == len(msgs)
 
 
+def test_logger_joins_with_a_log_heartbeat_not_a_gcs_one(tmp_path, relay, sender):
+    """A GCS-type heartbeat would keep the autopilot's GCS-loss failsafe from firing."""
+    with LoggerProcess(tmp_path / "hb.mcap", ["--udp", f"127.0.0.1:{relay.port}",
+                                              "--quiet"]) as logger:
+        assert relay.wait_for_peers(1, 20)
+        sender.sendto(b"hello", ("127.0.0.1", relay.port))  # join: get the logger's traffic
+        sender.settimeout(5)
+        data, _ = sender.recvfrom(65535)
+        [hb] = mavlink2.MAVLink(None).parse_buffer(data)
+        assert logger.stop(signal.SIGINT) == 0
+    assert hb.get_type() == "HEARTBEAT"
+    assert (hb.get_srcSystem(), hb.get_srcComponent()) == (255, 155)
+    assert (hb.type, hb.autopilot) == (mavlink2.MAV_TYPE_LOG, mavlink2.MAV_AUTOPILOT_INVALID)
+
+
 def test_existing_output_is_refused_cleanly(tmp_path):
     out = tmp_path / "run.mcap"
     out.write_bytes(b"precious")

@@ -32,4 +32,14 @@ backwards by more than a second (the sim restarted) the clock holds its maximum 
 logger counts a ``clock regression`` (log one run per file).
 ``publish_time`` is the wall-clock receive time (ns since the Unix epoch), so real-time
 factor and latency can be read from the file too.
+
+Viewing in Foxglove
+-------------------
+Open the file; in the 3D panel set the display frame to ``world`` (ENU, z up) and show
+``/vehicle/pose``, ``/reference/path``, ``/mission/waypoints`` (``/tf`` places ``ned`` and
+``base_link``); the Map panel takes ``/vehicle/location``; the Log panel ``/log``. Plot the
+sliding variables with message paths such as
+``/mavlink/1/1/NAMED_VALUE_FLOAT{name=="s1"}.value`` and the commands with
+``/mavlink/1/1/HIL_ACTUATOR_CONTROLS.controls[0]``. The logger joins with a MAV_TYPE_LOG
+heartbeat (255/155), so it never counts as a ground station.
 """

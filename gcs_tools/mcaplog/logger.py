@@ -82,7 +82,8 @@ class LoggerSettings:
     heartbeat_interval_s, status_interval_s : float
         Join heartbeat period; status line period (0 = no status line).
     sysid, compid : int
-        The logger's own MAVLink ids (GCS system, MAV_COMP_ID_LOG).
+        The logger's own MAVLink ids (GCS system 255, MAV_COMP_ID_LOG); its heartbeat is
+        MAV_TYPE_LOG / MAV_AUTOPILOT_INVALID.
     """
 
     out: Path
@@ -333,7 +334,9 @@ class McapLogger:
 
 
 def _heartbeat(udp: MavUdp) -> None:
-    udp.send(udp.mav.heartbeat_encode(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
+    """The join heartbeat. MAV_TYPE_LOG, not MAV_TYPE_GCS: the logger must not keep a
+    vehicle's GCS-loss failsafe from firing (the autopilot counts GCS-type heartbeats)."""
+    udp.send(udp.mav.heartbeat_encode(mavlink2.MAV_TYPE_LOG, mavlink2.MAV_AUTOPILOT_INVALID,
                                       0, 0, mavlink2.MAV_STATE_ACTIVE))
 
 
