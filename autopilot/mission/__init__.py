@@ -1,0 +1,59 @@
+"""Missions: the item model, YAML files, MAVLink mission items and waypoint progress.
+
+model      Waypoint, SpeedChange, Loiter, Mission (frozen, validated), MissionError
+files      load_mission(path, vehicle), mission_from_mapping, mission_to_mapping
+mavlink    MissionItemInt, mission_from_items(items, origin, vehicle), mission_to_items
+progress   which item is current and when each is reached, from the vehicle's position
+geo        the flat-earth conversion of latitude/longitude about the mission origin
+constants  MAV_CMD / MAV_FRAME / MAV_MISSION_RESULT numbers (checked against pymavlink)
+
+Pure: no sockets, clocks or pymavlink.
+"""
+
+from autopilot.mission.files import load_mission, mission_from_mapping, mission_to_mapping
+from autopilot.mission.mavlink import MissionItemInt, mission_from_items, mission_to_items
+from autopilot.mission.model import (
+    DEFAULT_ACCEPTANCE_RADIUS_M,
+    DEFAULT_LOITER_RADIUS_M,
+    GeoOrigin,
+    Loiter,
+    Mission,
+    MissionError,
+    MissionItem,
+    SpeedChange,
+    StartPose,
+    Waypoint,
+    check_speeds,
+)
+from autopilot.mission.progress import (
+    ItemReached,
+    MissionProgress,
+    ProgressState,
+    advance,
+    start_progress,
+)
+
+__all__ = [
+    "DEFAULT_ACCEPTANCE_RADIUS_M",
+    "DEFAULT_LOITER_RADIUS_M",
+    "GeoOrigin",
+    "ItemReached",
+    "Loiter",
+    "Mission",
+    "MissionError",
+    "MissionItem",
+    "MissionItemInt",
+    "MissionProgress",
+    "ProgressState",
+    "SpeedChange",
+    "StartPose",
+    "Waypoint",
+    "advance",
+    "check_speeds",
+    "load_mission",
+    "mission_from_items",
+    "mission_from_mapping",
+    "mission_to_items",
+    "mission_to_mapping",
+    "start_progress",
+]
