@@ -1,7 +1,7 @@
 """Fast MAVLink frame decoding straight to the JSON form of :mod:`gcs_tools.mavlink_schema`.
 
 The logger must keep up with 20,000+ messages/s in one Python process. pymavlink's
-``parse_buffer`` plus ``to_dict`` and ``json.dumps`` cost about 19 us per message here
+``parse_buffer`` plus ``to_dict`` and ``json.dumps`` cost 13-17 us per message here
 (measured with ``benchmarks/bench_logger.py --micro``), because it builds a message object
 per frame. This module does the same checks (MAVLink 1 and 2 framing, CRC with the
 dialect's CRC_EXTRA, zero-padding of truncated MAVLink 2 payloads, signature skipped) and

@@ -133,9 +133,9 @@ class LogStats:
     ``messages`` are MAVLink messages written, ``derived`` Foxglove messages written,
     ``bad_frames`` frames dropped by the length/CRC checks, ``seq_gaps`` messages missing
     according to the per-source MAVLink sequence numbers (lost before reaching the logger;
-    a repeated number counts as none, for senders that never advance it; several links
-    sharing one sysid/compid make it an overestimate), ``clock_regressions`` trusted times
-    that went backwards (sim restart).
+    a repeated number counts as none, for senders that never advance it; a lower bound when
+    256 or more in a row are lost; several links sharing one sysid/compid inflate it),
+    ``clock_regressions`` trusted times that went backwards (sim restart).
     """
 
     path: str
