@@ -197,7 +197,7 @@ def recover(src: Path | str, dst: Path | str | None = None, compression: str = "
                 except StopIteration:
                     break
                 except Exception as exc:  # any decoding error of damaged bytes ends the scan
-                    reason = _describe_stop(exc, fin.tell(), size)
+                    reason = _describe_stop(exc, readable, size)
                     break
                 readable = fin.tell()
                 if isinstance(rec, Header):
@@ -243,9 +243,12 @@ def recover(src: Path | str, dst: Path | str | None = None, compression: str = "
         stop_reason=reason, start_time_ns=copier.start_ns or 0, end_time_ns=copier.end_ns)
 
 
-def _describe_stop(exc: Exception, offset: int, size: int) -> str:
-    name = type(exc).__name__
-    if name == "EndOfFile" or offset >= size:
-        return f"truncated: the file ends inside a record (at byte {size})"
-    detail = str(exc) or name
-    return f"unreadable record near byte {offset}: {detail}"
+def _describe_stop(exc: Exception, readable: int, size: int) -> str:
+    """Why the scan stopped, given the end of the last good record and the file size."""
+    if readable >= size:
+        return ("no footer: the file ends after its last complete record (the writer did "
+                "not finish)")
+    if type(exc).__name__ == "EndOfFile" or isinstance(exc, EOFError):
+        return (f"truncated: the last {size - readable} bytes are an incomplete record "
+                f"(from byte {readable})")
+    return f"unreadable record at byte {readable}: {exc or type(exc).__name__}"
