@@ -78,7 +78,9 @@ class MavUdp:
 
     def send(self, msg) -> None:
         """Pack and send one message to the remote port (drops silently if refused)."""
-        self.send_bytes(msg.pack(self.mav))
+        data = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) % 256   # pack() does not advance it
+        self.send_bytes(data)
 
     def send_bytes(self, data: bytes) -> None:
         try:

@@ -1,0 +1,128 @@
+"""`auv-autopilot`: the vehicle a ground station sees, flying a sliding-mode law.
+
+    auv-autopilot --scheme tsmc                    # join 127.0.0.1:14550, wait for a mission
+    auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+
+from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.core import AutopilotCore
+from autopilot.guidance.analytic import REFERENCES, paper_reference
+from autopilot.link import fastcodec, ids
+from autopilot.link.udp import MavUdp, parse_endpoint
+from autopilot.model.vehicle import load_vehicle
+from autopilot.params import ParameterError
+from autopilot.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="auv-autopilot", description=__doc__.split("\n")[1])
+    ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
+    ap.add_argument("--connect", default="127.0.0.1:14550", metavar="HOST:PORT",
+                    help="the sim's UDP port to join (loopback only; default 127.0.0.1:14550)")
+    ap.add_argument("--vehicle", default="remus100-paper",
+                    help="nominal model: vehicle name or YAML path")
+    ap.add_argument("--gains", type=Path, default=None, metavar="YAML",
+                    help="gains overriding the paper's (same format as auv-experiment)")
+    ap.add_argument("--rate-hz", type=float, default=200.0, help="control rate (default 200)")
+    ap.add_argument("--telem-rate-hz", type=float, default=10.0,
+                    help="ground-station telemetry rate (default 10)")
+    ap.add_argument("--reference", choices=REFERENCES, default=None,
+                    help="AUTO flies the paper's analytic reference instead of a mission")
+    ap.add_argument("--autostart", action="store_true",
+                    help="arm and enter AUTO at the first vehicle state")
+    ap.add_argument("--state-timeout", type=float, default=0.5, metavar="S",
+                    help="failsafe when the vehicle state is older than S s (default 0.5)")
+    ap.add_argument("--gcs-failsafe", choices=GCS_FAILSAFE_ACTIONS, default="none",
+                    help="action when GCS heartbeats stop (default none)")
+    ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
+    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+                    metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--quiet", action="store_true", help="no event lines on stderr")
+    return ap
+
+
+def build_core(args, send, log) -> AutopilotCore:
+    """Settings, nominal model and planner from the command line; raises ParameterError."""
+    vehicle = load_vehicle(args.vehicle)
+    laws = {s: load_gains(s, args.gains) for s in SCHEMES}
+    planner = None
+    try:
+        from autopilot.mission_nav import MissionPlanner
+        planner = MissionPlanner.default(vehicle)
+    except ImportError:
+        planner = None
+    settings = AutopilotSettings(
+        scheme=args.scheme, laws=laws, rate_hz=args.rate_hz, telem_rate_hz=args.telem_rate_hz,
+        state_timeout_s=args.state_timeout, gcs_failsafe=args.gcs_failsafe,
+        gcs_timeout_s=args.gcs_timeout, origin_lat_deg=args.origin[0],
+        origin_lon_deg=args.origin[1],
+        guidance=planner.limits if planner is not None else None)
+    analytic = paper_reference(args.reference) if args.reference else None
+    core = AutopilotCore(settings, vehicle, send, planner=planner, analytic=analytic,
+                         autostart=args.autostart, log=log)
+    if planner is not None:
+        planner.attach(core)
+    return core
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    log = (lambda text: None) if args.quiet else (
+        lambda text: print(f"auv-autopilot: {text}", file=sys.stderr, flush=True))
+    try:
+        host, port = parse_endpoint(args.connect, ids.DEFAULT_PORT)
+    except ValueError as exc:
+        print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        return 2
+    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+    try:
+        core = build_core(args, link.send, log)
+    except ParameterError as exc:
+        print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        link.close()
+        return 2
+    mav = link.mav
+
+    def send_hil(time_usec, controls, mode, flags):
+        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                             time_usec, controls, mode, flags))
+        mav.seq = (mav.seq + 1) % 256
+    core.send_hil = send_hil
+    running = True
+
+    def _stop(signum, frame):
+        nonlocal running
+        running = False
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    log(f"{args.scheme} on {vehicle_label(args)} joining {host}:{port}")
+    mono = time.monotonic
+    try:
+        while running:
+            core.tick(mono())
+            for data in link.datagrams(timeout=0.02):
+                state = fastcodec.decode_state(data, ids.SIM_SYSID)
+                if state is not None:
+                    core.on_state(*state, mono())
+                    continue
+                for msg in link.decode(data):
+                    core.handle(msg, mono())
+    finally:
+        link.close()
+    return 0
+
+
+def vehicle_label(args) -> str:
+    return str(args.vehicle)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

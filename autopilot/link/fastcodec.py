@@ -1,0 +1,131 @@
+"""Fast MAVLink 2 framing for the three messages of the lockstep loop.
+
+pymavlink needs about 6 us to decode and 3 us to encode one message; the lockstep loop
+moves three messages per step (LOCAL_POSITION_NED and ATTITUDE one way,
+HIL_ACTUATOR_CONTROLS the other), so that alone would cap the two processes at a few
+thousand steps per second. This module frames and checks those three with ``struct`` and
+the CRC-16/MCRF4XX (``fastcrc``, which pymavlink itself uses), using pymavlink's own
+message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (unsigned,
+payload zero-truncated as the spec prescribes); anything else is left to pymavlink.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from pymavlink.dialects.v20 import common as mav
+
+try:
+    from fastcrc.crc16 import mcrf4xx as _mcrf4xx
+except ImportError:  # pragma: no cover - pymavlink's pure-Python CRC
+    from pymavlink.generator.mavcrc import x25crc_slow
+
+    def _mcrf4xx(data: bytes, initial: int | None = None) -> int:
+        c = x25crc_slow()
+        if initial is not None:
+            c.crc = initial
+        c.accumulate(data)
+        return c.crc
+
+_HEADER = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+STX2 = 0xFD
+
+LPN = mav.MAVLink_local_position_ned_message
+ATT = mav.MAVLink_attitude_message
+HIL = mav.MAVLink_hil_actuator_controls_message
+_HIL_STRUCT = struct.Struct("<QQ16fB")     # wire order: time_usec, flags, controls, mode
+_F7 = struct.Struct("<Iffffff")            # LOCAL_POSITION_NED and ATTITUDE
+assert LPN.unpacker.format == "<Iffffff" and ATT.unpacker.format == "<Iffffff"
+assert HIL.unpacker.format == _HIL_STRUCT.format
+
+_CRC_EXTRA = {LPN.id: LPN.crc_extra, ATT.id: ATT.crc_extra, HIL.id: HIL.crc_extra}
+_FULL_LEN = {LPN.id: 28, ATT.id: 28, HIL.id: 81}
+
+
+def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int) -> bytes:
+    """A MAVLink 2 frame of ``payload`` (already packed in wire order)."""
+    payload = payload.rstrip(b"\0") or b"\0"
+    header = _HEADER.pack(STX2, len(payload), 0, 0, seq & 0xFF, sysid, compid,
+                          msgid & 0xFFFF, msgid >> 16)
+    crc = _mcrf4xx(header[1:] + payload)
+    crc = _mcrf4xx(bytes((_CRC_EXTRA[msgid],)), crc)
+    return header + payload + _CRC.pack(crc)
+
+
+def encode_state(seq: int, sysid: int, compid: int, time_boot_ms: int, x: float, y: float,
+                 z: float, vx: float, vy: float, yaw: float, yawspeed: float) -> bytes:
+    """LOCAL_POSITION_NED followed by ATTITUDE (seq and seq + 1), one datagram."""
+    return (frame(LPN.id, _F7.pack(time_boot_ms, x, y, z, vx, vy, 0.0), seq, sysid, compid)
+            + frame(ATT.id, _F7.pack(time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, yawspeed),
+                    seq + 1, sysid, compid))
+
+
+def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls, mode: int,
+               flags: int) -> bytes:
+    """HIL_ACTUATOR_CONTROLS frame."""
+    return frame(HIL.id, _HIL_STRUCT.pack(time_usec, flags, *controls, mode), seq, sysid, compid)
+
+
+def iter_frames(data: bytes):
+    """Yield ``(msgid, sysid, compid, padded_payload)`` for every MAVLink 2 frame in
+    ``data`` whose message is one of the three above and whose CRC is good.
+
+    Returns early (yielding nothing more) at the first frame that is not one of them
+    or is damaged: the caller then hands the whole datagram to pymavlink.
+    """
+    i, n = 0, len(data)
+    while i < n:
+        if data[i] != STX2 or i + 12 > n:
+            raise ValueError("not a fast frame")
+        plen = data[i + 1]
+        if data[i + 2] != 0:                       # signed or unknown incompat flags
+            raise ValueError("not a fast frame")
+        msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+        extra = _CRC_EXTRA.get(msgid)
+        end = i + 10 + plen
+        if extra is None or end + 2 > n:
+            raise ValueError("not a fast frame")
+        crc = _mcrf4xx(data[i + 1:end])
+        crc = _mcrf4xx(bytes((extra,)), crc)
+        if crc != data[end] | (data[end + 1] << 8):
+            raise ValueError("bad crc")
+        payload = data[i + 10:end]
+        full = _FULL_LEN[msgid]
+        if plen < full:
+            payload = payload + b"\0" * (full - plen)
+        elif plen > full:
+            raise ValueError("payload too long")
+        yield msgid, data[i + 5], data[i + 6], payload
+        i = end + 2
+
+
+def decode_state(data: bytes, sysid: int):
+    """(time_boot_ms, x, y, vx, vy, yaw, yawspeed) from a datagram holding exactly
+    LOCAL_POSITION_NED + ATTITUDE of the same time from ``sysid``; else None."""
+    try:
+        frames = list(iter_frames(data))
+    except ValueError:
+        return None
+    if len(frames) != 2 or frames[0][0] != LPN.id or frames[1][0] != ATT.id:
+        return None
+    if frames[0][1] != sysid or frames[1][1] != sysid:
+        return None
+    t1, x, y, _z, vx, vy, _vz = _F7.unpack(frames[0][3])
+    t2, _r, _p, yaw, _rs, _ps, yawspeed = _F7.unpack(frames[1][3])
+    if t1 != t2:
+        return None
+    return t1, x, y, vx, vy, yaw, yawspeed
+
+
+def decode_hil(data: bytes):
+    """(sysid, time_usec, controls tuple, mode, flags) of a datagram holding exactly one
+    HIL_ACTUATOR_CONTROLS frame; else None."""
+    try:
+        frames = list(iter_frames(data))
+    except ValueError:
+        return None
+    if len(frames) != 1 or frames[0][0] != HIL.id:
+        return None
+    vals = _HIL_STRUCT.unpack(frames[0][3])
+    return frames[0][1], vals[0], vals[2:18], vals[18], vals[1]

@@ -1,0 +1,46 @@
+"""Flight modes and their MAVLink custom_mode numbers.
+
+The numbers follow ArduSub's table, which pymavlink (hence MAVProxy) applies to every
+MAV_TYPE_SUBMARINE vehicle, so `mode AUTO`, `mode GUIDED` and `mode CIRCLE` work from
+MAVProxy unchanged:
+
+==========  ===========  ======================  ==============================================
+mode        custom_mode  MAVProxy shows          behaviour
+==========  ===========  ======================  ==============================================
+STANDBY     19           MANUAL                  zero actuators (also the disarmed state)
+AUTO        3            AUTO                    fly the mission, then loiter at its end
+GUIDED      4            GUIDED                  go to a point (SET_POSITION_TARGET_LOCAL_NED or
+                                                 MAV_CMD_DO_REPOSITION), then loiter there
+LOITER      7            CIRCLE                  circle about the position where it was entered
+==========  ===========  ======================  ==============================================
+
+ArduSub's MANUAL with no pilot input commands zero thrust, which is what STANDBY does.
+HEARTBEAT.base_mode carries MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, SAFETY_ARMED when armed,
+and AUTO_ENABLED / GUIDED_ENABLED in the corresponding modes.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Mode(IntEnum):
+    """Autopilot modes; the values are the HEARTBEAT custom_mode numbers."""
+
+    STANDBY = 19
+    AUTO = 3
+    GUIDED = 4
+    LOITER = 7
+
+    @classmethod
+    def from_custom(cls, number: int) -> Mode | None:
+        try:
+            return cls(int(number))
+        except ValueError:
+            return None
+
+    @classmethod
+    def from_name(cls, name: str) -> Mode | None:
+        aliases = {"MANUAL": "STANDBY", "CIRCLE": "LOITER"}
+        key = aliases.get(name.upper(), name.upper())
+        return cls.__members__.get(key)

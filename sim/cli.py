@@ -1,0 +1,89 @@
+"""`auv-sim`: the simulated REMUS on a MAVLink UDP port.
+
+    auv-sim --udp 14550                      # real time
+    auv-sim --udp 14550 --lockstep           # deterministic, as fast as the autopilot
+    auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from autopilot.model.vehicle import load_vehicle
+from autopilot.params import ParameterError
+from sim.config import SimSettings
+from sim.disturbances import DISTURBANCES, paper_disturbance
+from sim.plant import Plant
+from sim.server import SimServer
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="auv-sim", description=__doc__.split("\n")[1])
+    ap.add_argument("--udp", type=int, default=14550, metavar="PORT",
+                    help="UDP port on 127.0.0.1 to own and relay (default 14550)")
+    ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
+    ap.add_argument("--disturbance", choices=DISTURBANCES, default="none")
+    ap.add_argument("--rate-hz", type=float, default=200.0, help="step rate (default 200)")
+    ap.add_argument("--substeps", type=int, default=4, help="RK4 steps per sim step")
+    clock = ap.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true",
+                       help="integrate step k only after the command for step k arrived")
+    clock.add_argument("--speedup", type=float, default=None, metavar="N",
+                       help="run N times faster than real time")
+    ap.add_argument("--command-timeout", type=float, default=1.0, metavar="S",
+                    help="zero the actuators after S s without a command (default 1)")
+    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+                    metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--initial-yaw-deg", type=float, default=0.0)
+    ap.add_argument("--initial-xy", type=float, nargs=2, default=(0.0, 0.0),
+                    metavar=("X_M", "Y_M"))
+    ap.add_argument("--position-noise-m", type=float, default=0.0)
+    ap.add_argument("--yaw-noise-rad", type=float, default=0.0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="stop after S s of sim time")
+    ap.add_argument("--quiet", action="store_true", help="no status lines on stderr")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    clock = "lockstep" if args.lockstep else ("speedup" if args.speedup else "realtime")
+    try:
+        settings = SimSettings(
+            port=args.udp, rate_hz=args.rate_hz, substeps=args.substeps, clock=clock,
+            speedup=args.speedup or 1.0, command_timeout_s=args.command_timeout,
+            origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1],
+            initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
+            initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,
+            yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration)
+        plant = Plant(load_vehicle(args.vehicle), paper_disturbance(args.disturbance))
+    except ParameterError as exc:
+        print(f"auv-sim: error: {exc}", file=sys.stderr)
+        return 2
+    log = (lambda text: None) if args.quiet else (lambda text: print(text, file=sys.stderr,
+                                                                       flush=True))
+    try:
+        server = SimServer(settings, plant, log=log)
+    except OSError as exc:
+        print(f"auv-sim: error: cannot bind 127.0.0.1:{args.udp}: {exc.strerror}",
+              file=sys.stderr)
+        return 2
+
+    def _stop(signum, frame):
+        server.stop()
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    try:
+        stats = server.run()
+    finally:
+        server.close()
+    log(f"auv-sim: stopped at t = {server.t:.3f} s after {stats.steps} steps, "
+        f"{stats.commands} commands, {stats.rx_datagrams} datagrams received")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""Settings of the `auv-sim` process, validated on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.params import ParameterError, fail, require_finite, require_positive
+
+CLOCK_MODES = ("realtime", "speedup", "lockstep")
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """How the simulator runs.
+
+    Parameters
+    ----------
+    port : int
+        UDP port on 127.0.0.1 the sim owns (default 14550).
+    rate_hz : float
+        Step rate; state is emitted once per step (default 200).
+    substeps : int
+        RK4 steps per sim step.
+    clock : str
+        'realtime', 'speedup' (``speedup`` times real time) or 'lockstep' (step k is
+        integrated only after the command for step k arrived).
+    command_timeout_s : float
+        Wall-clock time without an actuator command after which the actuators are
+        zeroed and a STATUSTEXT sent; in lockstep, how long a step waits for its command
+        before the sim free-runs in real time until commands return.
+    peer_timeout_s : float
+        A peer that sent nothing for this long (wall clock) is no longer relayed to.
+    origin_lat_deg, origin_lon_deg : float
+        Geodetic origin of the local NED frame (for GLOBAL_POSITION_INT).
+    position_noise_m, yaw_noise_rad : float
+        Standard deviations of white measurement noise on the emitted state (default 0).
+    seed : int
+        Seed of the noise generator; same seed, same run.
+    """
+
+    port: int = 14550
+    rate_hz: float = 200.0
+    substeps: int = 4
+    clock: str = "realtime"
+    speedup: float = 1.0
+    command_timeout_s: float = 1.0
+    peer_timeout_s: float = 10.0
+    origin_lat_deg: float = 41.5265
+    origin_lon_deg: float = -70.6731
+    initial_x_m: float = 0.0
+    initial_y_m: float = 0.0
+    initial_yaw_deg: float = 0.0
+    depth_m: float = 0.0
+    position_noise_m: float = 0.0
+    yaw_noise_rad: float = 0.0
+    seed: int = 0
+    duration_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.port, int) and 0 < self.port < 65536):
+            fail("port", "an integer in 1..65535", self.port)
+        require_positive(self, "rate_hz", "speedup", "command_timeout_s", "peer_timeout_s")
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            fail("substeps", "an integer >= 1", self.substeps)
+        if self.clock not in CLOCK_MODES:
+            fail("clock", f"one of {list(CLOCK_MODES)}", self.clock)
+        require_finite(self, "origin_lat_deg", "origin_lon_deg", "initial_x_m", "initial_y_m",
+                       "initial_yaw_deg", "depth_m", "position_noise_m", "yaw_noise_rad")
+        if abs(self.origin_lat_deg) >= 89.0:
+            fail("origin_lat_deg", "a latitude within +-89 deg", self.origin_lat_deg)
+        if self.position_noise_m < 0 or self.yaw_noise_rad < 0:
+            raise ParameterError("noise: expected standard deviations >= 0")
+        if self.duration_s is not None and not (math.isfinite(self.duration_s)
+                                                and self.duration_s > 0):
+            fail("duration_s", "a finite value > 0", self.duration_s)
+        if self.rate_hz > 1000:
+            fail("rate_hz", "at most 1000 (state timestamps are whole milliseconds)",
+                 self.rate_hz)
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate_hz
