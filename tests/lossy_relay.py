@@ -223,7 +223,9 @@ class SimNet:
         self.delivered = 0
         self.dropped = 0
         self.duplicated = 0
+        self.reordered = 0          # deliveries overtaken by a later-sent datagram
         self.muted: set[str] = set()
+        self._last_n: dict[str, int] = {}
 
     def endpoint(self, name: str, sysid: int, compid: int) -> SimEndpoint:
         ep = SimEndpoint(self, name, sysid, compid)
@@ -266,7 +268,10 @@ class SimNet:
                 return until()
             self.now = max(self.now, t_next)
             while self._queue and self._queue[0][0] <= self.now:
-                _, _, name, data = heapq.heappop(self._queue)
+                _, n, name, data = heapq.heappop(self._queue)
+                if n < self._last_n.get(name, 0):
+                    self.reordered += 1
+                self._last_n[name] = max(n, self._last_n.get(name, 0))
                 dst = self._by_name(name)
                 if dst.party is None or name in self.muted:
                     continue
