@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         running = False
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    log(f"{args.scheme} on {vehicle_label(args)} joining {host}:{port}")
+    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}")
     mono = time.monotonic
     try:
         while running:
@@ -118,10 +118,6 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         link.close()
     return 0
-
-
-def vehicle_label(args) -> str:
-    return str(args.vehicle)
 
 
 if __name__ == "__main__":

@@ -133,6 +133,7 @@ class AutopilotCore:
         self._next_hb_wall = 0.0
         self.last_status = ""
         self._status_id = 0
+        self._after_ack: list[int] = []
         self._guided_target: tuple[float, float] | None = None
         self.mission_server = None
         self.mission = None          # the accepted mission object (planner's type)
@@ -225,13 +226,13 @@ class AutopilotCore:
         Body velocities come from the NED velocity rotated by the yaw:
         u = vx cos(psi) + vy sin(psi), v = -vx sin(psi) + vy cos(psi).
         """
+        if not math.isfinite(px + py + vx + vy + yaw + yawspeed):
+            self.statustext("rejected non-finite vehicle state", mav.MAV_SEVERITY_WARNING)
+            return
         t = time_boot_ms / 1000.0
         psi = yaw
         c, s = math.cos(psi), math.sin(psi)
         x = (px, py, psi, vx * c + vy * s, -vx * s + vy * c, yawspeed)
-        if not all(math.isfinite(a) for a in x):
-            self.statustext("rejected non-finite vehicle state", mav.MAV_SEVERITY_WARNING)
-            return
         self.last_state_wall = wall
         if self.state_failsafe:
             self.state_failsafe = False
@@ -398,10 +399,18 @@ class AutopilotCore:
     def _on_command_long(self, msg, wall: float) -> None:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
         self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=None))
+        self._flush_after_ack()
 
     def _on_command_int(self, msg, wall: float) -> None:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
         self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=msg.frame))
+        self._flush_after_ack()
+
+    def _flush_after_ack(self) -> None:
+        # A requested message follows its COMMAND_ACK, as the command protocol expects.
+        pending, self._after_ack = self._after_ack, []
+        for msgid in pending:
+            self._emit(msgid)
 
     def command(self, cmd: int, p, msg, frame: int | None) -> int:
         """Execute one MAV_CMD; returns the MAV_RESULT for COMMAND_ACK."""
@@ -525,7 +534,7 @@ class AutopilotCore:
     def request_message(self, msgid: int) -> int:
         if msgid not in REQUESTABLE:
             return mav.MAV_RESULT_UNSUPPORTED
-        self._emit(msgid)
+        self._after_ack.append(msgid)
         return mav.MAV_RESULT_ACCEPTED
 
     def _telemetry(self, t: float) -> None:

@@ -1,0 +1,214 @@
+"""The autopilot core without sockets: commands, modes, parameters, telemetry, failsafes.
+
+Messages are built the way they arrive (packed by a sender with its ids and parsed back,
+tests.lossy_relay.wire); time is driven explicitly.
+"""
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.core import AutopilotCore
+from autopilot.guidance.analytic import paper_reference
+from autopilot.link import ids
+from autopilot.model import load_vehicle
+from autopilot.modes import Mode
+from autopilot.settings import AutopilotSettings
+from tests.lossy_relay import wire
+
+GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
+V = load_vehicle("remus100-paper")
+
+
+class Harness:
+    def __init__(self, analytic=True, **settings):
+        self.sent = []
+        self.core = AutopilotCore(AutopilotSettings(**settings), V, self.sent.append,
+                                  analytic=paper_reference("line") if analytic else None)
+        self.wall = 0.0
+        self.t_ms = 0
+
+    def gcs(self, msg):
+        self.core.handle(wire(msg, ids.GCS_SYSID, ids.GCS_COMPID), self.wall)
+
+    def cmd(self, command, *p):
+        p = list(p) + [0.0] * (7 - len(p))
+        before = len(self.sent)
+        self.gcs(GCS.command_long_encode(1, 1, command, 0, *p))
+        acks = [m for m in self.sent[before:] if m.get_type() == "COMMAND_ACK"]
+        assert len(acks) == 1 and acks[0].command == command
+        assert (acks[0].target_system, acks[0].target_component) == (255, 190)
+        return acks[0].result
+
+    def state(self, x=0.0, y=0.0, yaw=0.0, vx=0.0, vy=0.0, r=0.0, dt_ms=5):
+        self.core.on_state(self.t_ms, x, y, vx, vy, yaw, r, self.wall)
+        self.t_ms += dt_ms
+        self.wall += dt_ms / 1000.0
+
+    def of_type(self, mtype):
+        return [m for m in self.sent if m.get_type() == mtype]
+
+    def texts(self):
+        return [m.text for m in self.of_type("STATUSTEXT")]
+
+
+def test_arm_needs_state_and_is_acked():
+    h = Harness()
+    assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_TEMPORARILY_REJECTED
+    h.state()
+    assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+    hb = h.of_type("HEARTBEAT")[-1]
+    assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.type == mav.MAV_TYPE_SUBMARINE and hb.custom_mode == Mode.STANDBY
+    assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0) == mav.MAV_RESULT_ACCEPTED
+    assert not h.core.armed
+
+
+def test_unknown_command_unsupported_and_modes():
+    h = Harness(analytic=False)
+    h.state()
+    assert h.cmd(mav.MAV_CMD_NAV_LAND) == mav.MAV_RESULT_UNSUPPORTED
+    assert h.cmd(mav.MAV_CMD_DO_FLIGHTTERMINATION, 1) == mav.MAV_RESULT_UNSUPPORTED
+    # AUTO without a mission is refused; an unknown custom mode too.
+    custom = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, custom, Mode.AUTO) == mav.MAV_RESULT_DENIED
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, custom, 42) == mav.MAV_RESULT_DENIED
+    assert h.cmd(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_DENIED
+
+
+def test_analytic_auto_flies_and_streams():
+    h = Harness()
+    h.state()
+    assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+    custom = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, custom, Mode.AUTO) == mav.MAV_RESULT_ACCEPTED
+    for _ in range(400):   # 2 s of sim time at rest: the law pushes forward
+        h.state()
+    hil = h.of_type("HIL_ACTUATOR_CONTROLS")
+    assert len(hil) == 401 and hil[-1].controls[0] > 0
+    assert hil[-1].time_usec == (h.t_ms - 5) * 1000
+    # Telemetry at 10 Hz of sim time: 2 s -> about 20 of each stream.
+    assert 19 <= len(h.of_type("ATTITUDE")) <= 22
+    names = {m.name for m in h.of_type("NAMED_VALUE_FLOAT")}
+    assert {"s1", "s2", "tau_u", "tau_r"} <= names
+    target = h.of_type("POSITION_TARGET_LOCAL_NED")[-1]
+    assert target.x == pytest.approx(1.0 + 0.5 * (target.time_boot_ms / 1000), abs=0.01)
+
+
+def test_message_interval_changes_rate_and_request_message():
+    h = Harness()
+    h.state()
+    assert h.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE,
+                 50_000) == mav.MAV_RESULT_ACCEPTED
+    assert h.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_SYS_STATUS,
+                 -1) == mav.MAV_RESULT_ACCEPTED
+    start = len(h.sent)
+    for _ in range(200):        # 1 s
+        h.state()
+    window = h.sent[start:]
+    assert 19 <= sum(m.get_type() == "ATTITUDE" for m in window) <= 21
+    assert not any(m.get_type() == "SYS_STATUS" for m in window)
+    assert h.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1000) == mav.MAV_RESULT_UNSUPPORTED
+    before = len(h.sent)
+    assert h.cmd(mav.MAV_CMD_REQUEST_MESSAGE,
+                 mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == mav.MAV_RESULT_ACCEPTED
+    types = [m.get_type() for m in h.sent[before:]]
+    assert types.index("COMMAND_ACK") < types.index("AUTOPILOT_VERSION")
+    av = h.of_type("AUTOPILOT_VERSION")[-1]
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+
+
+def test_params_list_set_and_refuse():
+    h = Harness()
+    h.gcs(GCS.param_request_list_encode(1, 1))
+    values = h.of_type("PARAM_VALUE")
+    assert len(values) == values[0].param_count == len(h.core.params)
+    assert {v.param_index for v in values} == set(range(len(values)))
+    h.sent.clear()
+    h.gcs(GCS.param_set_encode(1, 1, b"TSMC_W1", 0.8, mav.MAV_PARAM_TYPE_REAL32))
+    (pv,) = h.of_type("PARAM_VALUE")
+    assert pv.param_id == "TSMC_W1" and pv.param_value == pytest.approx(0.8)
+    assert h.core.settings.laws["tsmc"].gains.W1 == pytest.approx(0.8)
+    for name, bad in ((b"TSMC_PHI", 0.0), (b"TSMC_P1", 4.0), (b"TSMC_Q1", 7.0),
+                      (b"KIN_KX", -1.0), (b"TSMC_W2", float("nan"))):
+        h.sent.clear()
+        before = h.core.params.get(h.core.settings, name.decode())
+        h.gcs(GCS.param_set_encode(1, 1, name, bad, mav.MAV_PARAM_TYPE_REAL32))
+        (pv,) = h.of_type("PARAM_VALUE")
+        assert pv.param_value == pytest.approx(before), name   # unchanged value echoed
+        assert any("refused" in t for t in h.texts())
+    h.sent.clear()
+    h.gcs(GCS.param_request_read_encode(1, 1, b"NTSMC_C2", -1))
+    assert h.of_type("PARAM_VALUE")[0].param_value == pytest.approx(0.3)
+
+
+def test_param_takes_effect_at_once():
+    runs = []
+    for w1 in (None, 1.0):
+        h = Harness()
+        h.state()
+        h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+        h.state()
+        if w1 is not None:
+            h.gcs(GCS.param_set_encode(1, 1, b"TSMC_W1", w1, mav.MAV_PARAM_TYPE_REAL32))
+        h.state()
+        runs.append(h.core.out.tau_u)
+    # tau_u = ... - W1 sat(S1) / M1 with sat(S1) = -1 while reaching: W1 0.5 -> 1.0 adds
+    # 0.5 / M1 at the very next control step.
+    assert runs[1] - runs[0] == pytest.approx(0.5 / V.M1, rel=1e-6)
+
+
+def test_state_failsafe_and_recovery():
+    h = Harness(state_timeout_s=0.5)
+    h.state()
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    h.state()
+    h.sent.clear()
+    h.core.tick(h.wall + 0.6)
+    assert any("failsafe" in t for t in h.texts())
+    hil = h.of_type("HIL_ACTUATOR_CONTROLS")[-1]
+    assert hil.controls[0] == 0.0 and hil.controls[1] == 0.0
+    h.core.tick(h.wall + 1.7)
+    assert h.of_type("HEARTBEAT")[-1].system_status == mav.MAV_STATE_CRITICAL
+    h.wall += 2.0
+    h.state()
+    assert any("recovered" in t for t in h.texts())
+    assert not h.core.state_failsafe and h.core.mode is Mode.AUTO
+
+
+def test_gcs_heartbeat_loss_loiter_requires_planner_else_standby():
+    h = Harness(gcs_failsafe="standby", gcs_timeout_s=2.0)
+    h.state()
+    h.gcs(GCS.heartbeat_encode(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0))
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    h.core.tick(h.wall + 1.0)
+    assert h.core.mode is Mode.AUTO
+    h.core.tick(h.wall + 2.5)
+    assert h.core.mode is Mode.STANDBY and any("GCS heartbeat lost" in t for t in h.texts())
+
+
+def test_law_failure_switches_to_fallback_and_never_nan():
+    h = Harness()
+    h.state()
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    # Vehicle 4 m north of the line's start facing north: the reference is behind, ud < 0.
+    for _ in range(50):
+        h.state(x=5.0, y=0.0, yaw=0.0)
+    assert h.core.fallback and any("fallback" in t for t in h.texts())
+    hil = h.of_type("HIL_ACTUATOR_CONTROLS")[-1]
+    assert all(math.isfinite(c) for c in hil.controls)
+    # Non-finite states are rejected, not flown.
+    n = len(h.of_type("HIL_ACTUATOR_CONTROLS"))
+    h.state(x=float("nan"))
+    h.state(yaw=float("inf"))
+    assert len(h.of_type("HIL_ACTUATOR_CONTROLS")) == n
+    for m in h.sent:
+        for name in m.get_fieldnames():
+            value = getattr(m, name)
+            values = value if isinstance(value, list) else [value]
+            assert all(math.isfinite(v) for v in values if isinstance(v, float)), (m, name)
