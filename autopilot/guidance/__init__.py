@@ -1,4 +1,12 @@
-"""References for the laws: the paper's analytic trajectories and mission references."""
+"""References for the laws: the paper's analytic trajectories and mission references.
+
+analytic  the paper's line and circle (section 5)
+minjerk   the minimum-jerk (C4 quintic) spline through points at fixed times
+paths     lines, arcs and Dubins connections between poses
+profile   the speed profile along a path and the knots that time it
+limits    GuidanceLimits: speed, acceleration, jerk and end-loiter settings
+planner   plan_mission / plan_loiter / plan_goto -> MissionReference
+"""
 
 from autopilot.guidance.analytic import (
     REFERENCES,
@@ -7,5 +15,39 @@ from autopilot.guidance.analytic import (
     Reference,
     paper_reference,
 )
+from autopilot.guidance.limits import GuidanceLimits, limits_from_mapping, load_limits
+from autopilot.guidance.minjerk import PiecewiseQuintic, flash_hogan, min_jerk_spline
+from autopilot.guidance.planner import (
+    GuidanceError,
+    ItemPlan,
+    Leg,
+    LoiterCircle,
+    MissionReference,
+    StartState,
+    plan_goto,
+    plan_loiter,
+    plan_mission,
+)
 
-__all__ = ["REFERENCES", "CircleReference", "LineReference", "Reference", "paper_reference"]
+__all__ = [
+    "REFERENCES",
+    "CircleReference",
+    "GuidanceError",
+    "GuidanceLimits",
+    "ItemPlan",
+    "Leg",
+    "LineReference",
+    "LoiterCircle",
+    "MissionReference",
+    "PiecewiseQuintic",
+    "Reference",
+    "StartState",
+    "flash_hogan",
+    "limits_from_mapping",
+    "load_limits",
+    "min_jerk_spline",
+    "paper_reference",
+    "plan_goto",
+    "plan_loiter",
+    "plan_mission",
+]
