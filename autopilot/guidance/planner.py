@@ -416,8 +416,12 @@ def _enter_circle(cache: dict, pose: Pose, cn: float, ce: float, R: float, d: in
     lo = limits.plan_speed_range[0]
     r_floor = lo * lo / limits.normal_accel_m_s2
     best = None
-    for sc in RADIUS_SCALES:
-        a = max(r_floor, r1 * sc)
+    radii = [(max(r_floor, r1 * sc), sc) for sc in RADIUS_SCALES]
+    if math.hypot(pose.north_m - cn, pose.east_m - ce) < R:
+        # From inside, only start radii >= (R - distance)/2 reach the circle tangentially
+        # in its direction; R/2 (a half turn from the centre) always does.
+        radii.append((max(r_floor, 0.5 * R), 1.0))
+    for a, sc in radii:
         for j in range(N_LOITER_CANDIDATES):
             phi = TWO_PI * j / N_LOITER_CANDIDATES
             cand = Pose(cn + R * math.cos(phi), ce + R * math.sin(phi), phi + d * math.pi / 2)

@@ -5,6 +5,7 @@ Examples::
     auv-experiment --scheme tsmc --reference line --json
     auv-experiment --scheme ntsmc --disturbance pulse --plots out/ --csv out/run.csv
     auv-experiment --reproduce out/paper
+    auv-experiment --mission missions/square.yaml --scheme ntsmc --json
 """
 
 from __future__ import annotations
@@ -33,8 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the paper's analytic reference")
     ap.add_argument("--disturbance", choices=DISTURBANCES, default="none",
                     help="disturbance case of eqs. (62)-(64)")
-    ap.add_argument("--duration", type=float, default=30.0, metavar="S",
-                    help="simulated time in s (default 30)")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="simulated time in s (default 30; with --mission: the planned "
+                         "mission time plus one lap of the final loiter)")
     ap.add_argument("--rate-hz", type=float, default=200.0,
                     help="controller rate, zero-order hold (default 200)")
     ap.add_argument("--substeps", type=int, default=4,
@@ -54,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     ap.add_argument("--reproduce", type=Path, default=None, metavar="DIR",
                     help="run all paper cases, write figures and REPORT.md into DIR")
+    ap.add_argument("--mission", type=Path, default=None, metavar="PATH",
+                    help="fly a mission YAML file (or a shipped mission's name) instead of "
+                         "--reference; the JSON adds arrival times, tracking and "
+                         "cross-track errors, mission time")
     return ap
 
 
@@ -69,6 +75,11 @@ def _print_summary(s: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.mission is not None:
+        from gcs_tools.experiment.mission_run import cli_main
+        return cli_main(args)
+    if args.duration is None:
+        args.duration = 30.0
     try:
         case = Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
                     duration_s=args.duration, rate_hz=args.rate_hz, substeps=args.substeps,
