@@ -523,11 +523,19 @@ class _Upload:
 
 @dataclass(frozen=True)
 class _FinalAck:
-    """The last upload's final answer, re-sent if the uploader re-sends an item."""
+    """The last upload's or clear's final answer, re-sent if the partner repeats itself."""
 
     partner: tuple[int, int]
     messages: tuple
     until: float
+    cleared_generation: int | None = None   # set after an accepted clear
+
+    def repeats_clear(self, partner, generation: int, now: float) -> bool:
+        """True if a clear from ``partner`` now is a repeat of the accepted clear this
+        answered (nothing changed since), so the answer is re-sent instead of clearing
+        (and calling ``on_mission``) again."""
+        return (self.cleared_generation == generation and self.partner == partner
+                and now <= self.until)
 
 
 Validator = Callable[[tuple[MissionItem, ...]], object]
@@ -572,10 +580,15 @@ class MissionServer:
     - One upload at a time. A MISSION_COUNT or MISSION_CLEAR_ALL from another partner while
       an upload is in progress is refused with MAV_MISSION_ERROR ("not accepting mission
       commands at all right now", what PX4 answers too) and a STATUSTEXT naming the busy
-      partner; the upload in progress is not disturbed. A new MISSION_COUNT from the same
-      partner with the same count is a retry (the expected item is re-requested); with a
-      different count it restarts the upload. MISSION_REQUEST_LIST or MISSION_CLEAR_ALL from
-      the uploader, or any MISSION_ACK from it, abandons its upload [cancel].
+      partner; the upload in progress is not disturbed. A repeated MISSION_COUNT from the
+      uploader before any item arrived is its retry (request 0 is re-sent, as PX4 does);
+      once items have arrived it restarts the upload from item 0, whatever the count (a
+      GCS re-sends MISSION_COUNT only while no request reached it, so this is a new
+      upload, and keeping items from the old attempt could mix two missions).
+      MISSION_REQUEST_LIST or MISSION_CLEAR_ALL from the uploader, or any MISSION_ACK from
+      it, abandons its upload [cancel]. (MAVLink gives a transfer no id: an item of an
+      earlier attempt still in flight when a restart begins cannot be told apart; the
+      window is one network latency.)
     - An upload is abandoned (MISSION_ACK MAV_MISSION_OPERATION_CANCELLED to the uploader,
       old mission kept) after ``max_retries`` re-requests with nothing heard, or after
       ``stall_timeout_s`` without progress [timeout].
@@ -591,6 +604,10 @@ class MissionServer:
     - MISSION_ITEM_INT.current on download is 1 for the current item only [download];
       every other field is returned exactly as uploaded. After an accepted upload the
       current item is 0.
+    - The final answer to an upload or clear is re-sent, not recomputed, when the partner
+      repeats itself within ``final_ack_linger_s`` because it missed it: an item of the
+      finished upload, or the same clear (MISSION_CLEAR_ALL / count-0 MISSION_COUNT) with
+      nothing changed since; ``on_mission`` runs once per mission change.
     - Fence and rally (MAV_MISSION_TYPE_FENCE/RALLY) are not stored: MISSION_COUNT,
       MISSION_REQUEST_LIST, MISSION_REQUEST(_INT) and MISSION_CLEAR_ALL for them get
       MAV_MISSION_UNSUPPORTED. MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL clears the
@@ -719,20 +736,29 @@ class MissionServer:
         if up is not None and up.partner != partner:
             self._busy(partner, mtype)
             return
-        if up is not None and up.count == msg.count:
-            up.retries = 0          # the uploader re-sent its count: re-request, keep items
+        if up is not None and up.count == msg.count and up.expected == 0:
+            up.retries = 0          # our first request was lost: the uploader re-sent
             self._request(up, now)
             return
-        if up is not None:
-            self._upload = None     # same partner, new count: start over
-        self._final_ack = None
+        if up is not None:          # same partner, upload under way: start over
+            self._report(TransferOutcome(
+                Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
+                up.expected, "upload restarted by the partner (new MISSION_COUNT)"))
+            self._upload = None
+        if msg.count > 0:
+            self._final_ack = None
         if msg.count > self.settings.max_items:
             self._finish(Transfer.UPLOAD, partner, msg.count, now, MissionRefused(
                 mavlink2.MAV_MISSION_NO_SPACE, None,
                 f"{msg.count} items exceed the limit of {self.settings.max_items}"))
             return
-        if msg.count == 0:
-            self._replace(Transfer.UPLOAD, partner, (), now)  # [upload]: count 0 == clear
+        if msg.count == 0:                                     # [upload]: == clear
+            fa = self._final_ack
+            if fa is not None and fa.repeats_clear(partner, self._generation, now):
+                for m in fa.messages:   # the GCS re-sent COUNT 0: our ACK was lost
+                    self._send(m)
+                return
+            self._replace(Transfer.UPLOAD, partner, (), now)
             return
         self._upload = _Upload(partner=partner, count=msg.count, items=[], deadline=now,
                                last_progress=now)
@@ -812,7 +838,8 @@ class MissionServer:
                                else mavlink2.MISSION_STATE_NO_MISSION)
         ack = mavlink2.MAVLink_mission_ack_message(
             partner[0], partner[1], mavlink2.MAV_MISSION_ACCEPTED, mission_type)
-        self._final_ack = _FinalAck(partner, (ack,), now + self.settings.final_ack_linger_s)
+        self._final_ack = _FinalAck(partner, (ack,), now + self.settings.final_ack_linger_s,
+                                    None if items else self._generation)
         self._send(ack)
         self._send(self.mission_current_msg())
         self._report(TransferOutcome(transfer, partner, mavlink2.MAV_MISSION_ACCEPTED, count,
@@ -934,6 +961,11 @@ class MissionServer:
             self._report(TransferOutcome(
                 Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
                 up.expected, "upload abandoned by the partner (it cleared the mission)"))
+        fa = self._final_ack
+        if fa is not None and fa.repeats_clear(partner, self._generation, now):
+            for m in fa.messages:       # a repeated clear (our ACK was lost): re-ACK
+                self._send(m)
+            return
         self._replace(Transfer.CLEAR, partner, (), now, mission_type=mtype)
 
     def _on_set_current(self, msg) -> None:

@@ -177,6 +177,20 @@ def test_count_zero_upload_clears_the_mission():
     assert v.server.items == ()
 
 
+def test_repeated_clear_is_re_acknowledged_not_applied_twice():
+    """A GCS whose ACK was lost re-sends COUNT 0 / MISSION_CLEAR_ALL: same answer, one
+    on_mission; after final_ack_linger_s (or once the mission changed) it clears anew."""
+    v = Vehicle()
+    first = v.feed(count(0), 0.0)
+    assert v.feed(count(0), 1.5) == [ack("ACCEPTED")]
+    clear = mav.MAVLink_mission_clear_all_message(1, 1, 0)
+    assert v.feed(clear, 1.6) == [ack("ACCEPTED")]
+    assert len(v.missions) == 1 and first[0] == ack("ACCEPTED")
+    assert v.feed(clear, 10.0)[0] == ack("ACCEPTED") and len(v.missions) == 2
+    assert v.feed(clear, 10.1, src=OTHER_GCS)[0] == ack("ACCEPTED", target=OTHER_GCS)
+    assert len(v.missions) == 3                   # another partner's clear is its own
+
+
 def test_count_above_the_limit_is_no_space_and_the_limit_itself_is_fine():
     v = Vehicle(max_items=10)
     out = v.feed(count(11))
@@ -280,15 +294,23 @@ def test_stall_guard_abandons_a_partner_that_never_progresses():
 
 
 def test_same_partner_count_retry_and_restart():
+    """A repeated MISSION_COUNT before any item is a retry (our request 0 was lost); after
+    items arrived it is a new upload and starts over, so two attempts never mix."""
     v = Vehicle()
-    new = [wp(i) for i in range(3)]
-    v.feed(count(3))
-    v.feed(item_msg(new[0], 0))
-    assert v.feed(count(3), 0.1) == [req(1)]      # same count: a retry, keep item 0
-    assert v.feed(count(2), 0.2) == [req(0)]      # new count: start over
-    v.feed(item_msg(new[0], 0), 0.3)
-    assert v.feed(item_msg(new[1], 1), 0.4)[0] == ack("ACCEPTED")
-    assert len(v.server.items) == 2
+    first = [wp(i) for i in range(3)]
+    second = [wp(i, z=-50.0 - i) for i in range(3)]
+    assert v.feed(count(3), 0.0) == [req(0)]
+    assert v.feed(count(3), 1.5) == [req(0)]      # the GCS's retry
+    v.feed(item_msg(first[0], 0), 1.6)
+    assert v.feed(count(3), 1.7) == [req(0)]      # a new upload of the same size
+    for i in range(3):
+        v.feed(item_msg(second[i], i), 1.8 + 0.1 * i)
+    assert same_items(v.server.items, second)
+    assert v.feed(count(2), 3.0) == [req(0)]
+    v.feed(item_msg(first[0], 0), 3.1)
+    assert v.feed(count(4), 3.2) == [req(0)]      # and a new count restarts too
+    assert [o.reason for o in v.outcomes].count(
+        "upload restarted by the partner (new MISSION_COUNT)") == 2
 
 
 def test_second_partner_is_refused_while_an_upload_is_in_progress():
