@@ -26,6 +26,7 @@ import dataclasses
 import enum
 import logging
 import math
+import numbers
 import re
 import struct
 from collections import OrderedDict
@@ -162,8 +163,10 @@ def statustext_messages(text: str, severity: int, chunk_id: int) -> list:
 
 
 def _check_int(name: str, value: object, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
+    """``value`` as an int in lo..hi (numpy integers welcome), else TypeError/ValueError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name}: expected an int, got {value!r}")
+    value = int(value)
     if not lo <= value <= hi:
         raise ValueError(f"{name}: {value} outside {lo}..{hi}")
     return value
@@ -171,6 +174,13 @@ def _check_int(name: str, value: object, lo: int, hi: int) -> int:
 
 def _f32_bits(value: float) -> bytes:
     return struct.pack("<f", value)
+
+
+_ITEM_INT_RANGES = (
+    ("command", 0, UINT16_MAX), ("frame", 0, 255), ("x", INT32_MIN, INT32_MAX),
+    ("y", INT32_MIN, INT32_MAX), ("autocontinue", 0, 255), ("current", 0, 255),
+    ("seq", 0, UINT16_MAX), ("mission_type", 0, 255),
+)
 
 
 @dataclass(frozen=True)
@@ -201,7 +211,8 @@ class MissionItem:
     mission_type : int
         MAV_MISSION_TYPE (0: flight plan).
 
-    Floats are coerced with ``float``; ints are range-checked so that every item packs.
+    Floats are coerced with ``float`` and ints with ``int`` (numpy scalars are fine); ints
+    are range-checked so that every item packs.
     """
 
     command: int = mavlink2.MAV_CMD_NAV_WAYPOINT
@@ -219,17 +230,12 @@ class MissionItem:
     mission_type: int = MISSION_TYPE_MISSION
 
     def __post_init__(self) -> None:
-        _check_int("MissionItem.command", self.command, 0, UINT16_MAX)
-        _check_int("MissionItem.frame", self.frame, 0, 255)
-        _check_int("MissionItem.x", self.x, INT32_MIN, INT32_MAX)
-        _check_int("MissionItem.y", self.y, INT32_MIN, INT32_MAX)
-        _check_int("MissionItem.autocontinue", self.autocontinue, 0, 255)
-        _check_int("MissionItem.current", self.current, 0, 255)
-        _check_int("MissionItem.seq", self.seq, 0, UINT16_MAX)
-        _check_int("MissionItem.mission_type", self.mission_type, 0, 255)
+        for name, lo, hi in _ITEM_INT_RANGES:
+            object.__setattr__(self, name,
+                               _check_int(f"MissionItem.{name}", getattr(self, name), lo, hi))
         for name in ("param1", "param2", "param3", "param4", "z"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise TypeError(f"MissionItem.{name}: expected a number, got {value!r}")
             object.__setattr__(self, name, float(value))
 

@@ -362,14 +362,14 @@ def legacy(seq, frame=mav.MAV_FRAME_GLOBAL_INT, x=42.1234567, y=-70.9876543, z=-
 
 
 NAN, INF = math.nan, math.inf
-BAD_INT_ITEMS = [
+BAD_INT_ITEMS = (
     ("INVALID_PARAM1", dict(param1=INF), "param1 is invalid (inf)"),
     ("INVALID_PARAM2", dict(param2=-INF), "param2 is invalid (inf)"),
     ("INVALID_PARAM3", dict(param3=INF), "param3 is invalid (inf)"),
     ("INVALID_PARAM4", dict(param4=-INF), "param4 is invalid (inf)"),
     ("INVALID_PARAM7", dict(z=NAN), "z/altitude is invalid (NaN or inf)"),
     ("INVALID_PARAM7", dict(z=-INF), "z/altitude is invalid (NaN or inf)"),
-]
+)
 
 
 @pytest.mark.parametrize("name,fields,reason", BAD_INT_ITEMS)
@@ -384,7 +384,7 @@ def test_non_finite_fields_of_item_int_are_refused_on_arrival(name, fields, reas
         f"MAV_MISSION_{name}: item 1: {reason}"
 
 
-BAD_LEGACY = [
+BAD_LEGACY = (
     ("INVALID_PARAM5_X", dict(x=NAN), "x/latitude is invalid (NaN or inf)"),
     ("INVALID_PARAM5_X", dict(x=INF), "x/latitude is invalid (NaN or inf)"),
     ("INVALID_PARAM5_X", dict(x=1e30), "x/latitude is out of range (1e+30)"),
@@ -393,7 +393,7 @@ BAD_LEGACY = [
     ("INVALID_PARAM7", dict(z=INF), "z/altitude is invalid (NaN or inf)"),
     ("INVALID_PARAM1", dict(params=(INF, 0, 0, 0)), "param1 is invalid (inf)"),
     ("UNSUPPORTED_FRAME", dict(frame=mav.MAV_FRAME_RESERVED_13), "frame 13 is not supported"),
-]
+)
 
 
 @pytest.mark.parametrize("name,fields,reason", BAD_LEGACY)

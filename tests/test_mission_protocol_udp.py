@@ -12,6 +12,7 @@ test_mission_protocol_lossy.py), which is not what these tests are about.
 """
 
 import queue
+import socket
 import threading
 import time
 
@@ -26,7 +27,9 @@ from autopilot.mission_protocol import MissionServer, ServerState
 from gcs_tools.mission_client import (
     MissionClient,
     MissionClientSettings,
+    clear_blocking,
     download_blocking,
+    set_current_blocking,
     upload_blocking,
 )
 
@@ -108,7 +111,13 @@ def test_upload_and_download_over_lossy_udp(network):
         down = download_blocking(link, timeout_s=60, settings=CLIENT)
         assert down.ok, down.message
         assert same_items(down.items, new)
-    assert same_items(vehicle.server.items, new)
+        assert same_items(vehicle.server.items, new)
+        current = set_current_blocking(link, 7, timeout_s=30, settings=CLIENT)
+        assert current.ok, current.message
+        assert vehicle.server.current_seq == 7
+        cleared = clear_blocking(link, timeout_s=30, settings=CLIENT)
+        assert cleared.ok, cleared.message
+        assert vehicle.server.items == () and vehicle.missions.get(timeout=5) == ()
     assert relay.dropped > 0 and relay.duplicated > 0   # the loss really happened
     print(f"\nUDP 15 items: upload {up.elapsed_s:.2f} s ({up.resends} re-sends), download "
           f"{down.elapsed_s:.2f} s ({down.resends} re-sends); relay dropped "
@@ -143,3 +152,16 @@ def test_cut_off_upload_over_lossy_udp_leaves_the_old_mission(network):
         down = download_blocking(link, timeout_s=60, settings=CLIENT)
     assert down.ok, down.message
     assert same_items(down.items, OLD)
+
+
+def test_blocking_helper_gives_up_at_its_deadline_when_nobody_answers():
+    """No vehicle behind the port: the deadline, not the retries, ends the upload."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as silent:
+        silent.bind(("127.0.0.1", 0))            # a port that receives but never answers
+        with MavUdp(silent.getsockname(), GCS_SYSID, GCS_COMPID) as link:
+            t0 = time.monotonic()
+            r = upload_blocking(link, [wp(0)], timeout_s=0.5)
+            took = time.monotonic() - t0
+    assert not r.ok and r.result is None
+    assert r.message.endswith("deadline of 0.5 s passed")
+    assert 0.5 <= took < 1.0
