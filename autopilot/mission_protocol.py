@@ -776,7 +776,8 @@ class MissionServer:
         up = self._upload
         if up is None or up.partner != partner:
             fa = self._final_ack
-            if fa is not None and fa.partner == partner and now <= fa.until:
+            if fa is not None and fa.partner == partner and now <= fa.until \
+                    and fa.cleared_generation is None:
                 for m in fa.messages:   # the uploader missed our final answer
                     self._send(m)
             return
