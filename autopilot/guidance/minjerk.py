@@ -15,7 +15,8 @@ unknowns are (v_k, a_k) at the interior knots and the equations are jerk and sna
 there. Per coordinate that is a block-tridiagonal (2 x 2 blocks) system, solved as a banded
 matrix (bandwidth 3 + 3) in O(n) with LAPACK's ``gbsv`` (:func:`scipy.linalg.solve_banded`),
 after scaling every unknown and equation by the local knot interval so that its coefficients
-are O(1). Evaluation is analytic (Horner on the coefficients), never by finite differences.
+are O(1), plus one step of iterative refinement. Evaluation is analytic (Horner on the
+coefficients), never by finite differences.
 
 Optionally the end jerk can be prescribed too (to join another trajectory with continuous
 jerk): the snap-continuity equation at the last interior knot is replaced by the end-jerk
@@ -29,6 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 
 # d^k/dtau^k of tau^j: derivative coefficient factors, FACT[k][j] = j!/(j-k)!.
+# One step of iterative refinement: LAPACK's banded LU (partial pivoting within the band)
+# loses up to ~6 digits when adjacent intervals differ by 100x; one correction with the
+# residual restores ~1e-12 relative continuity (tests/test_minjerk.py).
+REFINE = 1
 _FACT = np.array([[1, 1, 1, 1, 1, 1],
                   [0, 1, 2, 3, 4, 5],
                   [0, 0, 2, 6, 12, 20],
@@ -242,9 +247,26 @@ def _solve_interior(h, p, V, A, j1):
         put(rows, cols, vals)
     rhs[rj] = j_rhs
     rhs[rs] = s_rhs
-    x = solve_banded((3, 3), ab, rhs, overwrite_ab=True, overwrite_b=True,
-                     check_finite=False)
+    x = solve_banded((3, 3), ab, rhs, check_finite=False)
+    for _ in range(REFINE):
+        r = rhs - _banded_matvec(ab, x)
+        x = x + solve_banded((3, 3), ab, r, check_finite=False)
     return x[0::2] / s[:, None], x[1::2] / (s[:, None] ** 2)
+
+
+def _banded_matvec(ab, x):
+    """A @ x for A in solve_banded's (3, 3) storage: A[i, j] = ab[3 + i - j, j]."""
+    N = ab.shape[1]
+    out = np.zeros_like(x)
+    for k in range(-3, 4):          # diagonal j - i = k
+        if abs(k) >= N:
+            continue
+        row = 3 - k
+        if k >= 0:
+            out[:N - k] += ab[row, k:, None] * x[k:]
+        else:
+            out[-k:] += ab[row, :N + k, None] * x[:N + k]
+    return out
 
 
 def flash_hogan(distance, duration_s: float) -> PiecewiseQuintic:

@@ -198,8 +198,8 @@ class MissionReference:
         cols = [0, 1, 2, 3, 4, 5, 2, 3, 4, 5, 3, 4, 5, 4, 5]
         rows = np.concatenate([c[:, cols, 0] * mult, c[:, cols, 1] * mult], axis=1)
         self._rows = rows.tolist()
-        nav = [p for p in items if p.kind != "speed" and p.complete_s is not None]
-        self._nav_complete = [p.complete_s for p in nav]
+        nav = [p for p in items if p.kind != "speed" and p.arrival_s is not None]
+        self._nav_complete = [math.inf if p.complete_s is None else p.complete_s for p in nav]
         self._nav_seq = [p.seq for p in nav]
 
     def sample(self, t: float) -> RefSample:
@@ -441,7 +441,8 @@ def _enter_circle(cache: dict, pose: Pose, cn: float, ce: float, R: float, d: in
 
 def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: float,
               limits: GuidanceLimits, final_wp: tuple[float, float] | None,
-              final_speed: float, transition_sweep: float, cache: dict) -> _Geometry:
+              final_speed: float, transition_sweep: float, cache: dict,
+              v0: float) -> _Geometry:
     lo, hi = limits.plan_speed_range
     pieces: list[_Piece] = []
     events: dict[int, list[tuple[int, str]]] = {}
@@ -449,7 +450,8 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
     pose = start
     if run_in > 0:
         line = Line(start.north_m, start.east_m, start.yaw_rad, run_in)
-        pieces.append(_Piece(line, hi, ("runin",), adjustable_cap=False))
+        # capped at the start speed: the run-in only brakes (no speed-up first)
+        pieces.append(_Piece(line, max(lo, min(hi, v0)), ("runin",), adjustable_cap=False))
         pose = line.end
     first_pt = (navs[0].n, navs[0].e) if navs else final_wp
     l_first = math.hypot(first_pt[0] - pose.north_m, first_pt[1] - pose.east_m) \
@@ -597,7 +599,6 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
         final_wp = (last.n, last.e)
     final_speed = navs[-1].speed if navs else last_skipped.speed
     pose0 = Pose(start.north_m, start.east_m, start.yaw_rad)
-    a_t0 = limits.tangential_accel_m_s2
     factors: dict[tuple, list[float]] = {}
     cache: dict = {}            # Dubins paths of this call, reused across passes
     run_in = 0.0
@@ -628,16 +629,17 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
         spline = min_jerk_spline(knots.t + t0, knots.p, v_start, a_start, ends[1], ends[2],
                                  ends[3])
         bad = _violations(spline, limits)
-        if bad is None:
+        if not bad:
             return _reference(mission, geom, ph, spline, circle, t0, first_item, skipped,
                               speed_items, iteration)
-        seg, what, value, limit = bad
-        t_bad = float(spline.times[seg])
+        seg, what, value, limit, _ = bad[0]
         piece = int(knots.elem[seg])
-        last_error = f"{what} {value:.4g} (limit {limit:.4g}) on {_describe(geom, piece, t_bad)}"
-        _lower(bad, spline, knots, geom, factors, limits, a_t0)
-    raise GuidanceError(f"no feasible reference after {limits.max_iterations} re-timing passes:"
-                        f" {last_error}")
+        last_error = (f"{what} {value:.4g} (limit {limit:.4g}) on "
+                      f"{_describe(geom, piece, float(spline.times[seg]))}")
+        _lower(bad, knots, geom, factors)
+    raise GuidanceError(f"no feasible reference after {limits.max_iterations} re-timing passes "
+                        f"(speeds and speed-change rates lowered where a limit was exceeded); "
+                        f"worst remaining: {last_error}")
 
 
 def _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in, transition,
@@ -646,7 +648,7 @@ def _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in, tran
     transition arc long enough to reach the loiter speed before the settle arc."""
     for _ in range(20):
         geom = _geometry(navs, pose0, final_speed, run_in, limits, final_wp, final_speed,
-                         transition, cache)
+                         transition, cache, v0)
         arrays = PathArrays.from_segments([p.seg for p in geom.pieces])
         caps = np.array([p.cap for p in geom.pieces])
         accs = np.full(len(caps), limits.tangential_accel_m_s2)
@@ -659,70 +661,73 @@ def _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in, tran
         vmax0 = max_start_speed(arrays.length, caps, accs)
         if vmax0 < v0 - 1e-9:
             # brake on a straight run-in first (its length: v0^2 - vmax0^2 = 2 a L)
-            run_in += (v0 * v0 - vmax0 * vmax0) / (2.0 * limits.tangential_accel_m_s2) + 0.1
+            a_run = accs[0] if run_in > 0 else limits.tangential_accel_m_s2 * \
+                factors.get(("runin",), [1.0, 1.0])[1]
+            run_in += (v0 * v0 - vmax0 * vmax0) / (2.0 * a_run) + 0.1
             continue
         v_l = geom.final[4]
         reach = forward_reach(arrays.length, caps, accs, v0)[geom.settle_index]
         if reach < v_l - 1e-9:
-            deficit = (v_l * v_l - reach * reach) / (2.0 * limits.tangential_accel_m_s2)
+            deficit = (v_l * v_l - reach * reach) / (2.0 * accs[geom.settle_index - 1])
             transition += deficit / geom.final[2] + 0.05
             continue
         b = boundary_speeds(arrays.length, caps, accs, v0, v_l)
         return geom, run_in, transition, arrays, caps, accs, b
-    raise GuidanceError("cannot brake from the start speed or reach the loiter speed "
-                        "(run-in/transition search did not converge)")
+    raise GuidanceError(
+        f"cannot brake from the start speed {v0:.3g} m/s in time or reach the loiter speed "
+        f"{geom.final[4]:.3g} m/s before the end loiter with speed-change rates down to "
+        f"{float(np.min(accs)):.3g} m/s^2 (run-in/transition search did not converge)")
 
 
-def _violations(spline: PiecewiseQuintic, limits: GuidanceLimits):
-    """The worst limit violation on a dense grid: (segment, what, value, limit) or None."""
+def _violations(spline: PiecewiseQuintic, limits: GuidanceLimits) -> list[tuple]:
+    """Every segment exceeding a limit on a dense grid, worst first:
+    (segment, what, value, limit, severity >= 1)."""
     v = np.linalg.norm(spline.evaluate_segments(CHECK_FRACTIONS, 1), axis=2)
     a = np.linalg.norm(spline.evaluate_segments(CHECK_FRACTIONS, 2), axis=2)
+    v_lo_seg = np.minimum(v.min(axis=1), np.linalg.norm(spline.start_values(1), axis=1))
+    a_hi_seg = np.maximum(a.max(axis=1), np.linalg.norm(spline.start_values(2), axis=1))
     # Margins below the hard limits cover the gaps between the grid points.
-    checks = [("speed", v.max(axis=1), limits.speed_max_m_s * (1 - 1e-3), 1),
-              ("speed", -v.min(axis=1), -limits.speed_min_m_s * (1 + 1e-3), -1),
-              ("|acceleration|", a.max(axis=1), limits.accel_max_m_s2 * 0.995, 1)]
-    v0 = np.linalg.norm(spline.start_values(1), axis=1)
-    a0 = np.linalg.norm(spline.start_values(2), axis=1)
-    checks.append(("speed", -v0, -limits.speed_min_m_s * (1 + 1e-3), -1))
-    checks.append(("|acceleration|", a0, limits.accel_max_m_s2 * 0.995, 1))
+    checks = [("speed", v.max(axis=1), limits.speed_max_m_s * (1 - 1e-3)),
+              ("|acceleration|", a_hi_seg, limits.accel_max_m_s2 * 0.995)]
     if limits.jerk_max_m_s3 is not None:
         j = np.linalg.norm(spline.evaluate_segments(np.linspace(0, 1, 11), 3), axis=2)
-        checks.append(("|jerk|", j.max(axis=1), limits.jerk_max_m_s3 * 0.995, 1))
-    worst = None
-    for what, vals, lim, sign in checks:
-        over = vals - lim
-        k = int(np.argmax(over))
-        if over[k] > 0:
-            ratio = vals[k] / lim if sign > 0 else lim / vals[k]
-            if worst is None or ratio > worst[4]:
-                worst = (k, what if sign > 0 else "speed below", sign * float(vals[k]),
-                         sign * lim, ratio)
-    if worst is None:
-        return None
-    return worst[:4]
+        checks.append(("|jerk|", j.max(axis=1), limits.jerk_max_m_s3 * 0.995))
+    out = []
+    for what, vals, lim in checks:
+        for k in np.flatnonzero(vals > lim).tolist():
+            out.append((k, what, float(vals[k]), lim, float(vals[k]) / lim))
+    lim_lo = limits.speed_min_m_s * (1 + 1e-3)
+    for k in np.flatnonzero(v_lo_seg < lim_lo).tolist():
+        out.append((k, "speed below", float(v_lo_seg[k]), lim_lo,
+                    lim_lo / max(float(v_lo_seg[k]), 1e-12)))
+    out.sort(key=lambda b: -b[4])
+    return out
 
 
-def _lower(bad, spline, knots, geom, factors, limits, a_t0) -> None:
-    """Lower caps and speed-change rates of the pieces around a violating segment."""
-    seg, what, value, limit = bad
+MIN_RATE_FACTOR = 0.02      # speed-change rates are never lowered below 2 % of a_t
+
+
+def _lower(bad: list[tuple], knots, geom: _Geometry, factors: dict) -> None:
+    """Lower caps and speed-change rates of the pieces around every violating segment
+    (each piece by the strongest factor any nearby violation asks for)."""
     n = len(knots.elem)
-    lo_k, hi_k = max(0, seg - 2), min(n - 1, seg + 3)
-    pieces = set(int(e) for e in knots.elem[lo_k:hi_k + 1])
-    if what == "|acceleration|":
-        f = limit / value
-        cap_f, acc_f = math.sqrt(f) * 0.97, f * 0.9
-    elif what == "|jerk|":
-        f = limit / value
-        cap_f, acc_f = math.sqrt(f) * 0.97, f * 0.8
-    elif what == "speed":
-        cap_f, acc_f = (limit / value) * 0.99, 1.0
-    else:                       # "speed below" the minimum: gentler speed changes
-        cap_f, acc_f = 1.0, 0.6
-    for i in pieces:
-        key = geom.pieces[i].key
+    want: dict[tuple, list[float]] = {}
+    for seg, what, value, limit, _ in bad:
+        if what in ("|acceleration|", "|jerk|"):
+            f = limit / value           # centripetal ~ v^2, tangential ~ rate
+            cap_f, acc_f = math.sqrt(f) * 0.97, f * 0.9
+        elif what == "speed":
+            cap_f, acc_f = (limit / value) * 0.99, 1.0
+        else:                           # speed below the minimum: gentler speed changes
+            cap_f, acc_f = 1.0, 0.6
+        for e in set(knots.elem[max(0, seg - 2):min(n, seg + 4)].tolist()):
+            key = geom.pieces[e].key
+            w = want.setdefault(key, [1.0, 1.0])
+            w[0], w[1] = min(w[0], cap_f), min(w[1], acc_f)
+    for key, (cap_f, acc_f) in want.items():
         f0 = factors.setdefault(key, [1.0, 1.0])
         f0[0] *= cap_f
-        f0[1] = max(f0[1] * acc_f, 1e-3)
+        f0[1] = max(f0[1] * acc_f, MIN_RATE_FACTOR)
 
 
 def _reference(mission, geom: _Geometry, ph, spline, circle, t0, first_item, skipped,
