@@ -173,7 +173,7 @@ class MissionReference:
     """The planned reference: minimum-jerk spline, then the final loiter circle.
 
     Implements the ``Reference`` protocol: ``sample(t) -> RefSample`` (bisect and Horner on
-    plain floats; about 3 us). Also: ``items`` (planned times per mission item),
+    plain floats; about 1 us). Also: ``items`` (planned times per mission item),
     ``arrival_time(seq)``, ``active_item(t)``, ``legs`` (straight legs for cross-track
     error), ``final_loiter`` and ``final_loiter_start_s`` (the reference is on the final
     circle from then), ``junction_s`` (analytic circle from then), ``spline``.
@@ -492,8 +492,8 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
             prev_point, prev_boundary = (nav.n, nav.e), b
             pose, r_prev = target, r_here
         else:
-            lo_item: Loiter = nav.item
-            R, d = lo_item.radius_m, lo_item.direction
+            loiter: Loiter = nav.item
+            R, d = loiter.radius_m, loiter.direction
             v_l = _loiter_speed(R, nav.speed, limits, f"item {nav.seq} (loiter)")
             segs, phi = _enter_circle(cache, pose, nav.n, nav.e, R, d, r_prev, nav.speed,
                                       limits)
@@ -502,13 +502,13 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
             events.setdefault(b, []).append((nav.seq, "arrive"))
             entry = Pose(nav.n + R * math.cos(phi), nav.e + R * math.sin(phi),
                          phi + d * math.pi / 2)
-            if lo_item.unlimited:
+            if loiter.unlimited:
                 pose = entry
                 final = (nav.n, nav.e, R, d, v_l)
                 final_entry = b
                 break
-            sweep = TWO_PI * lo_item.turns if lo_item.turns is not None else \
-                v_l * lo_item.time_s / R
+            sweep = TWO_PI * loiter.turns if loiter.turns is not None else \
+                v_l * loiter.time_s / R
             arc = arc_from(entry, R, d, sweep)
             pieces.append(_Piece(arc, v_l, (idx, "loiter"), adjustable_cap=False))
             b = len(pieces)
@@ -581,7 +581,7 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
     if not 0 <= first_item < max(1, len(mission.items)):
         raise GuidanceError(f"first_item: expected 0..{len(mission.items) - 1}, "
                             f"got {first_item!r}")
-    navs, speed_items, last_cruise = _nav_items(mission, limits, first_item)
+    navs, speed_items, _ = _nav_items(mission, limits, first_item)
     if not navs:
         raise GuidanceError(f"mission has no waypoint or loiter from item {first_item} on")
     lo, hi = limits.plan_speed_range

@@ -61,7 +61,6 @@ class PathArrays:
                 arrs["radius"][i], arrs["direction"][i] = s.radius_m, s.direction
                 arrs["phi0"][i] = s.phi0
                 arrs["curvature"][i] = s.direction / s.radius_m
-                arrs["radius"][i] = s.radius_m
             else:
                 arrs["n0"][i], arrs["e0"][i], arrs["yaw"][i] = s.n0, s.e0, s.yaw_rad
                 arrs["radius"][i] = 1.0     # unused; avoids division by zero
