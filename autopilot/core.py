@@ -313,12 +313,24 @@ class AutopilotCore:
     def _item_reached(self, seq: int) -> None:
         self.reached.append(seq)
         self.send(self.mav.mission_item_reached_encode(seq))
-        self.statustext(f"item {seq} reached")
+        self.statustext(f"waypoint {seq} reached")
         if self.nav is not None:
             self.mission_current = self.nav.current_seq
+        self._sync_executor()
         self.send_mission_current()
         if self.nav is not None and self.nav.finished:
             self.statustext("mission complete, loitering at its end")
+
+    def _sync_executor(self) -> None:
+        if self.planner is not None and hasattr(self.planner, "executor_moved"):
+            finished = self.nav is not None and self.nav.finished and self.mode is Mode.AUTO
+            active = self.armed and self.mode is Mode.AUTO and self.nav is not None
+            self.planner.executor_moved(self.mission_current, finished, active)
+
+    def set_mode_standby_after_clear(self) -> None:
+        """The mission flown in AUTO was cleared: stop (STANDBY), say so."""
+        self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
+        self.set_mode(Mode.STANDBY)
 
     # ------------------------------------------------------------------ modes
     def arm(self, on: bool) -> int:
@@ -336,6 +348,7 @@ class AutopilotCore:
             self.nav = None
             self.mode = Mode.STANDBY
         self.send_heartbeat()
+        self._sync_executor()
         return mav.MAV_RESULT_ACCEPTED
 
     def set_mode(self, mode: Mode) -> int:
@@ -357,6 +370,7 @@ class AutopilotCore:
         if changed:
             self.statustext(f"mode {mode.name}")
             self.send_heartbeat()
+            self._sync_executor()
         return mav.MAV_RESULT_ACCEPTED
 
     def _activate(self, mode: Mode, first_item: int | None = None, target=None,
@@ -388,8 +402,9 @@ class AutopilotCore:
         self.last_law_t = None
         self.fallback = False
         self.ok_since = None
-        if self.nav is not None:
+        if self.nav is not None and mode is Mode.AUTO:
             self.mission_current = self.nav.current_seq
+        self._sync_executor()
 
     # ------------------------------------------------------------------ commands
     def _ack(self, msg, command: int, result: int) -> None:
@@ -426,10 +441,12 @@ class AutopilotCore:
         if cmd == mav.MAV_CMD_MISSION_START:
             if self.analytic is None and self.mission is None:
                 return mav.MAV_RESULT_DENIED
-            first = int(p[0]) if p[0] and math.isfinite(p[0]) and p[0] > 0 else None
-            if first is not None and self.mission_server is not None:
-                if self.set_current(first) != mav.MAV_RESULT_ACCEPTED:
+            first = int(p[0]) if math.isfinite(p[0]) and p[0] >= 1 else None
+            if first is not None and self.analytic is None:
+                if not 0 <= first < len(self.mission_items):
                     return mav.MAV_RESULT_DENIED
+                self.mission_current = first
+                self.reached = [r for r in self.reached if r < first]
             if not self.armed:
                 return mav.MAV_RESULT_DENIED
             self.mode = Mode.AUTO
@@ -444,7 +461,9 @@ class AutopilotCore:
         if cmd == mav.MAV_CMD_DO_REPOSITION:
             return self._reposition(p, frame)
         if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
-            return self.set_current(int(p[0]) if math.isfinite(p[0]) else -1)
+            if self.mission_server is None:
+                return mav.MAV_RESULT_UNSUPPORTED
+            return self.mission_server.do_set_mission_current(p[0], p[1])
         return mav.MAV_RESULT_UNSUPPORTED
 
     def _reposition(self, p, frame: int | None) -> int:
@@ -496,17 +515,6 @@ class AutopilotCore:
         mode = Mode.from_custom(msg.custom_mode)
         if mode is not None and msg.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             self.set_mode(mode)
-
-    def set_current(self, seq: int) -> int:
-        """Make mission item ``seq`` current (MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT)."""
-        if self.mission is None or not 0 <= seq < len(self.mission_items):
-            return mav.MAV_RESULT_DENIED
-        self.mission_current = seq
-        self.reached = [r for r in self.reached if r < seq]
-        if self.armed and self.mode is Mode.AUTO:
-            self._activate(Mode.AUTO, first_item=seq)
-        self.send_mission_current()
-        return mav.MAV_RESULT_ACCEPTED
 
     # ------------------------------------------------------------------ telemetry
     def set_message_interval(self, msgid: int, interval_us: float) -> int:
@@ -568,13 +576,12 @@ class AutopilotCore:
                                             self._base_mode(), int(self.mode), status))
 
     def send_mission_current(self) -> None:
+        if self.mission_server is not None:
+            self.send(self.mission_server.mission_current_msg())
+            return
         total = len(self.mission_items)
-        state = mav.MISSION_STATE_NO_MISSION if total == 0 else (
-            mav.MISSION_STATE_COMPLETE if self.nav is not None and self.nav.finished
-            and self.mode is Mode.AUTO else
-            mav.MISSION_STATE_ACTIVE if self.mode is Mode.AUTO and self.armed
-            else mav.MISSION_STATE_NOT_STARTED)
-        self.send(self.mav.mission_current_encode(self.mission_current, total, state,
+        state = mav.MISSION_STATE_NO_MISSION if total == 0 else mav.MISSION_STATE_NOT_STARTED
+        self.send(self.mav.mission_current_encode(self.mission_current, total or 0xFFFF, state,
                                                   1 if self.mode is Mode.AUTO else 0))
 
     def _emit(self, msgid: int) -> None:

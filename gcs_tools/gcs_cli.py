@@ -21,6 +21,7 @@ import importlib
 import sys
 
 COMMAND_MODULES = (
+    "gcs_tools.mission_cli",      # upload, download, clear
     "gcs_tools.vehicle_cli",      # arm, disarm, mode, start, status, param
     "gcs_tools.mcaplog.cli",      # log, recover
 )
