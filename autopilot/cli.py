@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -45,6 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--cpu", type=int, default=None, metavar="N",
+                    help="pin the process to CPU N (see auv-sim --cpu)")
+    ap.add_argument("--timing", action="store_true",
+                    help="print control-period statistics (wall clock) at exit")
     ap.add_argument("--quiet", action="store_true", help="no event lines on stderr")
     return ap
 
@@ -83,8 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         return 2
     link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+    out = FrameBatcher(link)
     try:
-        core = build_core(args, link.send, log)
+        core = build_core(args, out.add, log)
     except ParameterError as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         link.close()
@@ -96,6 +102,12 @@ def main(argv: list[str] | None = None) -> int:
                                              time_usec, controls, mode, flags))
         mav.seq = (mav.seq + 1) % 256
     core.send_hil = send_hil
+    if args.cpu is not None:
+        try:
+            os.sched_setaffinity(0, {args.cpu})
+        except (OSError, AttributeError) as exc:
+            log(f"warning: cannot pin to CPU {args.cpu}: {exc}")
+    stamps: list[float] = []
     running = True
 
     def _stop(signum, frame):
@@ -111,13 +123,65 @@ def main(argv: list[str] | None = None) -> int:
             for data in link.datagrams(timeout=0.02):
                 state = fastcodec.decode_state(data, ids.SIM_SYSID)
                 if state is not None:
-                    core.on_state(*state, mono())
-                    continue
-                for msg in link.decode(data):
-                    core.handle(msg, mono())
+                    now = mono()
+                    core.on_state(*state, now)
+                    if args.timing:
+                        stamps.append(now)
+                else:
+                    for msg in link.decode(data):
+                        core.handle(msg, mono())
+                out.flush()
+            out.flush()
     finally:
         link.close()
+    if args.timing:
+        print(timing_report(stamps, 1.0 / args.rate_hz), file=sys.stderr, flush=True)
     return 0
+
+
+class FrameBatcher:
+    """Packs outgoing messages and sends them in as few datagrams as possible.
+
+    Several MAVLink frames per UDP datagram is normal MAVLink-over-UDP (pymavlink, MAVProxy
+    and QGroundControl parse every frame of a datagram); it cuts the system calls and the
+    sim's relaying work per control step. HIL_ACTUATOR_CONTROLS does not go through here:
+    it is sent at once, alone, so the sim's lockstep path sees it without delay.
+    """
+
+    MAX_BYTES = 1400
+
+    def __init__(self, link: MavUdp) -> None:
+        self.link = link
+        self.parts: list[bytes] = []
+        self.size = 0
+
+    def add(self, msg) -> None:
+        data = msg.pack(self.link.mav)
+        self.link.mav.seq = (self.link.mav.seq + 1) % 256
+        if self.size + len(data) > self.MAX_BYTES:
+            self.flush()
+        self.parts.append(data)
+        self.size += len(data)
+
+    def flush(self) -> None:
+        if self.parts:
+            self.link.send_bytes(b"".join(self.parts))
+            self.parts.clear()
+            self.size = 0
+
+
+def timing_report(stamps: list[float], period_s: float) -> str:
+    """Control-period statistics from the wall-clock times of the control steps."""
+    if len(stamps) < 3:
+        return "timing: too few control steps"
+    periods = sorted(b - a for a, b in zip(stamps, stamps[1:], strict=False))
+    jitter = sorted(abs(p - period_s) for p in periods)
+
+    def pct(values, q):
+        return values[min(len(values) - 1, int(q * len(values)))]
+    return (f"timing: {len(stamps)} steps, period mean {sum(periods) / len(periods) * 1e3:.3f} ms, "
+            f"jitter p50 {pct(jitter, 0.5) * 1e3:.3f} ms, p99 {pct(jitter, 0.99) * 1e3:.3f} ms, "
+            f"max {jitter[-1] * 1e3:.3f} ms")
 
 
 if __name__ == "__main__":

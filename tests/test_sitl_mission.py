@@ -1,0 +1,74 @@
+"""End to end: a mission uploaded to the SITL over the mission protocol, flown in lockstep."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.link import ids
+from gcs_tools.experiment.mission_run import MissionCase, run_mission
+from gcs_tools.mission_client import upload_blocking
+from gcs_tools.mission_files import load_items
+from tests.sitl import Gcs, free_udp_port, processes
+
+
+def fly(gcs: Gcs, n_items: int, timeout: float):
+    """Arm, start, and record until the mission completes: (reached seqs, start time,
+    truth positions by sim ms, reference by sim ms, texts)."""
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+    assert gcs.command(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
+    reached, truth, ref, texts = [], {}, {}, []
+    t_start = None
+    done = False
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not done:
+        for m in gcs.poll(0.05):
+            kind, src = m.get_type(), m.get_srcSystem()
+            if kind == "LOCAL_POSITION_NED" and src == ids.SIM_SYSID:
+                truth[m.time_boot_ms] = (m.x, m.y)
+            elif kind == "POSITION_TARGET_LOCAL_NED" and src == ids.VEHICLE_SYSID:
+                ref[m.time_boot_ms] = (m.x, m.y)
+                if t_start is None:
+                    t_start = m.time_boot_ms
+            elif kind == "MISSION_ITEM_REACHED" and src == ids.VEHICLE_SYSID:
+                reached.append(m.seq)
+            elif kind == "STATUSTEXT" and src == ids.VEHICLE_SYSID:
+                texts.append(m.text)
+                done = done or "mission complete" in m.text
+    return reached, t_start, truth, ref, texts
+
+
+def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
+    port = free_udp_port()
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet"])
+    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"])
+    items = load_items("missions/survey.yaml")
+    with processes(sim, ap, tmp_path=tmp_path):
+        gcs = Gcs(port)
+        try:
+            assert gcs.wait_vehicle(10) is not None
+            # The reference at every control step (200 Hz of sim time); the rest at 10 Hz.
+            assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                               mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+                               5000) == mav.MAV_RESULT_ACCEPTED
+            result = upload_blocking(gcs.link, items, timeout_s=30)
+            assert result.ok, result.message
+            reached, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=120)
+        finally:
+            gcs.close()
+    assert sorted(set(reached)) == list(range(len(items))), (reached, texts)
+    assert reached == sorted(reached)       # in order, each once
+    # Tracking error against the reference over the flown window, at every control step.
+    keys = sorted(k for k in ref if k in truth)
+    assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5
+    err = np.array([math.hypot(truth[k][0] - ref[k][0], truth[k][1] - ref[k][1]) for k in keys])
+    sitl_rms = float(np.sqrt(np.mean(err ** 2)))
+    window_s = (keys[-1] - keys[0]) / 1000.0
+    run = run_mission(MissionCase("survey", scheme="tsmc"))
+    r = run.result
+    mask = r["t_s"] <= window_s + 1e-9
+    off = np.hypot(r["x_m"][mask] - r["xd_m"][mask], r["y_m"][mask] - r["yd_m"][mask])
+    offline_rms = float(np.sqrt(np.mean(off ** 2)))
+    assert sitl_rms == pytest.approx(offline_rms, rel=0.10)
