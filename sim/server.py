@@ -32,6 +32,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.geo import ned_to_latlon
 from autopilot.link import fastcodec, ids
 from autopilot.link.hil import decode_controls, sim_time_usec
+from autopilot.link.udp import set_buffers
 from autopilot.model.dynamics import State
 from sim.config import SimSettings
 from sim.plant import Plant
@@ -76,8 +77,7 @@ class SimServer:
                          math.radians(settings.initial_yaw_deg), 0.0, 0.0, 0.0)
         self.k = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 4 << 20)
+        set_buffers(self.sock)
         self.sock.bind((ids.LOOPBACK, settings.port))
         self.sock.setblocking(False)
         self.peers: dict[tuple[str, int], float] = {}
@@ -92,6 +92,8 @@ class SimServer:
         self.commands_lost = False
         self.synced = False                   # lockstep: received a command for a step
         self._running = False
+        self.lockstep_wall: float | None = None   # wall time from first to last synced step
+        self.lockstep_steps = 0
         self._next_hb = 0.0
         self._next_gpi_k = 0
         self._next_systime_k = 0
@@ -285,7 +287,7 @@ class SimServer:
         self.emit_state()
         next_step = time.monotonic() + period
         last_hold_send = time.monotonic()
-        wait_start = time.monotonic()
+        wait_start = first_sync = time.monotonic()
         while self._running and not self._done():
             now = time.monotonic()
             if now >= self._next_hb:
@@ -297,9 +299,13 @@ class SimServer:
                     if self.commands_lost:
                         self.commands_lost = False
                         self._statustext(mavlink2.MAV_SEVERITY_INFO, "sim: lockstep resumed")
-                    self.synced = True
+                    if not self.synced:
+                        self.synced = True
+                        first_sync = now
                     self.step(self.cmd)
+                    self.lockstep_steps += 1
                     wait_start = time.monotonic()
+                    self.lockstep_wall = wait_start - first_sync
                     continue
                 if not self.synced:
                     # Hold step 0 until an autopilot answers; re-send for late joiners.

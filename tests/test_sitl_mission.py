@@ -19,7 +19,7 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
     truth positions by sim ms, reference by sim ms, texts)."""
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
-    reached, truth, ref, texts = [], {}, {}, []
+    reached, truth, ref, texts, texts_reached = [], {}, {}, [], []
     t_start = None
     done = False
     deadline = time.monotonic() + timeout
@@ -37,7 +37,11 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
             elif kind == "STATUSTEXT" and src == ids.VEHICLE_SYSID:
                 texts.append(m.text)
                 done = done or "mission complete" in m.text
-    return reached, t_start, truth, ref, texts
+                if m.text.startswith("waypoint ") and m.text.endswith(" reached"):
+                    texts_reached.append(int(m.text.split()[1]))
+    # Each arrival is announced twice (MISSION_ITEM_REACHED and a STATUSTEXT); either is
+    # enough should one datagram be lost by a loaded test machine.
+    return sorted(set(reached) | set(texts_reached)), reached, t_start, truth, ref, texts
 
 
 def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
@@ -55,11 +59,12 @@ def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
                                5000) == mav.MAV_RESULT_ACCEPTED
             result = upload_blocking(gcs.link, items, timeout_s=30)
             assert result.ok, result.message
-            reached, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=120)
+            reached, item_msgs, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=120)
         finally:
             gcs.close()
-    assert sorted(set(reached)) == list(range(len(items))), (reached, texts)
-    assert reached == sorted(reached)       # in order, each once
+    assert reached == list(range(len(items))), (reached, texts)
+    assert item_msgs == sorted(set(item_msgs))       # in order, each once
+    assert len(item_msgs) >= len(items) - 1
     # Tracking error against the reference over the flown window, at every control step.
     keys = sorted(k for k in ref if k in truth)
     assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5

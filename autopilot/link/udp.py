@@ -50,6 +50,22 @@ def parse_endpoint(text: str, default_port: int) -> tuple[str, int]:
     return check_loopback(host), port
 
 
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
+SO_SNDBUFFORCE = getattr(socket, "SO_SNDBUFFORCE", 32)
+
+
+def set_buffers(sock: socket.socket, size: int = 4 << 20) -> None:
+    """Ask for ``size``-byte socket buffers: lockstep runs tens of times faster than real
+    time, and a reader that is descheduled for a moment must not lose datagrams. The
+    FORCE options pass the system's rmem_max where allowed (root); otherwise the plain
+    request is capped by the kernel."""
+    for force, plain in ((SO_RCVBUFFORCE, socket.SO_RCVBUF), (SO_SNDBUFFORCE, socket.SO_SNDBUF)):
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, force, size)
+        except OSError:
+            sock.setsockopt(socket.SOL_SOCKET, plain, size)
+
+
 class MavUdp:
     """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
 
@@ -62,7 +78,7 @@ class MavUdp:
                  bind_port: int = 0) -> None:
         self.remote = (check_loopback(remote[0]), int(remote[1]))
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        set_buffers(self.sock)
         self.sock.bind(("127.0.0.1", bind_port))
         self.sock.setblocking(False)
         self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
