@@ -282,3 +282,92 @@ class SimNet:
                 if ep.party is not None:
                     ep.party.tick(self.now)
         return True
+
+
+# --------------------------------------------------------------------- lossy bridge
+class LossyBridge:
+    """A lossy link between one client and an upstream port (the sim's), on loopback.
+
+    The client sends to ``address``; the bridge forwards from its own socket to
+    ``upstream`` (so the sim sees the bridge as one of its peers) and forwards what comes
+    back to the last client address. Each datagram is dropped with probability ``drop``
+    and duplicated with probability ``duplicate``, independently in each direction, from
+    a seeded RNG. ``cut()`` stops forwarding (a link that goes dead); ``restore()``
+    resumes. Runs in a thread; ``stop`` always joins it.
+    """
+
+    def __init__(self, upstream: tuple[str, int], drop: float = 0.2, duplicate: float = 0.05,
+                 seed: int = 0) -> None:
+        if not ipaddress.ip_address(upstream[0]).is_loopback:
+            raise ValueError(f"upstream {upstream}: loopback only")
+        self.upstream = upstream
+        self.drop = _check_fraction("drop", drop)
+        self.duplicate = _check_fraction("duplicate", duplicate)
+        self._rng = random.Random(seed)
+        self._client: tuple[str, int] | None = None
+        self._stop = threading.Event()
+        self._cut = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.down = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # client side
+        self.up = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)     # upstream side
+        for s in (self.down, self.up):
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+            s.bind(("127.0.0.1", 0))
+            s.setblocking(False)
+        self.forwarded = {"up": 0, "down": 0}
+        self.dropped = {"up": 0, "down": 0}
+
+    @property
+    def address(self) -> tuple[str, int]:
+        return self.down.getsockname()
+
+    def cut(self) -> None:
+        self._cut.set()
+
+    def restore(self) -> None:
+        self._cut.clear()
+
+    def _forward(self, sock: socket.socket, data: bytes, dest, direction: str) -> None:
+        if self._cut.is_set() or self._rng.random() < self.drop:
+            self.dropped[direction] += 1
+            return
+        copies = 2 if self._rng.random() < self.duplicate else 1
+        for _ in range(copies):
+            try:
+                sock.sendto(data, dest)
+                self.forwarded[direction] += 1
+            except OSError:
+                pass
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.down, self.up], [], [], 0.05)
+            for s in ready:
+                while True:
+                    try:
+                        data, addr = s.recvfrom(65535)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    if s is self.down:
+                        self._client = addr
+                        self._forward(self.up, data, self.upstream, "up")
+                    elif self._client is not None:
+                        self._forward(self.down, data, self._client, "down")
+
+    def start(self) -> LossyBridge:
+        self._thread = threading.Thread(target=self._run, name="lossy-bridge", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        self.down.close()
+        self.up.close()
+
+    def __enter__(self) -> LossyBridge:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
