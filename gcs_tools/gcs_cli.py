@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "gcs_tools.mission_cli",      # upload, download, clear
     "gcs_tools.vehicle_cli",      # arm, disarm, mode, start, status, param
     "gcs_tools.mcaplog.cli",      # log, recover
+    "gcs_tools.analyze_cli",      # analyze
 )
 """Modules whose ``register(subparsers)`` adds subcommands, in help order."""
 
