@@ -130,6 +130,7 @@ class AutopilotCore:
         # telemetry
         self._custom_interval: dict[int, float] = {}
         self._next_t: dict[int, float] = {}
+        self._next_due = 0.0          # earliest next_t of any enabled stream
         self._next_hb_wall = 0.0
         self.last_status = ""
         self._status_id = 0
@@ -530,6 +531,7 @@ class AutopilotCore:
         else:
             self._custom_interval[msgid] = interval_us / 1e6
         self._next_t.pop(msgid, None)
+        self._next_due = 0.0
         return mav.MAV_RESULT_ACCEPTED
 
     def interval_s(self, msgid: int) -> float:
@@ -546,6 +548,8 @@ class AutopilotCore:
         return mav.MAV_RESULT_ACCEPTED
 
     def _telemetry(self, t: float) -> None:
+        if t + 1e-9 < self._next_due:
+            return                    # nothing due: the common case at 200 Hz
         for msgid in STREAMABLE:
             iv = self.interval_s(msgid)
             if iv <= 0:
@@ -554,6 +558,8 @@ class AutopilotCore:
             if t + 1e-9 >= nxt:
                 self._next_t[msgid] = t + iv if t - nxt > iv else nxt + iv
                 self._emit(msgid)
+        self._next_due = min(self._next_t.get(m, 0.0) for m in STREAMABLE
+                             if self.interval_s(m) > 0) if self._next_t else 0.0
 
     def _base_mode(self) -> int:
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -698,5 +704,6 @@ class AutopilotCore:
             self.statustext(f"law {new.scheme}")
         if new.telem_rate_hz != old.telem_rate_hz:
             self._next_t.clear()
+            self._next_due = 0.0
         if self.planner is not None and new.guidance is not old.guidance:
             self.planner.limits = new.guidance
