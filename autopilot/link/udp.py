@@ -66,6 +66,16 @@ def set_buffers(sock: socket.socket, size: int = 4 << 20) -> None:
             sock.setsockopt(socket.SOL_SOCKET, plain, size)
 
 
+def is_lockstep_traffic(data: bytes) -> bool:
+    """True for the datagrams of the lockstep loop: the sim's state (LOCAL_POSITION_NED +
+    ATTITUDE from system 250) and the autopilot's HIL_ACTUATOR_CONTROLS. Checked on the
+    MAVLink 2 header only (no CRC): used to skip, never to accept."""
+    if len(data) < 10 or data[0] != 0xFD:
+        return False
+    msgid = data[7] | (data[8] << 8) | (data[9] << 16)
+    return (msgid == 32 and data[5] == 250) or msgid == 93
+
+
 class MavUdp:
     """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
 
@@ -87,6 +97,7 @@ class MavUdp:
         self.parser.robust_parsing = True
         self.bad_frames = 0
         self.rx_datagrams = 0
+        self.skip = None
 
     @property
     def local_port(self) -> int:
@@ -138,9 +149,15 @@ class MavUdp:
         return good
 
     def recv(self, timeout: float = 0.0) -> list:
-        """Decoded messages of all waiting datagrams (waits up to ``timeout`` s)."""
+        """Decoded messages of all waiting datagrams (waits up to ``timeout`` s).
+
+        Datagrams for which ``self.skip(data)`` is true are dropped undecoded (a ground
+        station that does not need the sim's 200 Hz state can save most of its CPU)."""
         out: list = []
+        skip = self.skip
         for data in self.datagrams(timeout):
+            if skip is not None and skip(data):
+                continue
             out.extend(self.decode(data))
         return out
 

@@ -1,0 +1,252 @@
+"""`auv-run`: the whole loop in one command.
+
+    auv-run                                   # survey mission, TSMC, FTSMC and NTSMC
+    auv-run missions/square.yaml --scheme ntsmc,smc --out out/square
+
+For each scheme: start auv-sim (lockstep), auv-autopilot and the MCAP logger on a free
+loopback port; upload the mission, arm, start; show progress until the mission's last
+item is reached, then one loiter lap; stop everything (also on Ctrl-C: no process is left
+behind); then analyse the logs, print one comparison table and say where the MCAP files
+and plots are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES
+
+DEFAULT_MISSION = "survey"
+
+
+class RunError(Exception):
+    """A run could not be completed; the message says which step and why."""
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Child:
+    """A started process and the file its output goes to."""
+
+    name: str
+    proc: subprocess.Popen
+    log_path: Path
+
+    def stop(self, sig: int = signal.SIGTERM, timeout: float = 10.0) -> int | None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            return "\n".join(self.log_path.read_text().splitlines()[-n:])
+        except OSError:
+            return ""
+
+
+def _start(name: str, args: list[str], log_dir: Path) -> Child:
+    log_path = log_dir / f"{name}.log"
+    fh = open(log_path, "w")  # noqa: SIM115 - the child owns it; closed with the process
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # Own process group: a Ctrl-C in the terminal reaches auv-run, which stops the
+    # children in order (the logger must finish its file before the sim goes away).
+    proc = subprocess.Popen([sys.executable, "-m", *args], stdout=fh, stderr=subprocess.STDOUT,
+                            env=env, start_new_session=True)
+    fh.close()
+    return Child(name, proc, log_path)
+
+
+def _progress_line(text: str, tty: bool) -> None:
+    if tty:
+        sys.stderr.write("\r" + text.ljust(100)[:100])
+    else:
+        sys.stderr.write(text + "\n")
+    sys.stderr.flush()
+
+
+def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter_laps: float,
+            timeout_s: float, pin: bool) -> Path:
+    """Fly ``mission_path`` with ``scheme`` in lockstep; returns the MCAP file."""
+    from pymavlink.dialects.v20 import common as mav
+
+    from autopilot.link import ids
+    from autopilot.link.udp import is_lockstep_traffic
+    from gcs_tools.mission_client import upload_blocking
+    from gcs_tools.mission_files import load_items
+    from gcs_tools.vehicle_link import VehicleLink, result_name
+
+    items = load_items(mission_path, vehicle)
+    port = _free_port()
+    stem = f"{mission_path.stem}-{scheme}"
+    mcap = out_dir / f"{stem}.mcap"
+    log_dir = out_dir / "logs"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    cpu = ["--cpu", "0"] if pin and (os.cpu_count() or 1) >= 2 else []
+    children: list[Child] = []
+    tty = sys.stderr.isatty()
+    try:
+        children.append(_start(f"{stem}-sim", ["sim.cli", "--udp", str(port), "--lockstep",
+                                               "--vehicle", vehicle, "--quiet", *cpu], log_dir))
+        time.sleep(0.2)
+        children.append(_start(f"{stem}-logger", ["gcs_tools.gcs_cli", "log", "--out", str(mcap),
+                                                  "--udp", f"127.0.0.1:{port}", "--force",
+                                                  "--quiet"], log_dir))
+        time.sleep(0.3)
+        link = VehicleLink(port)
+        link.link.skip = is_lockstep_traffic     # the logger records it; we need not read it
+        try:
+            children.append(_start(f"{stem}-autopilot",
+                                   ["autopilot.cli", "--connect", f"127.0.0.1:{port}",
+                                    "--scheme", scheme, "--vehicle", vehicle, "--quiet", *cpu],
+                                   log_dir))
+            if link.wait_vehicle(15) is None:
+                raise RunError(f"{scheme}: the autopilot did not come up:\n"
+                               + children[-1].tail())
+            # The reference at every control step, for the analysis (the rest at 10 Hz).
+            link.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                         mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, 5000)
+            result = upload_blocking(link.link, items, timeout_s=30)
+            if not result.ok:
+                raise RunError(f"{scheme}: upload of {mission_path} refused: {result.message}")
+            for cmd, params, what in ((mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), "arm"),
+                                      (mav.MAV_CMD_MISSION_START, (), "start")):
+                res = link.command(cmd, *params)
+                if res != mav.MAV_RESULT_ACCEPTED:
+                    raise RunError(f"{scheme}: {what}: {result_name('MAV_RESULT', res)} "
+                                   f"({link.last_status})")
+            radius = link.param_get("LOIT_RADIUS_M")
+            cruise = link.param_get("GUID_CRUISE")
+            lap_s = (2 * math.pi * radius.param_value / cruise.param_value
+                     if radius is not None and cruise is not None else 90.0)
+            n = len(items)
+            reached: set[int] = set()
+            t_sim = t_start = t_done = None
+            x = y = 0.0
+            deadline = time.monotonic() + timeout_s
+            last_print = 0.0
+            while True:
+                for m in link.poll(0.05):
+                    kind, src = m.get_type(), m.get_srcSystem()
+                    if kind == "LOCAL_POSITION_NED" and src == ids.VEHICLE_SYSID:
+                        t_sim, x, y = m.time_boot_ms / 1000.0, m.x, m.y
+                        if t_start is None:
+                            t_start = t_sim
+                    elif src == ids.VEHICLE_SYSID and kind == "MISSION_ITEM_REACHED":
+                        reached.add(m.seq)
+                    elif src == ids.VEHICLE_SYSID and kind == "STATUSTEXT" \
+                            and "mission complete" in m.text and t_done is None:
+                        t_done = t_sim
+                if t_done is None and len(reached) >= n:
+                    t_done = t_sim
+                now = time.monotonic()
+                if now - last_print > (0.25 if tty else 2.0) and t_sim is not None:
+                    last_print = now
+                    phase = "loiter lap" if t_done is not None else "mission"
+                    _progress_line(f"{scheme:6s} {phase:10s} items {len(reached):3d}/{n}  "
+                                   f"sim t {t_sim - (t_start or 0):7.1f} s  "
+                                   f"N {x:7.1f} m  E {y:7.1f} m", tty)
+                if t_done is not None and t_sim is not None and \
+                        t_sim >= t_done + loiter_laps * lap_s:
+                    break
+                if now > deadline:
+                    raise RunError(f"{scheme}: mission not finished after {timeout_s:g} s wall "
+                                   f"({len(reached)}/{n} items)")
+                for c in children:
+                    if c.proc.poll() is not None:
+                        raise RunError(f"{scheme}: {c.name} exited ({c.proc.returncode}):\n"
+                                       + c.tail())
+            if tty:
+                sys.stderr.write("\n")
+            link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0.0)
+        finally:
+            link.close()
+    finally:
+        # Logger first, with SIGINT, so it finishes the MCAP file (summary, indexes).
+        for c in sorted(children, key=lambda c: 0 if c.name.endswith("logger") else 1):
+            c.stop(signal.SIGINT if c.name.endswith("logger") else signal.SIGTERM)
+    return mcap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="auv-run", description=__doc__.split("\n")[0],
+                                 epilog="Example: auv-run missions/square.yaml --scheme "
+                                        "tsmc,smc")
+    ap.add_argument("mission", nargs="?", default=DEFAULT_MISSION,
+                    help="mission YAML/.plan/.waypoints file or shipped name (default survey)")
+    ap.add_argument("--scheme", default=",".join(TERMINAL_SCHEMES),
+                    help="comma-separated laws (default tsmc,ftsmc,ntsmc)")
+    ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
+    ap.add_argument("--out", type=Path, default=Path("out/run"),
+                    help="directory for MCAP files, plots and logs (default out/run)")
+    ap.add_argument("--loiter-laps", type=float, default=1.0,
+                    help="laps of the final loiter to fly after the last item (default 1)")
+    ap.add_argument("--timeout", type=float, default=600.0, metavar="S",
+                    help="wall-clock limit per scheme (default 600 s)")
+    ap.add_argument("--no-pin", action="store_true",
+                    help="do not pin sim and autopilot to one CPU")
+    ap.add_argument("--no-plots", action="store_true")
+    args = ap.parse_args(argv)
+    schemes = [s.strip() for s in args.scheme.split(",") if s.strip()]
+    bad = [s for s in schemes if s not in SCHEMES]
+    if bad or not schemes:
+        print(f"auv-run: error: --scheme: expected a comma-separated list of {list(SCHEMES)}, "
+              f"got {args.scheme!r}", file=sys.stderr)
+        return 2
+    from autopilot.params import ParameterError
+    from gcs_tools.experiment.mission_run import resolve_mission_path
+    try:
+        mission_path = resolve_mission_path(args.mission)
+    except ParameterError as exc:
+        print(f"auv-run: error: {exc}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt   # same clean stop as Ctrl-C
+    signal.signal(signal.SIGTERM, _terminate)
+    t0 = time.monotonic()
+    files: list[Path] = []
+    try:
+        for scheme in schemes:
+            files.append(fly_one(mission_path, scheme, args.out, args.vehicle, args.loiter_laps,
+                                 args.timeout, not args.no_pin))
+    except KeyboardInterrupt:
+        print("\nauv-run: interrupted; every process was stopped", file=sys.stderr)
+        return 130
+    except (RunError, ParameterError, OSError) as exc:
+        print(f"\nauv-run: error: {exc}", file=sys.stderr)
+        return 1
+    flown = time.monotonic() - t0
+    from gcs_tools.analyze import analyze_file, comparison_table, write_plots
+    results = [analyze_file(f, vehicle=args.vehicle) for f in files]
+    print(comparison_table(results))
+    print(f"\nflew {mission_path.name} with {', '.join(schemes)} in {flown:.1f} s wall")
+    print("MCAP files:  " + "  ".join(str(f) for f in files))
+    if not args.no_plots:
+        plots = write_plots(results, args.out / "plots")
+        print(f"plots:       {args.out / 'plots'} ({len(plots)} PNG files)")
+    print("open the MCAP files in Foxglove or Lichtblick (see README)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
