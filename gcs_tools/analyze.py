@@ -79,6 +79,7 @@ import re
 import struct
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 from operator import itemgetter
 from pathlib import Path
 from typing import Any
@@ -329,7 +330,15 @@ class _IndexMismatch(Exception):
     """A chunk's message index does not describe its records (use the generic reader)."""
 
 
-def _read_indexed(f, summary, ids_: Mapping[int, str]) -> dict[int, list]:
+def _keep(payloads: list, needles: tuple[bytes, ...] | None) -> list[int] | None:
+    """Indices of the payloads containing one of ``needles`` (None: keep all)."""
+    if needles is None:
+        return None
+    return [i for i, p in enumerate(payloads) if any(n in p for n in needles)]
+
+
+def _read_indexed(f, summary, ids_: Mapping[int, str],
+                  filters: Mapping[str, tuple[bytes, ...]]) -> dict[int, list]:
     """Payloads of channels ``ids_`` through the chunk message indexes.
 
     Only chunks holding a wanted channel are read and decompressed; the message index of
@@ -360,19 +369,27 @@ def _read_indexed(f, summary, ids_: Mapping[int, str]) -> dict[int, list]:
             offs = pairs[1::2].astype(np.int64)
             if offs.size == 0:
                 continue
-            if offs.max() + 31 > len(data) or np.any(u8[offs] != 0x05):
+            if offs.max() + 31 > len(data) or np.any(u8[offs] != 0x05) or np.any(
+                    (u8[offs + 9].astype(np.int64) | (u8[offs + 10].astype(np.int64) << 8))
+                    != cid):
                 raise _IndexMismatch("message record")
             lens = _u64_at(u8, offs + 1)
             log_t = _u64_at(u8, offs + 15)
             pub_t = _u64_at(u8, offs + 23)
             starts = (offs + 31).tolist()
             ends = (offs + 9 + lens).tolist()
-            out[cid].append((log_t, pub_t,
-                             b",".join([data[a:b] for a, b in zip(starts, ends, strict=True)])))
+            payloads = [data[a:b] for a, b in zip(starts, ends, strict=True)]
+            keep = _keep(payloads, filters.get(ids_[cid]))
+            if keep is not None:
+                payloads = [payloads[i] for i in keep]
+                log_t, pub_t = log_t[keep], pub_t[keep]
+            if payloads:
+                out[cid].append((log_t, pub_t, b",".join(payloads)))
     return out
 
 
-def _read_generic(reader, topics: Sequence[str]) -> dict[str, list]:
+def _read_generic(reader, topics: Sequence[str],
+                  filters: Mapping[str, tuple[bytes, ...]]) -> dict[str, list]:
     """Payloads through mcap's own reader (files without chunk indexes)."""
     acc: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in topics}
     for _, channel, msg in reader.iter_messages(topics=list(topics), log_time_order=False):
@@ -380,11 +397,27 @@ def _read_generic(reader, topics: Sequence[str]) -> dict[str, list]:
         lt.append(msg.log_time)
         pt.append(msg.publish_time)
         data.append(msg.data)
-    return {t: [(np.asarray(lt, np.int64), np.asarray(pt, np.int64), b",".join(data))]
-            for t, (lt, pt, data) in acc.items() if data}
+    out = {}
+    for t, (lt, pt, data) in acc.items():
+        keep = _keep(data, filters.get(t))
+        lt_a, pt_a = np.asarray(lt, np.int64), np.asarray(pt, np.int64)
+        if keep is not None:
+            data, lt_a, pt_a = [data[i] for i in keep], lt_a[keep], pt_a[keep]
+        if data:
+            out[t] = [(lt_a, pt_a, b",".join(data))]
+    return out
 
 
-def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted
+_SHRINK = {TOPIC_HIL: (b",0.0" * 14 + b"]", b"]")}
+"""Byte replacements made before JSON decoding, for speed only: HIL_ACTUATOR_CONTROLS
+channels 2..15 are unused and always 0.0 (:mod:`autopilot.link.hil`); dropping a run of
+exactly those 14 trailing zeros leaves ``controls[0]`` and ``controls[1]`` as they were
+(a message with other values is decoded in full) and halves the decoding time."""
+
+
+def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted,
+                  filters: Mapping[str, tuple[bytes, ...]]
+                  | Callable[[set[str]], Mapping[str, tuple[bytes, ...]]] | None = None
                   ) -> tuple[dict[str, _Channel], dict[str, dict[str, str]]]:
     """The decoded messages of the channels whose topic ``wanted`` accepts, and metadata.
 
@@ -394,6 +427,10 @@ def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted
         An MCAP file written by ``auv-gcs log`` (JSON messages).
     wanted : callable
         Topic -> bool.
+    filters : mapping or callable, optional
+        Topic -> byte strings: only messages whose JSON contains one of them are decoded
+        (e.g. ``b'"name":"s1"'``); or a function of the set of wanted topics in the file
+        that returns that mapping.
 
     Returns
     -------
@@ -432,16 +469,18 @@ def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted
                 raise AnalysisError(f"{path}: MCAP file without a summary section (the logger "
                                     f"did not finish it?); run `auv-gcs recover {path}` first")
             ids_ = {cid: ch.topic for cid, ch in summary.channels.items() if wanted(ch.topic)}
+            if callable(filters):
+                filters = filters(set(ids_.values()))
             raw: dict[str, list] = {}
             try:
                 if not summary.chunk_indexes:
                     raise _IndexMismatch("no chunk index")
-                by_id = _read_indexed(f, summary, ids_)
+                by_id = _read_indexed(f, summary, ids_, filters or {})
                 for cid, parts in by_id.items():
                     if parts:
                         raw.setdefault(ids_[cid], []).extend(parts)
             except _IndexMismatch:
-                raw = _read_generic(reader, sorted(set(ids_.values())))
+                raw = _read_generic(reader, sorted(set(ids_.values())), filters or {})
             metadata: dict[str, dict[str, str]] = {}
             for rec in reader.iter_metadata():
                 metadata[rec.name] = dict(rec.metadata)
@@ -449,8 +488,11 @@ def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted
         raise AnalysisError(f"{path}: cannot read: {exc}") from None
     channels: dict[str, _Channel] = {}
     for topic, parts in raw.items():
+        joined = b",".join(p[2] for p in parts)
+        if topic in _SHRINK:
+            joined = joined.replace(*_SHRINK[topic])
         try:
-            messages = json.loads(b"[" + b",".join(p[2] for p in parts) + b"]")
+            messages = json.loads(b"[" + joined + b"]")
         except ValueError as exc:
             raise AnalysisError(f"{path}: channel {topic}: messages are not JSON ({exc})") \
                 from None
@@ -483,11 +525,17 @@ def _unique_by_time(t: np.ndarray) -> np.ndarray:
 
 
 def _array(messages: list, keys: Sequence[str]) -> np.ndarray:
-    """Fields ``keys`` of every message as a float array of shape (n, len(keys))."""
+    """Fields ``keys`` of every message as a float array of shape (n, len(keys)); a null
+    (NaN on the wire) becomes NaN."""
+    n, k = len(messages), len(keys)
     if not messages:
-        return np.empty((0, len(keys)))
-    get = itemgetter(*keys)
-    return np.array(list(map(get, messages)), dtype=float).reshape(len(messages), len(keys))
+        return np.empty((0, k))
+    get = itemgetter(*keys) if k > 1 else (lambda m, _k=keys[0]: (m[_k],))
+    try:
+        flat = np.fromiter(chain.from_iterable(map(get, messages)), dtype=float, count=n * k)
+    except TypeError:      # a None somewhere: the slower conversion maps it to NaN
+        flat = np.array(list(map(get, messages)), dtype=float)
+    return flat.reshape(n, k)
 
 
 def _hermite(t: np.ndarray, t0, t1, p0, p1, v0, v1) -> tuple[np.ndarray, np.ndarray]:
@@ -716,30 +764,47 @@ def _to_mission(items: list[dict], channels, vehicle: VehicleParams, warnings: l
 
 # ------------------------------------------------------------------------- mission metrics
 
+def _scan(start: int, n: int, test: Callable[[int, int], np.ndarray]) -> int:
+    """First index ``>= start`` where ``test(i, j)`` (a boolean array for ``[i, j)``) holds,
+    or -1; blocks grow geometrically, so the cost is proportional to the distance scanned."""
+    i, block = start, 4096
+    while i < n:
+        j = min(n, i + block)
+        hit = np.flatnonzero(test(i, j))
+        if hit.size:
+            return i + int(hit[0])
+        i, block = j, min(2 * block, 1 << 20)
+    return -1
+
+
+def _within(x: np.ndarray, y: np.ndarray, north: float, east: float, radius: float
+            ) -> Callable[[int, int], np.ndarray]:
+    """Block test ``distance to (north, east) <= radius`` (NaN positions: never)."""
+    r2 = radius * radius
+    return lambda i, j: (x[i:j] - north) ** 2 + (y[i:j] - east) ** 2 <= r2
+
+
 def _reference_passages(mission: Mission, first_item: int, tr_t, xd, yd
                         ) -> dict[int, float]:
     """Time the reference passes each waypoint: its closest sample on the first visit
     within the acceptance radius after the previous waypoint's passage; ``inf`` for the
     first waypoint not passed before the data ends (its leg lasts to the end)."""
     out: dict[int, float] = {}
-    t_prev = -math.inf
-    finite = np.isfinite(xd)
+    start, n = 0, len(tr_t)
     for seq in range(first_item, len(mission.items)):
         item = mission.items[seq]
         if not isinstance(item, Waypoint):
             continue
-        d = np.hypot(xd - item.north_m, yd - item.east_m)
-        inside = finite & (tr_t >= t_prev) & (d <= item.acceptance_radius_m)
-        hits = np.flatnonzero(inside)
-        if hits.size == 0:
+        inside = _within(xd, yd, item.north_m, item.east_m, item.acceptance_radius_m)
+        i0 = _scan(start, n, inside)
+        if i0 < 0:
             out[seq] = math.inf      # not passed by the end of the data: still being flown
             break
-        i0 = hits[0]
-        gaps = np.flatnonzero(~inside[i0:])
-        i1 = i0 + gaps[0] if gaps.size else len(d)
-        k = i0 + int(np.argmin(d[i0:i1]))
+        i1 = _scan(i0, n, lambda i, j, f=inside: ~f(i, j))
+        i1 = n if i1 < 0 else i1
+        k = i0 + int(np.argmin(np.hypot(xd[i0:i1] - item.north_m, yd[i0:i1] - item.east_m)))
         out[seq] = float(tr_t[k])
-        t_prev = out[seq]
+        start = k
     return out
 
 
@@ -774,6 +839,47 @@ def _legs(mission: Mission, first_item: int, passages: Mapping[int, float],
     return legs
 
 
+def arrivals_from_positions(mission: Mission, first_item: int, t_s: np.ndarray,
+                            x_m: np.ndarray, y_m: np.ndarray
+                            ) -> tuple[dict[int, float], dict[int, float]]:
+    """When each item was reached and completed, by the autopilot's own rules.
+
+    :class:`autopilot.mission.MissionProgress` (loiter acceptance 2 m, as the autopilot) is
+    updated with the positions from ``first_item`` on, exactly as the autopilot does at
+    every control step, except that while a waypoint is current the samples before the
+    first one within its radius are skipped (an update changes nothing there).
+
+    Parameters
+    ----------
+    mission : Mission
+    first_item : int
+        Seq of the item current at the first sample.
+    t_s, x_m, y_m : ndarray, shape (n,)
+        Sample times (s) and positions north, east (m).
+
+    Returns
+    -------
+    reached, completed : dict
+        seq -> time (s) of the arrival and of the completion.
+    """
+    progress = MissionProgress(mission, first_item,
+                               loiter_acceptance_m=DEFAULT_ACCEPTANCE_RADIUS_M)
+    tl, xl, yl = t_s.tolist(), x_m.tolist(), y_m.tolist()
+    i, n = 0, len(tl)
+    while i < n and not progress.finished:
+        item = mission.items[progress.current]
+        if isinstance(item, Waypoint):
+            # radius widened by 1e-9: rounding of the squared test never skips the sample
+            # that the tracker's own hypot test accepts
+            i = _scan(i, n, _within(x_m, y_m, item.north_m, item.east_m,
+                                    item.acceptance_radius_m * (1 + 1e-9) + 1e-12))
+            if i < 0:
+                break
+        progress.update(tl[i], xl[i], yl[i])
+        i += 1
+    return progress.reached_times, progress.completed_times
+
+
 def _first_item(channels, start_ns: int, mission: Mission) -> int:
     seqs = []
     ch = channels.get(_VEH + "MISSION_CURRENT")
@@ -794,12 +900,7 @@ def _mission_metrics(mission: Mission, channels, start_ns: int, end_ns: int,
                      tr: TrackSeries) -> tuple[dict[str, Any], list[Leg], list[NavItem]]:
     first = _first_item(channels, start_ns, mission)
     t, x, y = tr.t_s, tr.x_m, tr.y_m
-    progress = MissionProgress(mission, first, loiter_acceptance_m=DEFAULT_ACCEPTANCE_RADIUS_M)
-    for tk, xk, yk in zip(t.tolist(), x.tolist(), y.tolist(), strict=True):
-        progress.update(tk, xk, yk)
-        if progress.finished:
-            break
-    computed, completed = progress.reached_times, progress.completed_times
+    computed, completed = arrivals_from_positions(mission, first, t, x, y)
     logged: dict[int, float] = {}
     ch = channels.get(_VEH + "MISSION_ITEM_REACHED")
     if ch is not None:
@@ -821,11 +922,12 @@ def _mission_metrics(mission: Mission, channels, start_ns: int, end_ns: int,
     for seq, item in enumerate(mission.items):
         if not isinstance(item, Waypoint | Loiter):
             continue
-        d = np.hypot(x - item.north_m, y - item.east_m)
         if isinstance(item, Loiter):
-            d = np.abs(d - item.radius_m)
+            d = np.abs(np.hypot(x - item.north_m, y - item.east_m) - item.radius_m)
             radius, circle = DEFAULT_ACCEPTANCE_RADIUS_M, item.radius_m
         else:
+            d = np.sqrt(np.min((x - item.north_m) ** 2 + (y - item.east_m) ** 2)) \
+                if len(x) else np.empty(0)
             radius = circle = item.acceptance_radius_m
         nav.append(NavItem(seq, item.kind, item.north_m, item.east_m, circle))
         if seq < first:
@@ -842,7 +944,7 @@ def _mission_metrics(mission: Mission, channels, start_ns: int, end_ns: int,
             "arrival_after_gap_s": gap_before(a_pos) if a_log is None else None,
             "completed_s": _num(completed.get(seq) if isinstance(item, Loiter) else arrival),
             "reference_passage_s": _num(passages.get(seq)),
-            "closest_m": _num(float(d.min())) if d.size else None,
+            "closest_m": _num(float(np.min(d))) if np.size(d) else None,
             "reached": arrival is not None})
     legs = _legs(mission, first, passages, completed, t, tr.xd_m, tr.yd_m)
     last = items[-1] if items else None
@@ -910,6 +1012,12 @@ def _named_values(channels, names: Sequence[str]) -> dict[str, tuple[np.ndarray,
     return out
 
 
+def _nvf_filter(topics: set[str]) -> dict[str, tuple[bytes, ...]]:
+    """Decode only the NAMED_VALUE_FLOATs used: s1, s2, and tau_u, tau_r without HIL."""
+    names = ("s1", "s2") if TOPIC_HIL in topics else ("s1", "s2", "tau_u", "tau_r")
+    return {TOPIC_NVF: tuple(f'"name":"{n}"'.encode() for n in names)}
+
+
 def _missing(channels) -> list[str]:
     need = [(TOPIC_STATE_POS, "the sim's state (LOCAL_POSITION_NED, system 250/191)"),
             (TOPIC_STATE_ATT, "the sim's state (ATTITUDE, system 250/191)"),
@@ -962,7 +1070,7 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
             vehicle = load_vehicle(vehicle if vehicle is not None else DEFAULT_VEHICLE)
         except ParameterError as exc:
             raise AnalysisError(f"vehicle: {exc}") from None
-    channels, metadata = read_channels(path)
+    channels, metadata = read_channels(path, filters=_nvf_filter)
     missing = _missing(channels)
     if missing:
         raise AnalysisError(f"{path}: cannot analyse, missing " + "; ".join(missing))
@@ -975,8 +1083,11 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     step_us = int(np.median(np.diff(st_us)))
     if TOPIC_HIL in channels:
         h = channels[TOPIC_HIL].messages
-        hrows = np.array([(m["time_usec"], c[0], c[1], m["mode"])
-                          for m in h for c in (m["controls"],)], dtype=float)
+        hrows = np.column_stack([
+            _array(h, ("time_usec",))[:, 0],
+            np.array([m["controls"][0] for m in h], dtype=float),
+            np.array([m["controls"][1] for m in h], dtype=float),
+            _array(h, ("mode",))[:, 0]]) if h else np.empty((0, 4))
         hrows = hrows[_unique_by_time(hrows[:, 0])]
         hil_t_us = np.rint(hrows[:, 0]).astype(np.int64)
         hil_mode = hrows[:, 3]
@@ -1319,6 +1430,7 @@ def write_plots(results: Sequence[AnalysisResult], out_dir: str | Path,
 
 __all__ = [
     "AnalysisError", "AnalysisResult", "ControlSeries", "NavItem", "SlidingSeries",
-    "TrackSeries", "analyze_file", "analyze_files", "comparison_table", "format_report",
-    "match_reference", "read_channels", "scheme_from_name", "velocity_errors", "write_plots",
+    "TrackSeries", "analyze_file", "analyze_files", "arrivals_from_positions",
+    "comparison_table", "format_report", "match_reference", "read_channels",
+    "scheme_from_name", "velocity_errors", "write_plots",
 ]

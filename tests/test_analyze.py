@@ -18,13 +18,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
+from autopilot.mission import Loiter, Mission, MissionProgress, SpeedChange, Waypoint
 from autopilot.model.vehicle import load_vehicle
 from gcs_tools.analyze import (
     AnalysisError,
     analyze_file,
+    arrivals_from_positions,
     comparison_table,
     match_reference,
     scheme_from_name,
@@ -270,6 +274,49 @@ def test_match_reference_hermite_is_exact_for_a_cubic():
     # never extrapolated
     out, _ = match_reference(np.array([-5_000, 2_005_000]), t_ref, ref)
     assert np.isnan(out).all()
+
+
+@st.composite
+def _mission_and_track(draw):
+    """A random mission (waypoints, a speed change, loiters with turns or time) and a noisy
+    track that passes near its places, circling each loiter centre twice."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    items, path = [], [np.zeros(2)]
+    for _ in range(draw(st.integers(1, 6))):
+        kind = draw(st.sampled_from(["waypoint", "waypoint", "loiter", "speed"]))
+        c = rng.uniform(-100, 100, 2)
+        if kind == "speed":
+            items.append(SpeedChange(1.2))
+        elif kind == "waypoint":
+            items.append(Waypoint(float(c[0]), float(c[1]),
+                                  acceptance_radius_m=float(rng.uniform(0.5, 4.0))))
+            path.append(c)
+        else:
+            radius = float(rng.uniform(5, 25))
+            turns = float(rng.uniform(0.3, 1.5)) if rng.random() < 0.5 else None
+            items.append(Loiter(float(c[0]), float(c[1]), radius_m=radius,
+                                clockwise=bool(rng.random() < 0.5), turns=turns,
+                                time_s=None if turns else float(rng.uniform(5, 60))))
+            sign = 1 if items[-1].clockwise else -1
+            ang = np.linspace(0, sign * 4 * np.pi, 200)
+            path.extend(c + radius * np.column_stack([np.cos(ang), np.sin(ang)]))
+    path = np.array(path)
+    seg = np.repeat(path, 25, axis=0)[:-24] if len(path) > 1 else path
+    track = seg + rng.normal(0, 0.8, seg.shape)
+    t = np.arange(len(track)) * 0.5
+    return Mission(tuple(items)), t, track[:, 0], track[:, 1]
+
+
+@given(_mission_and_track(), st.integers(0, 2))
+def test_arrivals_from_positions_equal_the_tracker_at_every_sample(case, first):
+    mission, t, x, y = case
+    first = min(first, len(mission.items) - 1)
+    progress = MissionProgress(mission, first)
+    for tk, xk, yk in zip(t.tolist(), x.tolist(), y.tolist(), strict=True):
+        progress.update(tk, xk, yk)
+    # skipping the samples before a current waypoint's radius changes nothing
+    assert arrivals_from_positions(mission, first, t, x, y) == \
+        (progress.reached_times, progress.completed_times)
 
 
 # ---------------------------------------------------------------------------- several runs
