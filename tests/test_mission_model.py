@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from autopilot import geo
 from autopilot.mission import (
     GeoOrigin,
     Loiter,
@@ -14,7 +15,6 @@ from autopilot.mission import (
     SpeedChange,
     StartPose,
     Waypoint,
-    geo,
     load_mission,
     mission_from_mapping,
     mission_to_mapping,

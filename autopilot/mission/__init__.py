@@ -4,7 +4,6 @@ model      Waypoint, SpeedChange, Loiter, Mission (frozen, validated), MissionEr
 files      load_mission(path, vehicle), mission_from_mapping, mission_to_mapping
 mavlink    MissionItemInt, mission_from_items(items, origin, vehicle), mission_to_items
 progress   which item is current and when each is reached, from the vehicle's position
-geo        the flat-earth conversion of latitude/longitude about the mission origin
 constants  MAV_CMD / MAV_FRAME / MAV_MISSION_RESULT numbers (checked against pymavlink)
 
 Pure: no sockets, clocks or pymavlink.

@@ -26,7 +26,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from autopilot.mission import geo
+from autopilot import geo
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,

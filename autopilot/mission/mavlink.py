@@ -20,7 +20,7 @@ metres * 1e4 and z = depth (m, down); the global frames (``MAV_FRAME_GLOBAL_INT`
 ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT`` and their deprecated non-INT twins, whose
 MISSION_ITEM_INT x, y are also degE7) carry latitude and longitude in degrees * 1e7 and
 z = altitude (m, up, i.e. -depth); they are converted about the mission origin with the
-flat-earth approximation of :mod:`autopilot.mission.geo`.
+flat-earth approximation of :mod:`autopilot.geo`.
 
 Every refusal is a :class:`~autopilot.mission.model.MissionError` with the item's ``seq``,
 the MAVLink field ('param2', 'x', 'frame', 'command' ...), what was expected and the
@@ -34,8 +34,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from autopilot import geo
 from autopilot.mission import constants as mc
-from autopilot.mission import geo
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,

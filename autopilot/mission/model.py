@@ -4,7 +4,7 @@ A :class:`Mission` is a tuple of items numbered from 0, exactly as the MAVLink m
 protocol numbers them (``seq``): item ``k`` here is MISSION_ITEM_INT ``seq = k``, and
 MISSION_ITEM_REACHED / MISSION_CURRENT refer to the same number. Positions are metres in
 the local NED frame (x north, y east) of the vehicle; latitude/longitude inputs are
-converted about the mission origin when the mission is loaded (:mod:`autopilot.mission.geo`).
+converted about the mission origin when the mission is loaded (:mod:`autopilot.geo`).
 
 Every error is a :class:`MissionError` naming the item number, the field, what was expected
 and what came, and carrying the MAV_MISSION_RESULT code the mission protocol should put in
