@@ -17,7 +17,8 @@ Examples::
 
 ``--telemetry``: ``telem10`` (auv-autopilot defaults), ``streams200`` (SET_MESSAGE_INTERVAL
 of POSITION_TARGET_LOCAL_NED and NAMED_VALUE_FLOAT at every control step), ``telem200``
-(``--telem-rate-hz 200``: every stream at every step).
+(``TELEM_RATE_HZ`` 200, i.e. ``--telem-rate-hz 200``, set after the upload: every stream at
+every step).
 """
 
 from __future__ import annotations
@@ -67,16 +68,16 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
     from gcs_tools.vehicle_link import VehicleLink
 
     out.parent.mkdir(parents=True, exist_ok=True)
+    part = out.with_suffix(".part.mcap")      # renamed to ``out`` once complete
+    part.unlink(missing_ok=True)
     mission = write_mission(out.with_suffix(".mission.yaml"))
     port = free_port()
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    rate = "200" if telemetry == "telem200" else "10"
     cmds = [
         ["sim.cli", "--udp", str(port), "--lockstep", "--duration", str(duration_s)],
-        ["gcs_tools.gcs_cli", "log", "--out", str(out), "--udp", f"127.0.0.1:{port}",
+        ["gcs_tools.gcs_cli", "log", "--out", str(part), "--udp", f"127.0.0.1:{port}",
          "--force", "--quiet"],
-        ["autopilot.cli", "--connect", f"127.0.0.1:{port}", "--scheme", "tsmc",
-         "--telem-rate-hz", rate, "--quiet"],
+        ["autopilot.cli", "--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"],
     ]
     procs: list[subprocess.Popen] = []
     logs = []
@@ -93,13 +94,16 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
             if gcs.wait_vehicle(10) is None:
                 raise RuntimeError("the autopilot did not show up")
             gcs.param_list(5.0)
+            result = upload_blocking(gcs.link, load_items(mission), timeout_s=60)
+            if not result.ok:
+                raise RuntimeError(f"upload failed: {result.message}")
+            # after the upload: 200 Hz streams would flood this ground station
+            if telemetry == "telem200":     # the same as auv-autopilot --telem-rate-hz 200
+                gcs.param_set("TELEM_RATE_HZ", 200.0)
             if telemetry == "streams200":
                 for msgid in (mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
                               mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT):
                     gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, STEP_S * 1e6)
-            result = upload_blocking(gcs.link, load_items(mission), timeout_s=60)
-            if not result.ok:
-                raise RuntimeError(f"upload failed: {result.message}")
             if gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) != mav.MAV_RESULT_ACCEPTED or \
                     gcs.command(mav.MAV_CMD_MISSION_START, 0, 0) != mav.MAV_RESULT_ACCEPTED:
                 raise RuntimeError("arming or starting refused")
@@ -108,7 +112,9 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
         while sim.poll() is None:
             time.sleep(1.0)
         logger.send_signal(signal.SIGINT)
-        logger.wait(60)
+        if logger.wait(60) != 0:
+            raise RuntimeError(f"the logger failed (see {out.with_suffix('.1.log')})")
+        part.rename(out)
         print(f"generated in {time.monotonic() - t0:.0f} s wall", file=sys.stderr)
     finally:
         for p in reversed(procs):
@@ -137,7 +143,7 @@ def bench(path: Path, repeat: int, compare: bool) -> None:
     n_file = file_messages(path)
     size = path.stat().st_size
     t = time.perf_counter()
-    channels, _ = analyze.read_channels(path)
+    channels, _ = analyze.read_channels(path, filters=analyze.decode_filters)
     t_read = time.perf_counter() - t
     n_read = sum(len(c.messages) for c in channels.values())
     best = float("inf")

@@ -330,15 +330,15 @@ class _IndexMismatch(Exception):
     """A chunk's message index does not describe its records (use the generic reader)."""
 
 
-def _keep(payloads: list, needles: tuple[bytes, ...] | None) -> list[int] | None:
-    """Indices of the payloads containing one of ``needles`` (None: keep all)."""
-    if needles is None:
+def _keep(payloads: list, needle: bytes | None) -> list[int] | None:
+    """Indices of the payloads containing ``needle`` (None: keep all)."""
+    if needle is None:
         return None
-    return [i for i, p in enumerate(payloads) if any(n in p for n in needles)]
+    return [i for i, p in enumerate(payloads) if needle in p]
 
 
 def _read_indexed(f, summary, ids_: Mapping[int, str],
-                  filters: Mapping[str, tuple[bytes, ...]]) -> dict[int, list]:
+                  filters: Mapping[str, bytes]) -> dict[int, list]:
     """Payloads of channels ``ids_`` through the chunk message indexes.
 
     Only chunks holding a wanted channel are read and decompressed; the message index of
@@ -389,7 +389,7 @@ def _read_indexed(f, summary, ids_: Mapping[int, str],
 
 
 def _read_generic(reader, topics: Sequence[str],
-                  filters: Mapping[str, tuple[bytes, ...]]) -> dict[str, list]:
+                  filters: Mapping[str, bytes]) -> dict[str, list]:
     """Payloads through mcap's own reader (files without chunk indexes)."""
     acc: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in topics}
     for _, channel, msg in reader.iter_messages(topics=list(topics), log_time_order=False):
@@ -416,8 +416,8 @@ exactly those 14 trailing zeros leaves ``controls[0]`` and ``controls[1]`` as th
 
 
 def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted,
-                  filters: Mapping[str, tuple[bytes, ...]]
-                  | Callable[[set[str]], Mapping[str, tuple[bytes, ...]]] | None = None
+                  filters: Mapping[str, bytes]
+                  | Callable[[set[str]], Mapping[str, bytes]] | None = None
                   ) -> tuple[dict[str, _Channel], dict[str, dict[str, str]]]:
     """The decoded messages of the channels whose topic ``wanted`` accepts, and metadata.
 
@@ -428,9 +428,10 @@ def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted,
     wanted : callable
         Topic -> bool.
     filters : mapping or callable, optional
-        Topic -> byte strings: only messages whose JSON contains one of them are decoded
-        (e.g. ``b'"name":"s1"'``); or a function of the set of wanted topics in the file
-        that returns that mapping.
+        Topic -> byte string: only messages whose JSON contains it are decoded (one
+        ``in`` test per message: a cheap pre-selection, the caller still checks the decoded
+        fields); or a function of the set of wanted topics in the file that returns that
+        mapping.
 
     Returns
     -------
@@ -1012,10 +1013,11 @@ def _named_values(channels, names: Sequence[str]) -> dict[str, tuple[np.ndarray,
     return out
 
 
-def _nvf_filter(topics: set[str]) -> dict[str, tuple[bytes, ...]]:
-    """Decode only the NAMED_VALUE_FLOATs used: s1, s2, and tau_u, tau_r without HIL."""
-    names = ("s1", "s2") if TOPIC_HIL in topics else ("s1", "s2", "tau_u", "tau_r")
-    return {TOPIC_NVF: tuple(f'"name":"{n}"'.encode() for n in names)}
+def decode_filters(topics: set[str]) -> dict[str, bytes]:
+    """The ``filters`` of :func:`read_channels` that :func:`analyze_file` uses: with HIL
+    controls in ``topics``, decode only the NAMED_VALUE_FLOATs named ``s...`` (s1, s2; the
+    autopilot's others are tau_u, tau_r); without, all of them."""
+    return {TOPIC_NVF: b'"name":"s'} if TOPIC_HIL in topics else {}
 
 
 def _missing(channels) -> list[str]:
@@ -1070,7 +1072,7 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
             vehicle = load_vehicle(vehicle if vehicle is not None else DEFAULT_VEHICLE)
         except ParameterError as exc:
             raise AnalysisError(f"vehicle: {exc}") from None
-    channels, metadata = read_channels(path, filters=_nvf_filter)
+    channels, metadata = read_channels(path, filters=decode_filters)
     missing = _missing(channels)
     if missing:
         raise AnalysisError(f"{path}: cannot analyse, missing " + "; ".join(missing))
@@ -1228,6 +1230,9 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         "reference_matched": int(np.sum(has_ref & ~interp)),
         "reference_interpolated": int(np.sum(has_ref & interp)),
         "reference_missing": int(np.sum(~has_ref)),
+        "reference_method": ("logged at every state sample" if not np.any(interp) else
+                             "cubic Hermite interpolation (positions, velocities) between the "
+                             "logged samples where none has the state's time"),
         "controls_source": controls.source,
         "controls_rate_hz": _num(_rate_hz(ct)),
         "sliding_rate_hz": _num(_rate_hz(sliding.t_s)),
@@ -1431,6 +1436,6 @@ def write_plots(results: Sequence[AnalysisResult], out_dir: str | Path,
 __all__ = [
     "AnalysisError", "AnalysisResult", "ControlSeries", "NavItem", "SlidingSeries",
     "TrackSeries", "analyze_file", "analyze_files", "arrivals_from_positions",
-    "comparison_table", "format_report", "match_reference", "read_channels",
+    "comparison_table", "decode_filters", "format_report", "match_reference", "read_channels",
     "scheme_from_name", "velocity_errors", "write_plots",
 ]

@@ -72,13 +72,14 @@ def fly_logged_mission(tmp_path: Path, scheme: str, telemetry: str,
         try:
             assert gcs.wait_vehicle(10) is not None, procs[2].output()
             assert gcs.param_list(5.0).get("CTRL_SCHEME") is not None
+            result = upload_blocking(gcs.link, load_items(mission), timeout_s=20)
+            assert result.ok, result.message
+            # after the upload: 200 Hz streams would flood this ground station
             if telemetry == "streams200":
                 for msgid in (mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
                               mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT):
                     assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msgid,
                                        STEP_S * 1e6) == mav.MAV_RESULT_ACCEPTED
-            result = upload_blocking(gcs.link, load_items(mission), timeout_s=20)
-            assert result.ok, result.message
             assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
             assert gcs.command(mav.MAV_CMD_MISSION_START, 0, 0) == mav.MAV_RESULT_ACCEPTED
             assert _wait_raw(gcs, b"mission complete", 90.0), "no 'mission complete'"
