@@ -23,7 +23,7 @@ from autopilot.guidance.planner import (
     plan_loiter,
     plan_mission,
 )
-from autopilot.mission import GeoOrigin, Mission, MissionError, MissionItemInt, mission_from_items
+from autopilot.mission import GeoOrigin, Mission, MissionError, mission_from_items
 from autopilot.mission.model import Loiter, Waypoint
 from autopilot.mission.progress import advance, start_progress
 from autopilot.mission_protocol import MissionRefused, MissionServer, MissionServerSettings
@@ -147,8 +147,7 @@ class MissionPlanner:
         if not items:
             return None
         try:
-            mission = mission_from_items([MissionItemInt.from_message(it) for it in items],
-                                         self.origin, self.vehicle)
+            mission = mission_from_items(items, self.origin, self.vehicle)
         except MissionError as exc:
             raise MissionRefused(exc.result, exc.index, str(exc)) from None
         x = self.core.x if self.core is not None and self.core.x is not None else (

@@ -12,23 +12,23 @@ Types: MISSION_ITEM* [legacy]; message and enum texts are those of pymavlink 2.4
 message, ``tick(now)`` regularly (every loop pass is fine; `next_deadline` says when it
 matters), and a ``send(msg)`` callback that packs with the vehicle's ids and transmits.
 ``now`` is seconds on any monotonic clock; nothing here reads a clock, sleeps or touches a
-socket. The mission model is not imported: a ``validate(items)`` callback accepts or
-refuses a fully received mission.
+socket. Whether a mission can be flown is not decided here: a ``validate(items)`` callback
+accepts or refuses a fully received mission.
 
 The module also holds what both ends share: `MissionItem` (the MISSION_ITEM_INT form of an
-item), the MISSION_ITEM <-> MISSION_ITEM_INT conversion, the MAV_MISSION_RESULT words, and
-the STATUSTEXT wording a refusal is explained with (``mission item <seq>: <reason>``).
+item: :class:`autopilot.mission.item.MissionItemInt`, the same class the mission model
+converts, exported here under the protocol's name), the MISSION_ITEM <-> MISSION_ITEM_INT
+conversion, the MAV_MISSION_RESULT words, and the STATUSTEXT wording a refusal is explained
+with (``mission item <seq>: <reason>``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import logging
 import math
 import numbers
 import re
-import struct
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,14 +37,13 @@ from types import MappingProxyType
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link.ids import VEHICLE_COMPID, VEHICLE_SYSID
+from autopilot.mission.item import INT32_MAX, INT32_MIN, UINT16_MAX
+from autopilot.mission.item import MissionItemInt as MissionItem
 
 _log = logging.getLogger(__name__)
 
 MISSION_TYPE_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 MISSION_TYPE_ALL = mavlink2.MAV_MISSION_TYPE_ALL
-INT32_MIN = -(2**31)
-INT32_MAX = 2**31 - 1
-UINT16_MAX = 65535
 STATUSTEXT_LEN = 50          # STATUSTEXT.text is char[50]
 _MAX_STATUSTEXT_CHARS = 200  # a refusal reason longer than this is cut (4 chunks)
 
@@ -170,125 +169,6 @@ def _check_int(name: str, value: object, lo: int, hi: int) -> int:
     if not lo <= value <= hi:
         raise ValueError(f"{name}: {value} outside {lo}..{hi}")
     return value
-
-
-def _f32_bits(value: float) -> bytes:
-    return struct.pack("<f", value)
-
-
-_ITEM_INT_RANGES = (
-    ("command", 0, UINT16_MAX), ("frame", 0, 255), ("x", INT32_MIN, INT32_MAX),
-    ("y", INT32_MIN, INT32_MAX), ("autocontinue", 0, 255), ("current", 0, 255),
-    ("seq", 0, UINT16_MAX), ("mission_type", 0, 255),
-)
-
-
-@dataclass(frozen=True)
-class MissionItem:
-    """One mission item in MISSION_ITEM_INT form (spec: Mission Items, [frames]).
-
-    Attributes
-    ----------
-    command : int
-        MAV_CMD (uint16).
-    frame : int
-        MAV_FRAME of x, y, z (uint8).
-    param1, param2, param3, param4 : float
-        Command parameters (float32 on the wire; NaN means "use the default").
-    x, y : int
-        int32. Global frames: latitude/longitude in degrees * 1e7. Local frames: metres
-        * 1e4. MAV_FRAME_MISSION: the raw integer param5/param6. INT32_MAX means "unset".
-    z : float
-        float32: altitude in metres (global frames) or z in metres (local frames), or raw
-        param7.
-    autocontinue : int
-        1: continue to the next item when this one completes; 0: pause.
-    current : int
-        1 if this is the current item (meaningful on download, [download]).
-    seq : int
-        Position in the mission (uint16). The client sends item i with seq i whatever
-        this field says; the server stores seq == index.
-    mission_type : int
-        MAV_MISSION_TYPE (0: flight plan).
-
-    Floats are coerced with ``float`` and ints with ``int`` (numpy scalars are fine); ints
-    are range-checked so that every item packs.
-    """
-
-    command: int = mavlink2.MAV_CMD_NAV_WAYPOINT
-    frame: int = mavlink2.MAV_FRAME_GLOBAL_INT
-    param1: float = 0.0
-    param2: float = 0.0
-    param3: float = 0.0
-    param4: float = 0.0
-    x: int = 0
-    y: int = 0
-    z: float = 0.0
-    autocontinue: int = 1
-    current: int = 0
-    seq: int = 0
-    mission_type: int = MISSION_TYPE_MISSION
-
-    def __post_init__(self) -> None:
-        for name, lo, hi in _ITEM_INT_RANGES:
-            object.__setattr__(self, name,
-                               _check_int(f"MissionItem.{name}", getattr(self, name), lo, hi))
-        for name in ("param1", "param2", "param3", "param4", "z"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise TypeError(f"MissionItem.{name}: expected a number, got {value!r}")
-            object.__setattr__(self, name, float(value))
-
-    @classmethod
-    def from_int_msg(cls, msg) -> MissionItem:
-        """The item carried by a decoded MISSION_ITEM_INT message."""
-        return cls(command=msg.command, frame=msg.frame, param1=msg.param1,
-                   param2=msg.param2, param3=msg.param3, param4=msg.param4,
-                   x=msg.x, y=msg.y, z=msg.z, autocontinue=msg.autocontinue,
-                   current=msg.current, seq=msg.seq,
-                   mission_type=getattr(msg, "mission_type", MISSION_TYPE_MISSION))
-
-    def to_int_msg(self, target_system: int, target_component: int, *,
-                   seq: int | None = None, current: int | None = None,
-                   mission_type: int | None = None):
-        """A MISSION_ITEM_INT message for this item (``seq``/``current``/``mission_type``
-        override the item's own fields)."""
-        return mavlink2.MAVLink_mission_item_int_message(
-            target_system, target_component, self.seq if seq is None else seq, self.frame,
-            self.command, self.current if current is None else current, self.autocontinue,
-            self.param1, self.param2, self.param3, self.param4, self.x, self.y, self.z,
-            self.mission_type if mission_type is None else mission_type)
-
-    def to_legacy_msg(self, target_system: int, target_component: int, *,
-                      seq: int | None = None, current: int | None = None):
-        """A (deprecated) MISSION_ITEM message: x/y unscaled back to degrees or metres
-        (INT32_MAX, "unset", becomes NaN, the float form's "unset") [legacy], [frames].
-
-        Degrees in a float32 keep about 7 significant digits (~0.5 m at 45 deg), which is
-        why MISSION_ITEM is deprecated.
-        """
-        scale = position_scale(self.frame) or 1.0
-        x = math.nan if self.x == INT32_MAX else self.x / scale
-        y = math.nan if self.y == INT32_MAX else self.y / scale
-        return mavlink2.MAVLink_mission_item_message(
-            target_system, target_component, self.seq if seq is None else seq, self.frame,
-            self.command, self.current if current is None else current, self.autocontinue,
-            self.param1, self.param2, self.param3, self.param4, x, y, self.z,
-            self.mission_type)
-
-    def wire_equal(self, other: MissionItem) -> bool:
-        """True if both items encode to the same MISSION_ITEM_INT payload (float32 bits
-        compared, so NaN equals NaN and 0.1 equals float32(0.1))."""
-        floats = ("param1", "param2", "param3", "param4", "z")
-        ints = ("command", "frame", "x", "y", "autocontinue", "current", "seq",
-                "mission_type")
-        return (all(getattr(self, n) == getattr(other, n) for n in ints)
-                and all(_f32_bits(getattr(self, n)) == _f32_bits(getattr(other, n))
-                        for n in floats))
-
-    def replace(self, **changes) -> MissionItem:
-        """A copy with some fields changed (``dataclasses.replace``)."""
-        return dataclasses.replace(self, **changes)
 
 
 def position_scale(frame: int) -> float | None:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mav
@@ -190,7 +189,7 @@ def load_yaml(path: Path, vehicle_name: str = "remus100-paper") -> list[MissionI
     except ParameterError as exc:
         msg = str(exc)
         raise MissionFileError(msg if str(path) in msg else f"{path}: {msg}") from None
-    return [MissionItem(**asdict(it)) for it in mission_to_items(mission)]
+    return mission_to_items(mission)
 
 
 def load_items(path: Path, vehicle_name: str = "remus100-paper") -> list[MissionItem]:

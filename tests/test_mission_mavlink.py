@@ -1,8 +1,11 @@
 """Missions to and from MAVLink items: numbers vs pymavlink, frames, refusals, round trips."""
 
 import math
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common
 
@@ -177,3 +180,35 @@ def test_mission_to_items_layout():
     assert its[1].param2 == 3.0
     with pytest.raises(MissionError, match="frame"):
         mission_to_items(m, None, frame=mc.MAV_FRAME_GLOBAL_INT)
+
+
+def test_one_item_type_for_model_and_protocol():
+    from autopilot import mission_protocol
+    assert mission_protocol.MissionItem is MissionItemInt
+    # The model's items go to the protocol as they are, and the pymavlink round trip keeps them.
+    its = mission_to_items(load_mission(MISSIONS / "square.yaml", load_vehicle("remus100-paper")))
+    for it in its:
+        assert mission_protocol.MissionItem.from_int_msg(it.to_int_msg(1, 1)) == it
+
+
+def test_item_checks_name_the_item_and_field():
+    it = MissionItemInt(np.uint16(2), np.int64(1), 16, x=np.int32(-5), param2=np.float32(0.5))
+    assert (it.seq, it.frame, it.x, it.param2) == (2, 1, -5, 0.5)
+    assert all(type(getattr(it, f)) is int for f in ("seq", "frame", "x"))
+    assert type(it.param2) is float
+    with pytest.raises(MissionError) as info:
+        MissionItemInt(4, 1, 16, y=2**31)
+    assert (info.value.index, info.value.field, info.value.result) == (4, "y",
+                                                                       mc.MAV_MISSION_INVALID)
+    with pytest.raises(MissionError) as info:
+        MissionItemInt(4, 1, 16, x=1.5)
+    assert isinstance(info.value, TypeError) and info.value.field == "x"
+    with pytest.raises(MissionError) as info:
+        MissionItemInt(70000, 1, 16)
+    assert info.value.index is None and info.value.field == "seq"
+
+
+def test_mission_package_imports_no_pymavlink():
+    code = ("import sys, autopilot.mission; "
+            "sys.exit(any(m.startswith('pymavlink') for m in sys.modules))")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -1,4 +1,5 @@
-"""Missions to and from MAVLink mission items (MISSION_ITEM_INT fields), without pymavlink.
+"""Missions to and from MAVLink mission items (:class:`~autopilot.mission.item.MissionItemInt`),
+without pymavlink.
 
 Supported commands and how their parameters map (common.xml, mavlink.io mission protocol):
 
@@ -31,11 +32,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass
-from typing import Any
 
 from autopilot import geo
 from autopilot.mission import constants as mc
+from autopilot.mission.item import INT32_MAX, MissionItemInt
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,
@@ -51,61 +51,8 @@ from autopilot.mission.model import (
 )
 from autopilot.model.vehicle import VehicleParams
 
-INT32_MAX = 2**31 - 1
 LOCAL_SCALE = 1e4      # MAV_FRAME_LOCAL_NED in MISSION_ITEM_INT: metres * 1e4
 DEG_E7 = 1e7
-
-_INT_FIELDS = ("seq", "frame", "command", "current", "autocontinue", "x", "y", "mission_type")
-_FLOAT_FIELDS = ("param1", "param2", "param3", "param4", "z")
-
-
-@dataclass(frozen=True)
-class MissionItemInt:
-    """The fields of MAVLink MISSION_ITEM_INT (without target system/component).
-
-    ``x`` and ``y`` are int32 (degE7 in global frames, metres * 1e4 in MAV_FRAME_LOCAL_NED),
-    ``param1..4`` and ``z`` are floats (float32 on the wire; NaN allowed).
-    ``as_dict()`` gives keyword arguments for pymavlink's ``mission_item_int_send``.
-    """
-
-    seq: int
-    frame: int
-    command: int
-    current: int = 0
-    autocontinue: int = 1
-    param1: float = 0.0
-    param2: float = 0.0
-    param3: float = 0.0
-    param4: float = 0.0
-    x: int = 0
-    y: int = 0
-    z: float = 0.0
-    mission_type: int = mc.MAV_MISSION_TYPE_MISSION
-
-    def __post_init__(self) -> None:
-        for name in _INT_FIELDS:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise MissionError(name, "an integer", value, index=self._index(),
-                                   result=mc.MAV_MISSION_INVALID)
-        for name in _FLOAT_FIELDS:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise MissionError(name, "a number", value, index=self._index(),
-                                   result=mc.MAV_MISSION_INVALID)
-            object.__setattr__(self, name, float(value))
-
-    def _index(self) -> int | None:
-        return self.seq if isinstance(self.seq, int) else None
-
-    @classmethod
-    def from_message(cls, msg: Any) -> MissionItemInt:
-        """Build from any object with MISSION_ITEM_INT attributes (a pymavlink message)."""
-        return cls(**{name: getattr(msg, name) for name in (*_INT_FIELDS, *_FLOAT_FIELDS)})
-
-    def as_dict(self) -> dict[str, Any]:
-        """The fields as a dict (keyword arguments of ``mission_item_int_send``)."""
-        return asdict(self)
 
 
 # --------------------------------------------------------------------------- items -> mission
