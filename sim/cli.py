@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 
@@ -44,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="stop after S s of sim time")
+    ap.add_argument("--cpu", type=int, default=None, metavar="N",
+                    help="pin the process to CPU N (lockstep runs fastest with sim and "
+                         "autopilot on the same CPU)")
     ap.add_argument("--quiet", action="store_true", help="no status lines on stderr")
     return ap
 
@@ -72,6 +76,12 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
 
+    if args.cpu is not None:
+        try:
+            os.sched_setaffinity(0, {args.cpu})
+        except (OSError, AttributeError) as exc:
+            print(f"auv-sim: warning: cannot pin to CPU {args.cpu}: {exc}", file=sys.stderr)
+
     def _stop(signum, frame):
         server.stop()
     signal.signal(signal.SIGTERM, _stop)
@@ -82,6 +92,11 @@ def main(argv: list[str] | None = None) -> int:
         server.close()
     log(f"auv-sim: stopped at t = {server.t:.3f} s after {stats.steps} steps, "
         f"{stats.commands} commands, {stats.rx_datagrams} datagrams received")
+    if server.lockstep_wall is not None and server.lockstep_steps:
+        wall = server.lockstep_wall
+        log(f"auv-sim: lockstep {server.lockstep_steps} steps in {wall:.3f} s wall: "
+            f"{server.lockstep_steps / wall:.0f} steps/s, "
+            f"{server.lockstep_steps * server.dt / wall:.1f}x real time")
     return 0
 
 
