@@ -63,10 +63,14 @@ class VehicleLink:
             self._chunks.pop(msg_id, None)
         return "".join(parts)
 
-    def poll(self, timeout: float = 0.05) -> list:
-        """Receive what is waiting (up to ``timeout`` s); heartbeat when due."""
+    def heartbeat_if_due(self) -> None:
+        """Send the 1 Hz heartbeat if a second has passed since the last one."""
         if time.monotonic() >= self._next_hb:
             self.heartbeat()
+
+    def poll(self, timeout: float = 0.05) -> list:
+        """Receive what is waiting (up to ``timeout`` s); heartbeat when due."""
+        self.heartbeat_if_due()
         msgs = self.link.recv(timeout)
         for m in msgs:
             if m.get_type() == "STATUSTEXT" and m.get_srcSystem() == self.target[0]:

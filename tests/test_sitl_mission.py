@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.link import ids
+from autopilot.link import fastcodec, ids
+from autopilot.link.udp import is_lockstep_traffic
 from gcs_tools.experiment.mission_run import MissionCase, run_mission
 from gcs_tools.mission_client import upload_blocking
 from gcs_tools.mission_files import load_items
@@ -23,12 +24,20 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
     t_start = None
     done = False
     deadline = time.monotonic() + timeout
+    # The sim's 200 Hz state is read with the fast codec (pymavlink would need 12 us a
+    # datagram, and a slow reader loses datagrams at 40x real time); commands are skipped.
     while time.monotonic() < deadline and not done:
-        for m in gcs.poll(0.05):
+        msgs = []
+        for data in gcs.link.datagrams(0.05):
+            state = fastcodec.decode_state(data, ids.SIM_SYSID)
+            if state is not None:
+                truth[state[0]] = (state[1], state[2])
+            elif not is_lockstep_traffic(data):
+                msgs.extend(gcs.link.decode(data))
+        gcs.heartbeat_if_due()
+        for m in msgs:
             kind, src = m.get_type(), m.get_srcSystem()
-            if kind == "LOCAL_POSITION_NED" and src == ids.SIM_SYSID:
-                truth[m.time_boot_ms] = (m.x, m.y)
-            elif kind == "POSITION_TARGET_LOCAL_NED" and src == ids.VEHICLE_SYSID:
+            if kind == "POSITION_TARGET_LOCAL_NED" and src == ids.VEHICLE_SYSID:
                 ref[m.time_boot_ms] = (m.x, m.y)
                 if t_start is None:
                     t_start = m.time_boot_ms
