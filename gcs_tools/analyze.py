@@ -59,7 +59,10 @@ Metrics (``AnalysisResult.summary``; None where undefined)
   MissionProgress`, run on the true positions from the start: exact to the step, a check,
   and the fallback when the message was lost; ``arrival_after_gap_s`` is the length of a
   gap of lost states just before such a fallback arrival, which then lies in that gap),
-  ``completed_s``, ``closest_m``, ``reached``, ``reference_passage_s``.
+  ``completed_s``, ``closest_m``, ``reached``, ``reference_passage_s``. A waypoint passed
+  while both its message and the states were lost (the logger drops datagrams when it
+  cannot keep up) but followed by a logged arrival is ``reached`` with ``arrival_source``
+  ``"lost"``, ``arrival_s`` None and ``arrival_lost_within_s`` the gap [start, end].
 - ``mission_time_flown_s``: start to the completion (else the arrival) of the last item.
 - ``s1_reach_s`` / ``s2_reach_s``: first sample with ``|S| <= phi``.
 - Controls: ``max_abs_*``, ``effort_*`` (integral of tau^2 dt, zero-order hold),
@@ -881,19 +884,62 @@ def arrivals_from_positions(mission: Mission, first_item: int, t_s: np.ndarray,
     return progress.reached_times, progress.completed_times
 
 
+def _arrivals_resynced(mission: Mission, first_item: int, t: np.ndarray, x: np.ndarray,
+                       y: np.ndarray, logged: Mapping[int, float]
+                       ) -> tuple[dict[int, float], dict[int, float], dict[int, tuple]]:
+    """:func:`arrivals_from_positions`, resumed past arrivals that fell in lost data.
+
+    When the vehicle passed a waypoint's circle during a gap of lost states the tracker
+    stops there. If that waypoint's MISSION_ITEM_REACHED was logged, tracking resumes from
+    the next item at its time; if not but a later item's was, the waypoint was reached in
+    lost data (the autopilot never skips an item): it is reported ``lost`` with the gap
+    (start, end in s) in which the vehicle came closest to it, and tracking resumes after
+    that gap. Returns (reached, completed, lost).
+    """
+    items = mission.items
+    nav = [s for s in range(first_item, len(items)) if isinstance(items[s], Waypoint | Loiter)]
+    reached: dict[int, float] = {}
+    completed: dict[int, float] = {}
+    lost: dict[int, tuple[float, float]] = {}
+    seq0, i0 = first_item, 0
+    while seq0 < len(items) and i0 < len(t):
+        r, c = arrivals_from_positions(mission, seq0, t[i0:], x[i0:], y[i0:])
+        reached.update(r)
+        completed.update(c)
+        pending = [s for s in nav if s >= seq0 and s not in reached]
+        if not pending or not isinstance(items[pending[0]], Waypoint):
+            break
+        k = pending[0]
+        if k in logged:
+            resume = logged[k]
+        else:
+            later = [logged[s] for s in logged if s > k]
+            if not later:
+                break
+            known = [v for v in reached.values() if v <= min(later)]
+            lo_t, hi_t = (max(known) if known else t[i0]), min(later)
+            d = np.hypot(x - items[k].north_m, y - items[k].east_m)
+            dt = np.diff(t)
+            step = float(np.median(dt))
+            gaps = np.flatnonzero((dt > 1.5 * step) & (t[:-1] >= lo_t) & (t[1:] <= hi_t))
+            if gaps.size == 0:
+                break
+            g = int(gaps[np.argmin(np.minimum(d[gaps], d[gaps + 1]))])
+            lost[k] = (float(t[g]), float(t[g + 1]))
+            resume = float(t[g + 1])
+        seq0, i0 = k + 1, int(np.searchsorted(t, resume))
+    return reached, completed, lost
+
+
 def _first_item(channels, start_ns: int, mission: Mission) -> int:
-    seqs = []
+    """Seq of the item flown first: the vehicle's first MISSION_CURRENT from the start on
+    (sent at 1 Hz and at every change), else 0."""
     ch = channels.get(_VEH + "MISSION_CURRENT")
+    first = 0
     if ch is not None:
         after = np.flatnonzero(ch.log_time_ns >= start_ns)
         if after.size:
-            seqs.append(int(ch.messages[after[0]].get("seq", 0)))
-    ch = channels.get(_VEH + "MISSION_ITEM_REACHED")
-    if ch is not None:
-        after = np.flatnonzero(ch.log_time_ns >= start_ns)
-        if after.size:
-            seqs.append(int(ch.messages[after[0]].get("seq", 0)))
-    first = min(seqs) if seqs else 0
+            first = int(ch.messages[after[0]].get("seq", 0))
     return first if 0 <= first < len(mission.items) else 0
 
 
@@ -901,13 +947,13 @@ def _mission_metrics(mission: Mission, channels, start_ns: int, end_ns: int,
                      tr: TrackSeries) -> tuple[dict[str, Any], list[Leg], list[NavItem]]:
     first = _first_item(channels, start_ns, mission)
     t, x, y = tr.t_s, tr.x_m, tr.y_m
-    computed, completed = arrivals_from_positions(mission, first, t, x, y)
     logged: dict[int, float] = {}
     ch = channels.get(_VEH + "MISSION_ITEM_REACHED")
     if ch is not None:
         for lt, m in zip(ch.log_time_ns.tolist(), ch.messages, strict=True):
             if start_ns <= lt <= end_ns:
                 logged.setdefault(int(m.get("seq", -1)), (lt - start_ns) / 1e9)
+    computed, completed, lost = _arrivals_resynced(mission, first, t, x, y, logged)
     passages = _reference_passages(mission, first, t, tr.xd_m, tr.yd_m)
     step = float(np.median(np.diff(t))) if len(t) > 1 else math.inf
 
@@ -940,13 +986,15 @@ def _mission_metrics(mission: Mission, channels, start_ns: int, end_ns: int,
             "acceptance_radius_m": radius,
             "arrival_s": _num(arrival),
             "arrival_source": ("MISSION_ITEM_REACHED" if a_log is not None
-                               else "positions" if a_pos is not None else None),
+                               else "positions" if a_pos is not None
+                               else "lost" if seq in lost else None),
             "arrival_logged_s": _num(a_log), "arrival_from_position_s": _num(a_pos),
             "arrival_after_gap_s": gap_before(a_pos) if a_log is None else None,
+            "arrival_lost_within_s": list(lost[seq]) if seq in lost else None,
             "completed_s": _num(completed.get(seq) if isinstance(item, Loiter) else arrival),
             "reference_passage_s": _num(passages.get(seq)),
             "closest_m": _num(float(np.min(d))) if np.size(d) else None,
-            "reached": arrival is not None})
+            "reached": arrival is not None or seq in lost})
     legs = _legs(mission, first, passages, completed, t, tr.xd_m, tr.yd_m)
     last = items[-1] if items else None
     flown = None

@@ -82,13 +82,17 @@ def tau_u_at(k: int) -> float:
 
 def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: bool = True,
               mission: bool = True, drop_ref: tuple[float, float] | None = None,
-              event_step: int = K_START, hil: bool = True) -> Path:
+              event_step: int = K_START, hil: bool = True,
+              drop_states: tuple[float, float] | None = None,
+              drop_reached: tuple[int, ...] = ()) -> Path:
     """The synthetic run (see the module docstring) as ``path``.
 
     ref_every : telemetry every this many steps (1: 200 Hz, 20: 10 Hz).
     drop_ref : (t0, t1) sim times (s) without POSITION_TARGET_LOCAL_NED (a lost stretch).
     event_step : step after whose state the HEARTBEAT in AUTO and 'mission started' come.
     hil : log HIL_ACTUATOR_CONTROLS (else only NAMED_VALUE_FLOAT tau_u/tau_r).
+    drop_states : (t0, t1) sim times (s) whose sim states are lost.
+    drop_reached : seqs whose MISSION_ITEM_REACHED is lost.
     """
     s = _Session(path)
     s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 1, 19,
@@ -108,8 +112,10 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
         flying = k >= K_START
         xd = (k - K_START) * DT if flying else 0.0
         x, y = xd, offset_m
-        s.send(SIM, "local_position_ned", ms, x, y, 0.0, 1.0 if flying else 0.0, 0.0, 0.0)
-        s.send(SIM, "attitude", ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        if drop_states is None or not drop_states[0] <= t < drop_states[1]:
+            s.send(SIM, "local_position_ned", ms, x, y, 0.0, 1.0 if flying else 0.0, 0.0,
+                   0.0)
+            s.send(SIM, "attitude", ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if k == 20 and params:
             s.send(VEH, "param_value", b"CTRL_SCHEME", 1.0, mav.MAV_PARAM_TYPE_REAL32, 60, 0)
             s.send(VEH, "param_value", b"FTSMC_PHI", 0.05, mav.MAV_PARAM_TYPE_REAL32, 60, 30)
@@ -129,7 +135,8 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
         if flying and reached < len(WAYPOINTS):
             n, e = WAYPOINTS[reached]
             if math.hypot(x - n, y - e) <= RADIUS_M:
-                s.send(VEH, "mission_item_reached", reached)
+                if reached not in drop_reached:
+                    s.send(VEH, "mission_item_reached", reached)
                 s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO,
                        f"waypoint {reached} reached".encode(), 0, 0)
                 reached += 1
@@ -248,6 +255,43 @@ def test_lost_reference_stretch_is_not_interpolated(tmp_path):
                                drop_ref=(5.0, 6.0))).summary
     assert s["reference_missing"] >= 200
     assert s["tracking_rms_m"] == pytest.approx(0.1, rel=1e-7)
+
+
+@pytest.mark.parametrize("message_lost", [False, True])
+def test_arrival_inside_lost_states(tmp_path, message_lost):
+    # The sim states of t = 8.5 .. 12 s are lost: the vehicle crossed the 2 m circle of
+    # (10, 0) (x = 8.0025 .. 11.9975, t = 9.0025 .. 12.9975) partly unseen; the first state
+    # after the gap (t = 12.0, relative 11.0) is inside it.
+    path = write_run(tmp_path / "run.mcap", drop_states=(8.5, 12.0),
+                     drop_reached=(0,) if message_lost else ())
+    s = analyze_file(path).summary
+    wp0, wp1 = s["items"]
+    assert s["state_gaps"] == 1 and s["state_missing_steps"] == 700
+    if message_lost:
+        # only known to lie in the gap; the computed arrival is the first sample after it
+        assert wp0["arrival_source"] == "positions"
+        assert wp0["arrival_s"] == pytest.approx(11.0, abs=1e-9)
+        assert wp0["arrival_after_gap_s"] == pytest.approx(3.505, abs=1e-9)
+    else:
+        assert wp0["arrival_source"] == "MISSION_ITEM_REACHED"
+        assert wp0["arrival_s"] == pytest.approx(8.005, abs=1e-9)
+        assert wp0["arrival_after_gap_s"] is None
+    assert wp1["arrival_s"] == pytest.approx(18.005, abs=1e-9)
+    assert wp1["arrival_from_position_s"] == pytest.approx(18.005, abs=1e-9)
+    assert s["all_reached"]
+
+
+def test_waypoint_passed_entirely_in_lost_data(tmp_path):
+    # States of t = 8.5 .. 14 s lost (the whole circle of (10, 0): x 7.5 .. 13) and its
+    # MISSION_ITEM_REACHED too; the logged arrival at the next waypoint shows it was reached.
+    path = write_run(tmp_path / "run.mcap", drop_states=(8.5, 14.0), drop_reached=(0,))
+    s = analyze_file(path).summary
+    wp0, wp1 = s["items"]
+    assert wp0["reached"] and wp0["arrival_source"] == "lost" and wp0["arrival_s"] is None
+    np.testing.assert_allclose(wp0["arrival_lost_within_s"], [7.495, 13.0], atol=1e-9)
+    # the tracker resumes after the gap: the next arrival is still computed
+    assert wp1["arrival_from_position_s"] == pytest.approx(18.005, abs=1e-9)
+    assert s["all_reached"]
 
 
 def test_controls_from_named_values_without_hil(tmp_path):
