@@ -142,9 +142,11 @@ def bench(path: Path, repeat: int, compare: bool) -> None:
 
     n_file = file_messages(path)
     size = path.stat().st_size
-    t = time.perf_counter()
-    channels, _ = analyze.read_channels(path, filters=analyze.decode_filters)
-    t_read = time.perf_counter() - t
+    t_read = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        channels, _ = analyze.read_channels(path, filters=analyze.decode_filters)
+        t_read = min(t_read, time.perf_counter() - t)
     n_read = sum(len(c.messages) for c in channels.values())
     best = float("inf")
     result = None
@@ -160,7 +162,8 @@ def bench(path: Path, repeat: int, compare: bool) -> None:
     print(f"analyze_file: {best:.2f} s (best of {repeat}) = {n_file / best:,.0f} file "
           f"messages/s; {n_read} messages of {len(channels)} channels decoded "
           f"({n_read / best:,.0f} /s)")
-    print(f"  of which reading + JSON decoding: {t_read:.2f} s, analysis: {best - t_read:.2f} s")
+    print(f"  of which reading + JSON decoding: {t_read:.2f} s (best of {repeat}), analysis: "
+          f"{best - t_read:.2f} s")
     print(f"  tracking RMS {s['tracking_rms_m']:.3g} m, cross-track RMS "
           f"{s['cross_track_rms_m']:.3g} m, mission time {s['mission_time_flown_s']} s, "
           f"warnings: {s['warnings']}")
