@@ -85,6 +85,7 @@ from dataclasses import dataclass, field
 from itertools import chain
 from operator import itemgetter
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -411,7 +412,7 @@ def _read_generic(reader, topics: Sequence[str],
     return out
 
 
-_SHRINK = {TOPIC_HIL: (b",0.0" * 14 + b"]", b"]")}
+_SHRINK = MappingProxyType({TOPIC_HIL: (b",0.0" * 14 + b"]", b"]")})
 """Byte replacements made before JSON decoding, for speed only: HIL_ACTUATOR_CONTROLS
 channels 2..15 are unused and always 0.0 (:mod:`autopilot.link.hil`); dropping a run of
 exactly those 14 trailing zeros leaves ``controls[0]`` and ``controls[1]`` as they were
