@@ -39,7 +39,10 @@ whichever is logged first. Its log time is the logger's sim clock (the state the
 had answered, or the next one), so it is refined to the first control step flown: the first
 HIL_ACTUATOR_CONTROLS whose ``mode`` has SAFETY_ARMED and AUTO_ENABLED, searched from two
 steps before the event. Without controls, the event itself; without any event, the first
-reference sample (with a warning). Result times ``t_s`` are seconds from that start;
+reference sample (with a warning). With ``end="auto"`` the window ends at the last control
+step before the vehicle left armed AUTO (disarmed, LOITER ...), if it did; by default it
+runs to the end of the log, with a warning (``left_auto_s``), since a disarmed tail adds
+zero controls and no reference. Result times ``t_s`` are seconds from that start;
 ``start_sim_s`` is its sim time. Offline runs (``auv-experiment``) start at t = 0 in the
 same way, so their times compare directly.
 
@@ -114,6 +117,8 @@ DEFAULT_PHI = 0.01
 SETTLE_S = 10.0
 """Tracking statistics ``*_after_10s`` start this long after the mission start (as
 ``auv-experiment``: the vehicle at rest catches up with the reference first)."""
+WINDOW_ENDS = ("log", "auto")
+"""End of the analysis window: the end of the log, or when the vehicle leaves armed AUTO."""
 MAX_REF_GAP_PERIODS = 2.5
 """The reference is not interpolated across a gap longer than this many of its periods."""
 ARMED = 128     # MAV_MODE_FLAG_SAFETY_ARMED
@@ -1093,8 +1098,8 @@ def _gaps(t_us: np.ndarray) -> tuple[int, int, float]:
     return int(big.sum()), int(np.sum(np.rint(d[big] / step) - 1)), step * 1e-6
 
 
-def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = None
-                 ) -> AnalysisResult:
+def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = None,
+                 end: str = "log") -> AnalysisResult:
     """Analyse one MCAP log of a SITL run (see the module docstring for the definitions).
 
     Parameters
@@ -1104,6 +1109,9 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     vehicle : VehicleParams, str or Path, optional
         Vehicle (object, shipped name or YAML path) whose ``tau_u_max_N`` /
         ``tau_r_max_Nm`` define saturation; default ``remus100-paper`` (no limits).
+    end : {"log", "auto"}
+        End of the window: the end of the log (default), or the last control step before
+        the vehicle left armed AUTO (disarmed, another mode), if it did.
 
     Returns
     -------
@@ -1116,6 +1124,8 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         names the file and the channels); a vehicle that cannot be loaded.
     """
     path = Path(path)
+    if end not in WINDOW_ENDS:
+        raise AnalysisError(f"end: expected one of {list(WINDOW_ENDS)}, got {end!r}")
     if not isinstance(vehicle, VehicleParams):
         try:
             vehicle = load_vehicle(vehicle if vehicle is not None else DEFAULT_VEHICLE)
@@ -1157,11 +1167,18 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     if win.sum() < 2:
         raise AnalysisError(f"{path}: fewer than two sim state samples after the mission "
                             f"start at {start_us / 1e6:.3f} s")
+    flying = (hil_mode.astype(np.int64) & (ARMED | AUTO)) == (ARMED | AUTO)
+    left = np.flatnonzero((hil_t_us >= start_us) & ~flying)
+    left_us = int(hil_t_us[left[0]]) if left.size else None
+    if end == "auto" and left_us is not None:
+        win &= st_us < left_us
+        if win.sum() < 2:
+            raise AnalysisError(f"{path}: fewer than two sim state samples in armed AUTO")
     st_us, st = st_us[win], st[win]
     end_us = int(st_us[-1])
     end_ns = end_us * 1000
     t = (st_us - start_us) * 1e-6
-    pt_win = pt_us >= start_us
+    pt_win = (pt_us >= start_us) & (pt_us <= end_us)
     ref, interp = match_reference(st_us, pt_us[pt_win], pt[pt_win, 1:])
     if not np.isfinite(ref[:, 0]).any():
         raise AnalysisError(f"{path}: no reference sample (POSITION_TARGET_LOCAL_NED) after "
@@ -1170,7 +1187,7 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
 
     # controls ------------------------------------------------------------------------
     if hrows is not None:
-        cw = hil_t_us >= start_us
+        cw = (hil_t_us >= start_us) & (hil_t_us <= end_us)
         controls = ControlSeries((hil_t_us[cw] - start_us) * 1e-6,
                                  hrows[cw, 1] * hil.TAU_U_FULL_SCALE_N,
                                  hrows[cw, 2] * hil.TAU_R_FULL_SCALE_NM, "HIL_ACTUATOR_CONTROLS")
@@ -1179,14 +1196,14 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         tu, vu = nv["tau_u"]
         tr_, vr = nv["tau_r"]
         common, iu, ir = np.intersect1d(tu, tr_, assume_unique=True, return_indices=True)
-        cw = common >= start_us
+        cw = (common >= start_us) & (common <= end_us)
         controls = ControlSeries((common[cw] - start_us) * 1e-6, vu[iu][cw], vr[ir][cw],
                                  "NAMED_VALUE_FLOAT")
     nv = _named_values(channels, ("s1", "s2"))
     if "s1" in nv and "s2" in nv:
         common, i1, i2 = np.intersect1d(nv["s1"][0], nv["s2"][0], assume_unique=True,
                                         return_indices=True)
-        sw = common >= start_us
+        sw = (common >= start_us) & (common <= end_us)
         sliding = SlidingSeries((common[sw] - start_us) * 1e-6, nv["s1"][1][i1][sw],
                                 nv["s2"][1][i2][sw])
     else:
@@ -1248,12 +1265,9 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     gaps, lost, _ = _gaps(st_us)
     if gaps:
         warnings.append(f"{lost} sim state steps missing in {gaps} gaps (lost by the logger?)")
-    left = np.flatnonzero((hil_t_us >= start_us)
-                          & ((hil_mode.astype(np.int64) & (ARMED | AUTO)) != (ARMED | AUTO)))
-    if left.size:
-        warnings.append(f"the vehicle left armed AUTO at "
-                        f"{(hil_t_us[left[0]] - start_us) * 1e-6:.3f} s (window kept to the end "
-                        "of the log)")
+    if left_us is not None and end == "log":
+        warnings.append(f"the vehicle left armed AUTO at {(left_us - start_us) * 1e-6:.3f} s "
+                        "(window kept to the end of the log; end='auto' stops there)")
     stats = metadata.get("auv-gcs.log.stats", {})
     cu, cr = controls.tau_u_N, controls.tau_r_Nm
     ct = controls.t_s
@@ -1270,6 +1284,8 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         "start_sim_s": start_us * 1e-6,
         "start_source": start.source,
         "end_sim_s": end_us * 1e-6,
+        "end_rule": end,
+        "left_auto_s": _num((left_us - start_us) * 1e-6) if left_us is not None else None,
         "duration_s": (end_us - start_us) * 1e-6,
         "state_samples": int(len(t)),
         "state_rate_hz": _num(_rate_hz(t)),
@@ -1313,15 +1329,15 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
                           kinematic_gains=kin, summary=summary)
 
 
-def analyze_files(paths: Iterable[str | Path], vehicle: VehicleParams | str | None = None
-                  ) -> list[AnalysisResult]:
+def analyze_files(paths: Iterable[str | Path], vehicle: VehicleParams | str | None = None,
+                  end: str = "log") -> list[AnalysisResult]:
     """:func:`analyze_file` of each path (the vehicle loaded once)."""
     if not isinstance(vehicle, VehicleParams):
         try:
             vehicle = load_vehicle(vehicle if vehicle is not None else DEFAULT_VEHICLE)
         except ParameterError as exc:
             raise AnalysisError(f"vehicle: {exc}") from None
-    return [analyze_file(p, vehicle) for p in paths]
+    return [analyze_file(p, vehicle, end) for p in paths]
 
 
 # ------------------------------------------------------------------------- reports

@@ -45,6 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", default="remus100-paper", metavar="NAME",
                    help="vehicle name or YAML whose actuator limits define saturation "
                         "(default remus100-paper: no limits)")
+    p.add_argument("--end", choices=("log", "auto"), default="log",
+                   help="end of the analysis window: the end of the log (default) or when "
+                        "the vehicle leaves armed AUTO (disarm, mode change)")
     p.set_defaults(run=run_analyze)
 
 
@@ -58,7 +61,7 @@ def run_analyze(args: argparse.Namespace) -> int:
     )
 
     try:
-        results = analyze_files(args.files, args.vehicle)
+        results = analyze_files(args.files, args.vehicle, args.end)
     except AnalysisError as exc:
         raise CommandError(str(exc)) from None
     if args.plots is not None:

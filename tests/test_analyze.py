@@ -84,7 +84,7 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
               mission: bool = True, drop_ref: tuple[float, float] | None = None,
               event_step: int = K_START, hil: bool = True,
               drop_states: tuple[float, float] | None = None,
-              drop_reached: tuple[int, ...] = ()) -> Path:
+              drop_reached: tuple[int, ...] = (), disarm_step: int | None = None) -> Path:
     """The synthetic run (see the module docstring) as ``path``.
 
     ref_every : telemetry every this many steps (1: 200 Hz, 20: 10 Hz).
@@ -93,6 +93,7 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
     hil : log HIL_ACTUATOR_CONTROLS (else only NAMED_VALUE_FLOAT tau_u/tau_r).
     drop_states : (t0, t1) sim times (s) whose sim states are lost.
     drop_reached : seqs whose MISSION_ITEM_REACHED is lost.
+    disarm_step : from this step on the vehicle is disarmed (zero controls, no reference).
     """
     s = _Session(path)
     s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 1, 19,
@@ -109,7 +110,7 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
     for k in range(N_STEPS):
         t = k * DT
         ms, us = 5 * k, 5000 * k
-        flying = k >= K_START
+        flying = k >= K_START and (disarm_step is None or k < disarm_step)
         xd = (k - K_START) * DT if flying else 0.0
         x, y = xd, offset_m
         if drop_states is None or not drop_states[0] <= t < drop_states[1]:
@@ -127,8 +128,8 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
             s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 133, 3,
                    mav.MAV_STATE_ACTIVE)
             s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"mission started", 0, 0)
-        tu, tr = tau_u_at(k), (B_NM if flying else 0.0)
-        mode = 133 if flying else (129 if k >= 100 else 1)
+        tu, tr = (tau_u_at(k), B_NM) if flying else (0.0, 0.0)
+        mode = 133 if flying else (129 if 100 <= k < K_START else 1)
         if hil:
             s.send(VEH, "hil_actuator_controls", us, [tu / 2000.0, tr / 1000.0] + [0.0] * 14,
                    mode, 1)
@@ -292,6 +293,24 @@ def test_waypoint_passed_entirely_in_lost_data(tmp_path):
     # the tracker resumes after the gap: the next arrival is still computed
     assert wp1["arrival_from_position_s"] == pytest.approx(18.005, abs=1e-9)
     assert s["all_reached"]
+
+
+def test_window_end_at_the_end_of_the_log_or_when_auto_ends(tmp_path):
+    # disarmed at step 4000 (t = 20 s, 19 s after the start): zero controls from there
+    path = write_run(tmp_path / "run.mcap", disarm_step=4000)
+    s = analyze_file(path).summary
+    assert s["end_rule"] == "log" and s["end_sim_s"] == pytest.approx(24.995, abs=1e-9)
+    assert s["left_auto_s"] == pytest.approx(19.0, abs=1e-9)
+    assert any("left armed AUTO at 19.000 s" in w for w in s["warnings"])
+    # ZOH effort over samples 200..4999: A^2 on the 3800 intervals that start while flying
+    assert s["effort_tau_u_N2s"] == pytest.approx(A_N ** 2 * 3800 * DT, rel=1e-6)
+    s = analyze_file(path, end="auto").summary
+    assert s["end_rule"] == "auto" and s["end_sim_s"] == pytest.approx(19.995, abs=1e-9)
+    assert s["state_samples"] == 3800 and s["reference_missing"] == 0
+    assert s["effort_tau_u_N2s"] == pytest.approx(A_N ** 2 * 3799 * DT, rel=1e-6)
+    assert not any("left armed AUTO" in w for w in s["warnings"])
+    with pytest.raises(AnalysisError, match="end: expected one of"):
+        analyze_file(path, end="mission")
 
 
 def test_controls_from_named_values_without_hil(tmp_path):
