@@ -102,15 +102,16 @@ def test_analyze_of_sitl_square_agrees_with_offline(tmp_path, telemetry, capsys)
     assert len(sitl["items"]) == 4
     # The logger drops bursts of datagrams when lockstep outruns it (seen with 200 Hz
     # streams on 2 CPUs); an arrival inside such a gap is only known to the gap.
-    lossy = sitl["state_missing_steps"] > 0
+    lossy = sitl["state_missing_steps"] > 0 or sitl["reference_missing"] > 5
     assert sitl["all_reached"] or lossy
     # offline: the same mission and scheme for the same number of control steps
     n_steps = sitl["state_samples"] + sitl["state_missing_steps"]
     off = run_mission(MissionCase(str(SQUARE), scheme=scheme, duration_s=n_steps * STEP_S)
                       ).summary
     report = [f"\n{telemetry}: window {sitl['duration_s']:.3f} s, reference "
-          f"{sitl['reference_matched']} matched / {sitl['reference_interpolated']} "
-          f"interpolated, states missing {sitl['state_missing_steps']}"]
+              f"{sitl['reference_matched']} matched / {sitl['reference_interpolated']} "
+              f"interpolated / {sitl['reference_missing']} missing, states missing "
+              f"{sitl['state_missing_steps']}"]
     for key in ("tracking_rms_m", "tracking_rms_after_10s_m", "tracking_max_m",
                 "cross_track_rms_m", "mission_time_flown_s", "effort_tau_u_N2s",
                 "effort_tau_r_N2m2s", "tv_tau_u_N", "tv_tau_r_Nm"):
@@ -129,7 +130,10 @@ def test_analyze_of_sitl_square_agrees_with_offline(tmp_path, telemetry, capsys)
     assert sitl["tracking_rms_m"] == pytest.approx(off["tracking_rms_m"], rel=0.10)
     assert sitl["tracking_rms_after_10s_m"] == pytest.approx(off["tracking_rms_after_10s_m"],
                                                              rel=0.10)
-    assert sitl["cross_track_rms_m"] == pytest.approx(off["cross_track_rms_m"], rel=0.02)
+    # the same legs and windows: within 0.1 % when nothing was lost; lost stretches (they
+    # come in bursts, not at random) shift the sample statistics
+    assert sitl["cross_track_rms_m"] == pytest.approx(off["cross_track_rms_m"],
+                                                      rel=0.10 if lossy else 0.01)
     # controls: the effort integrals agree; the total variation of tau_r does not (the
     # yaw law chatters about 4x more on float32 states), so it is printed, not asserted
     assert sitl["effort_tau_u_N2s"] == pytest.approx(off["effort_tau_u_N2s"], rel=0.05)
