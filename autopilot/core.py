@@ -135,6 +135,7 @@ class AutopilotCore:
         self.last_status = ""
         self._status_id = 0
         self._after_ack: list[int] = []
+        self._pending: tuple | None = None    # activation to plan at the next state
         self._guided_target: tuple[float, float] | None = None
         self.mission_server = None
         self.mission = None          # the accepted mission object (planner's type)
@@ -255,6 +256,11 @@ class AutopilotCore:
             self.autostart = False
             self.arm(True)
             self.set_mode(Mode.AUTO)
+        if self._pending is not None:
+            mode, first_item, target = self._pending
+            self._pending = None
+            if self.armed and mode is self.mode:
+                self._plan_now(mode, first_item, target, t, x)
         tau_u, tau_r = self._control(t, x)
         self.send_command(t, tau_u, tau_r)
         self._telemetry(t)
@@ -347,6 +353,7 @@ class AutopilotCore:
             self._activate(self.mode)
         if not on:
             self.nav = None
+            self._pending = None
             self.mode = Mode.STANDBY
         self.send_heartbeat()
         self._sync_executor()
@@ -368,6 +375,7 @@ class AutopilotCore:
                 self._activate(mode)
         elif mode is Mode.STANDBY:
             self.nav = None
+            self._pending = None
         if changed:
             self.statustext(f"mode {mode.name}")
             self.send_heartbeat()
@@ -376,9 +384,21 @@ class AutopilotCore:
 
     def _activate(self, mode: Mode, first_item: int | None = None, target=None,
                   x_now=None, t_now=None) -> None:
-        """Plan what ``mode`` flies from the current state and reset the law."""
-        t = self.t if t_now is None else t_now
-        x = self.x if x_now is None else x_now
+        """Plan what ``mode`` flies, from the state of the next control step.
+
+        A command arrives between states; planning from the last state would start the
+        reference one step in the past (the offline runner plans at t_k from x_k and runs
+        the law at t_k). So the plan is made when the next state comes in, before its
+        control step; until then the previous plan, if any, keeps flying. With
+        ``t_now``/``x_now`` (called from a state) it plans at once.
+        """
+        if t_now is None:
+            self._pending = (mode, first_item, target)
+            return
+        self._plan_now(mode, first_item, target, t_now, x_now)
+
+    def _plan_now(self, mode: Mode, first_item, target, t: float, x) -> None:
+        """Plan what ``mode`` flies from state ``x`` at sim time ``t``; reset the law."""
         if t is None or x is None:
             self.nav = None
             return
