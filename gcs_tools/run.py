@@ -121,9 +121,6 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
             if link.wait_vehicle(15) is None:
                 raise RunError(f"{scheme}: the autopilot did not come up:\n"
                                + children[-1].tail())
-            # The reference at every control step, for the analysis (the rest at 10 Hz).
-            link.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
-                         mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, 5000)
             result = upload_blocking(link.link, items, timeout_s=30)
             if not result.ok:
                 raise RunError(f"{scheme}: upload of {mission_path} refused: {result.message}")
@@ -133,6 +130,9 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
                 if res != mav.MAV_RESULT_ACCEPTED:
                     raise RunError(f"{scheme}: {what}: {result_name('MAV_RESULT', res)} "
                                    f"({link.last_status})")
+            # Read into the log what the analysis needs (law, boundary layer) and the lap.
+            link.param_get("CTRL_SCHEME")
+            link.param_get(f"{scheme.upper()}_PHI")
             radius = link.param_get("LOIT_RADIUS_M")
             cruise = link.param_get("GUID_CRUISE")
             lap_s = (2 * math.pi * radius.param_value / cruise.param_value
@@ -236,14 +236,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nauv-run: error: {exc}", file=sys.stderr)
         return 1
     flown = time.monotonic() - t0
-    from gcs_tools.analyze import analyze_file, comparison_table, write_plots
-    results = [analyze_file(f, vehicle=args.vehicle) for f in files]
+    from gcs_tools.analyze import AnalysisError, analyze_file, comparison_table, write_plots
+    try:
+        # end='auto': the window ends when the vehicle leaves armed AUTO (auv-run disarms
+        # before the logger stops; the zero-control tail is not part of the mission).
+        results = [analyze_file(f, vehicle=args.vehicle, end="auto") for f in files]
+    except AnalysisError as exc:
+        print(f"auv-run: error: analysis: {exc}", file=sys.stderr)
+        return 1
     print(comparison_table(results))
     print(f"\nflew {mission_path.name} with {', '.join(schemes)} in {flown:.1f} s wall")
     print("MCAP files:  " + "  ".join(str(f) for f in files))
     if not args.no_plots:
         plots = write_plots(results, args.out / "plots")
         print(f"plots:       {args.out / 'plots'} ({len(plots)} PNG files)")
+    print("analyse again or compare: auv-gcs analyze " + " ".join(str(f) for f in files))
     print("open the MCAP files in Foxglove or Lichtblick (see README)")
     return 0
 
