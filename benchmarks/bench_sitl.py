@@ -25,6 +25,7 @@ import os
 import re
 import select
 import socket
+import statistics
 import subprocess
 import sys
 import time
@@ -119,12 +120,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--no-pin", action="store_true", help="do not pin the processes")
     ap.add_argument("--cpu", type=int, default=0, help="CPU to pin both processes to")
+    ap.add_argument("--repeats", type=int, default=5, help="runs per figure (median)")
     args = ap.parse_args()
     cpu = None if args.no_pin else args.cpu
     where = "unpinned" if cpu is None else f"both on CPU {cpu}"
-    pp = ping_pong(cpu)
-    steps, speed = lockstep(cpu)
-    print(f"placement                 {where}")
+    # Medians of a few runs: a VM's scheduling makes single runs vary by +-10 %.
+    pp = statistics.median(ping_pong(cpu) for _ in range(args.repeats))
+    runs = sorted(lockstep(cpu) for _ in range(args.repeats))
+    steps, speed = runs[len(runs) // 2]
+    print(f"placement                 {where}, median of {args.repeats} runs")
     print(f"UDP ping-pong ceiling     {pp:10.0f} round trips/s ({1e6 / pp:.1f} us)")
     print(f"lockstep SITL (200 Hz)    {steps:10.0f} steps/s     ({1e6 / steps:.1f} us/step)")
     print(f"  times real time         {speed:10.1f} x           [target >= 50]")
