@@ -23,11 +23,12 @@ import random
 import select
 import socket
 import threading
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from gcs_tools.mcaplog.testing import LoopbackRelay
 
 
 def wire(msg, sysid: int, compid: int):
@@ -45,130 +46,17 @@ def _check_fraction(name: str, value: float) -> float:
 
 
 # --------------------------------------------------------------------- UDP relay
-class LossyRelay:
-    """A seeded lossy MAVLink hub on a loopback UDP port (see module docstring).
+class LossyRelay(LoopbackRelay):
+    """The package's loopback hub (``gcs_tools.mcaplog.testing.LoopbackRelay``) with
+    this module's defaults: 20 % drop and 5 % duplication in each direction.
 
-    Parameters
-    ----------
-    drop : float
-        Fraction of datagrams dropped, decided per datagram and destination (so each
-        direction sees this loss).
-    duplicate : float
-        Fraction of the forwarded datagrams sent twice.
-    seed : int
-        Seed of the RNG making those decisions.
-    port : int
-        Port to own on 127.0.0.1 (0: an ephemeral one; see `address`).
-    peer_timeout_s : float
-        A peer not heard from for this long gets nothing (auv-sim: about 10 s).
+    Arguments: ``drop``, ``duplicate``, ``seed``, ``port``, ``peer_timeout_s``.
     """
 
     def __init__(self, drop: float = 0.2, duplicate: float = 0.05, seed: int = 0,
                  port: int = 0, peer_timeout_s: float = 10.0) -> None:
-        self.drop = _check_fraction("drop", drop)
-        self.duplicate = _check_fraction("duplicate", duplicate)
-        self._rng = random.Random(seed)
-        self._port = int(port)
-        self.peer_timeout_s = float(peer_timeout_s)
-        self._peers: dict[tuple[str, int], float] = {}
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._sock: socket.socket | None = None
-        self.error: BaseException | None = None
-        self.received = 0
-        self.forwarded = 0
-        self.dropped = 0
-        self.duplicated = 0
-
-    @property
-    def address(self) -> tuple[str, int]:
-        if self._sock is None:
-            raise RuntimeError("LossyRelay: not started")
-        return self._sock.getsockname()
-
-    def peers(self) -> list[tuple[str, int]]:
-        """Addresses heard from within ``peer_timeout_s``."""
-        now = time.monotonic()
-        with self._lock:
-            return [a for a, t in self._peers.items() if now - t <= self.peer_timeout_s]
-
-    def wait_for_peers(self, n: int, timeout_s: float = 5.0) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if len(self.peers()) >= n:
-                return True
-            time.sleep(0.01)
-        return False
-
-    def start(self) -> LossyRelay:
-        if self._thread is not None:
-            raise RuntimeError("LossyRelay: already started")
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-        sock.bind(("127.0.0.1", self._port))
-        sock.setblocking(False)
-        self._sock = sock
-        self._thread = threading.Thread(target=self._run, name="lossy-relay", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        """Stop and join the relay thread and close its socket (idempotent)."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            if self._thread.is_alive():
-                raise RuntimeError("LossyRelay: thread did not stop")
-        if self._sock is not None:
-            self._sock.close()
-
-    def __enter__(self) -> LossyRelay:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def _run(self) -> None:
-        sock = self._sock
-        assert sock is not None
-        try:
-            while not self._stop.is_set():
-                ready, _, _ = select.select([sock], [], [], 0.05)
-                if not ready:
-                    continue
-                while True:
-                    try:
-                        data, addr = sock.recvfrom(65535)
-                    except (BlockingIOError, InterruptedError):
-                        break
-                    except ConnectionRefusedError:
-                        continue    # ICMP from a peer that went away
-                    self._relay(sock, data, addr)
-        except BaseException as exc:  # surfaced by the test through .error
-            self.error = exc
-
-    def _relay(self, sock: socket.socket, data: bytes, addr: tuple[str, int]) -> None:
-        if not ipaddress.ip_address(addr[0]).is_loopback:
-            return
-        now = time.monotonic()
-        with self._lock:
-            self._peers[addr] = now
-            dests = [a for a, t in self._peers.items()
-                     if a != addr and now - t <= self.peer_timeout_s]
-        self.received += 1
-        for dest in dests:
-            if self._rng.random() < self.drop:
-                self.dropped += 1
-                continue
-            copies = 2 if self._rng.random() < self.duplicate else 1
-            self.duplicated += copies - 1
-            for _ in range(copies):
-                try:
-                    sock.sendto(data, dest)
-                    self.forwarded += 1
-                except OSError:
-                    pass
+        super().__init__(port=port, peer_timeout_s=peer_timeout_s, drop=drop,
+                         duplicate=duplicate, seed=seed)
 
 
 # --------------------------------------------------------------------- in-memory twin

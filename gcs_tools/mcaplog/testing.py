@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import random
 import select
 import signal
 import socket
@@ -31,7 +32,10 @@ from autopilot.link.udp import check_loopback
 
 
 class LoopbackRelay:
-    """Relay every datagram to every other recently heard peer (like auv-sim's port).
+    """Relay every datagram to every other recently heard peer (like auv-sim's port),
+    optionally losing some: each datagram is dropped with probability ``drop`` and sent
+    twice with probability ``duplicate``, decided per datagram and destination (so each
+    direction sees that loss) from a seeded RNG.
 
     Parameters
     ----------
@@ -39,29 +43,51 @@ class LoopbackRelay:
         Loopback port to own; 0 picks a free one (see :attr:`port`).
     peer_timeout_s : float
         A peer is forgotten after this long without sending.
+    drop, duplicate : float
+        Fractions in [0, 1) (default 0: a perfect link).
+    seed : int
+        Seed of the loss decisions.
+
+    Counters: ``received``, ``forwarded``, ``dropped``, ``duplicated`` (``relayed`` is the
+    number of datagrams received and passed on). An exception in the relay thread is kept
+    in ``error``.
     """
 
-    def __init__(self, port: int = 0, peer_timeout_s: float = 10.0) -> None:
+    def __init__(self, port: int = 0, peer_timeout_s: float = 10.0, drop: float = 0.0,
+                 duplicate: float = 0.0, seed: int = 0) -> None:
+        for name, value in (("drop", drop), ("duplicate", duplicate)):
+            if not 0.0 <= value < 1.0:
+                raise ValueError(f"{name}: expected a fraction in [0, 1), got {value!r}")
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         self.sock.bind((ids.LOOPBACK, port))
         self.sock.setblocking(False)
         self.peer_timeout_s = peer_timeout_s
+        self.drop = float(drop)
+        self.duplicate = float(duplicate)
+        self._rng = random.Random(seed)
         self._peers: dict[tuple[str, int], float] = {}
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.relayed = 0
+        self.error: BaseException | None = None
+        self.relayed = self.received = self.forwarded = self.dropped = self.duplicated = 0
 
     @property
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
-    def peers(self) -> list[tuple[str, int]]:
-        with self._lock:
-            return list(self._peers)
+    @property
+    def address(self) -> tuple[str, int]:
+        return self.sock.getsockname()
 
-    def wait_for_peers(self, n: int, timeout: float) -> bool:
+    def peers(self) -> list[tuple[str, int]]:
+        """Addresses heard from within ``peer_timeout_s``."""
+        now = time.monotonic()
+        with self._lock:
+            return [a for a, t in self._peers.items() if now - t <= self.peer_timeout_s]
+
+    def wait_for_peers(self, n: int, timeout: float = 5.0) -> bool:
         """Wait until at least ``n`` peers have been heard; False on timeout."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -73,28 +99,42 @@ class LoopbackRelay:
     def serve_forever(self) -> None:
         """Relay until :meth:`stop` (blocking; :meth:`start` runs it in a thread)."""
         sock = self.sock
-        while not self._stop.is_set():
-            ready, _, _ = select.select([sock], [], [], 0.05)
-            if not ready:
-                continue
-            while True:
-                try:
-                    data, addr = sock.recvfrom(65535)
-                except (BlockingIOError, InterruptedError):
-                    break
-                except ConnectionRefusedError:
+        try:
+            while not self._stop.is_set():
+                ready, _, _ = select.select([sock], [], [], 0.05)
+                if not ready:
                     continue
-                now = time.monotonic()
-                with self._lock:
-                    self._peers[addr] = now
-                    targets = [p for p, seen in self._peers.items()
-                               if p != addr and now - seen < self.peer_timeout_s]
-                for p in targets:
+                while True:
                     try:
-                        sock.sendto(data, p)
-                    except OSError:
-                        pass
-                self.relayed += 1
+                        data, addr = sock.recvfrom(65535)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    except ConnectionRefusedError:
+                        continue      # ICMP from a peer that went away
+                    self._relay(sock, data, addr)
+        except BaseException as exc:  # surfaced to the test through .error
+            self.error = exc
+
+    def _relay(self, sock: socket.socket, data: bytes, addr: tuple[str, int]) -> None:
+        now = time.monotonic()
+        with self._lock:
+            self._peers[addr] = now
+            targets = [p for p, seen in self._peers.items()
+                       if p != addr and now - seen < self.peer_timeout_s]
+        self.received += 1
+        for p in targets:
+            if self.drop and self._rng.random() < self.drop:
+                self.dropped += 1
+                continue
+            copies = 2 if self.duplicate and self._rng.random() < self.duplicate else 1
+            self.duplicated += copies - 1
+            for _ in range(copies):
+                try:
+                    sock.sendto(data, p)
+                    self.forwarded += 1
+                except OSError:
+                    pass
+        self.relayed += 1
 
     def start(self) -> LoopbackRelay:
         self._thread = threading.Thread(target=self.serve_forever, name="relay", daemon=True)
@@ -102,9 +142,12 @@ class LoopbackRelay:
         return self
 
     def stop(self) -> None:
+        """Stop and join the relay thread and close its socket."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
+            if self._thread.is_alive():
+                raise RuntimeError("relay thread did not stop")
         self.sock.close()
 
     def __enter__(self) -> LoopbackRelay:
