@@ -370,6 +370,8 @@ class AutopilotCore:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
         changed = mode is not self.mode
         self.mode = mode
+        if changed and mode is Mode.GUIDED:
+            self._guided_target = None       # GUIDED by mode change: hold where it is
         if self.armed and mode is not Mode.STANDBY:
             if changed or self.nav is None:
                 self._activate(mode)
@@ -411,7 +413,10 @@ class AutopilotCore:
             elif mode is Mode.LOITER:
                 self.nav = self.planner.loiter(t, x)
             elif mode is Mode.GUIDED:
-                self.nav = self.planner.goto(t, x, target or (x[0], x[1]))
+                # The last GUIDED target survives a re-plan (state failsafe recovery).
+                target = target or self._guided_target or (x[0], x[1])
+                self._guided_target = target
+                self.nav = self.planner.goto(t, x, target)
             else:
                 self.nav = None
         except ValueError as exc:  # planning refused (ParameterError/MissionError)
@@ -515,9 +520,9 @@ class AutopilotCore:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
         changed = self.mode is not Mode.GUIDED
         self.mode = Mode.GUIDED
+        self._guided_target = (north, east)
         if self.armed:
             self._activate(Mode.GUIDED, target=(north, east))
-        self._guided_target = (north, east)
         self.statustext(f"GUIDED to N {north:.1f} m, E {east:.1f} m")
         if changed:
             self.send_heartbeat()

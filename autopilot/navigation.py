@@ -8,7 +8,7 @@ moves the vehicle is active.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import atan2, hypot
+from math import atan2, degrees, hypot
 
 from autopilot.control.reference import RefSample
 from autopilot.guidance.analytic import Reference
@@ -51,5 +51,4 @@ class Navigation:
 
     def bearing_deg(self, t: float, x: float, y: float) -> float:
         tx, ty = self.target(t)
-        from math import degrees
         return degrees(atan2(ty - y, tx - x)) % 360.0
