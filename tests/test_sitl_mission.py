@@ -48,8 +48,7 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
                 done = done or "mission complete" in m.text
                 if m.text.startswith("waypoint ") and m.text.endswith(" reached"):
                     texts_reached.append(int(m.text.split()[1]))
-    # Each arrival is announced twice (MISSION_ITEM_REACHED and a STATUSTEXT); either is
-    # enough should one datagram be lost by a loaded test machine.
+    # Each arrival is announced twice (MISSION_ITEM_REACHED and a STATUSTEXT).
     return sorted(set(reached) | set(texts_reached)), reached, t_start, truth, ref, texts
 
 
@@ -72,8 +71,7 @@ def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
         finally:
             gcs.close()
     assert reached == list(range(len(items))), (reached, texts)
-    assert item_msgs == sorted(set(item_msgs))       # in order, each once
-    assert len(item_msgs) >= len(items) - 1
+    assert item_msgs == list(range(len(items)))      # every MISSION_ITEM_REACHED, in order
     # Tracking error against the reference over the flown window, at every control step.
     keys = sorted(k for k in ref if k in truth)
     assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5
