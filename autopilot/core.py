@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.control.fallback import fallback_step
-from autopilot.control.laws import LawStatus, make_law
+from autopilot.control.laws import LawStatus
+from autopilot.controller import Controller
 from autopilot.geo import latlon_to_ned, ned_to_latlon
 from autopilot.link import hil, ids
 from autopilot.model.vehicle import VehicleParams
@@ -107,11 +108,11 @@ class AutopilotCore:
         self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
         guidance_params = planner.param_fields() if planner is not None else {}
         self.params = ParamTable(build_specs(settings, guidance_params))
-        self._law = make_law(settings.law, vehicle)
         self.mode = Mode.STANDBY
         self.armed = False
         self.nav: Navigation | None = None
-        self.eu_int = settings.law.eu_int0
+        # The same runtime wrapper the offline runner drives: law, reference, eu~.
+        self.controller: Controller | None = None
         self.last_law_t: float | None = None
         self.fallback = False
         self.ok_since: float | None = None
@@ -281,13 +282,11 @@ class AutopilotCore:
         if not self.armed or self.mode is Mode.STANDBY or self.nav is None:
             out.tau_u = out.tau_r = 0.0
             return 0.0, 0.0
-        dt_law = 1.0 / self.settings.rate_hz
-        if self.last_law_t is not None and t - self.last_law_t < dt_law - 1e-6:
+        ctl = self.controller
+        if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
             return out.tau_u, out.tau_r      # hold between control instants
-        dt = dt_law if self.last_law_t is None else t - self.last_law_t
         self.last_law_t = t
-        ref = self.nav.sample(t)
-        res = self._law(ref, x, self.eu_int, dt)
+        res, ref = ctl.update(t, x)
         out.t, out.xd, out.yd, out.vxd, out.vyd = t, ref.xd, ref.yd, ref.xd1, ref.yd1
         out.axd, out.ayd = ref.xd2, ref.yd2
         out.s1, out.s2 = res.s1, res.s2
@@ -297,11 +296,10 @@ class AutopilotCore:
                     self.ok_since = t
                 if t - self.ok_since >= self.settings.recover_s:
                     self.fallback = False
-                    self.eu_int = self.settings.law.eu_int0
+                    ctl.reset()
                     self.statustext(f"{self.settings.scheme}: assumptions hold again, law resumed",
                                     mav.MAV_SEVERITY_NOTICE)
             if not self.fallback:
-                self.eu_int = res.eu_int_next
                 out.tau_u, out.tau_r, out.law_ok = res.tau_u, res.tau_r, True
         else:
             self.ok_since = None
@@ -424,7 +422,8 @@ class AutopilotCore:
             self.nav = None
             self.mode = Mode.STANDBY
             return
-        self.eu_int = self.settings.law.eu_int0
+        self.controller = (Controller(self.settings.law, self.vehicle, self.nav,
+                                      self.settings.rate_hz) if self.nav is not None else None)
         self.last_law_t = None
         self.fallback = False
         self.ok_since = None
@@ -723,9 +722,12 @@ class AutopilotCore:
         """Take new settings at once: recompile the law, keep the integral and the plan."""
         old = self.settings
         self.settings = new
-        self._law = make_law(new.law, self.vehicle)
+        if self.controller is not None:
+            eu_int = self.controller.eu_int
+            self.controller = Controller(new.law, self.vehicle, self.nav, new.rate_hz)
+            if new.scheme == old.scheme:
+                self.controller.eu_int = eu_int     # same law, new gains: keep its state
         if new.scheme != old.scheme:
-            self.eu_int = new.law.eu_int0
             self.statustext(f"law {new.scheme}")
         if new.telem_rate_hz != old.telem_rate_hz:
             self._next_t.clear()
