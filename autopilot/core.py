@@ -72,7 +72,6 @@ class StepOutput:
     vyd: float = 0.0
     axd: float = 0.0
     ayd: float = 0.0
-    law_ok: bool = True
 
 
 class AutopilotCore:
@@ -300,7 +299,7 @@ class AutopilotCore:
                     self.statustext(f"{self.settings.scheme}: assumptions hold again, law resumed",
                                     mav.MAV_SEVERITY_NOTICE)
             if not self.fallback:
-                out.tau_u, out.tau_r, out.law_ok = res.tau_u, res.tau_r, True
+                out.tau_u, out.tau_r = res.tau_u, res.tau_r
         else:
             self.ok_since = None
             if not self.fallback:
@@ -310,7 +309,6 @@ class AutopilotCore:
                 self.log(f"  reason: {res.reason}")
         if self.fallback:
             out.tau_u, out.tau_r = fallback_step(self.settings.fallback, self.vehicle, ref, x)
-            out.law_ok = False
         for seq in self.nav.progress(t, x[0], x[1]):
             self._item_reached(seq)
         return out.tau_u, out.tau_r

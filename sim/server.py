@@ -244,7 +244,7 @@ class SimServer:
     def step(self, tau: tuple[float, float]) -> None:
         """Integrate step k with ``tau`` held, advance to k + 1 and emit the new state."""
         x = self.plant.step(self.t, self.x, tau[0], tau[1], self.dt, self.s.substeps)
-        if not all(math.isfinite(a) for a in x):
+        if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5]):  # NaN/inf propagate
             self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
                              "sim: non-finite state, vehicle stopped")
             x = (self.x[0], self.x[1], self.x[2], 0.0, 0.0, 0.0)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import ipaddress
 import select
 import socket
-import time
 from collections.abc import Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -160,17 +159,6 @@ class MavUdp:
                 continue
             out.extend(self.decode(data))
         return out
-
-    def recv_until(self, predicate, timeout: float) -> object | None:
-        """Receive until ``predicate(msg)`` holds; return that message or None on timeout."""
-        deadline = time.monotonic() + timeout
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return None
-            for m in self.recv(min(left, 0.05)):
-                if predicate(m):
-                    return m
 
     def close(self) -> None:
         self.sock.close()
