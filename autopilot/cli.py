@@ -46,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
+                    help="in lockstep (states closer than 1 ms apart) busy-poll up to US "
+                         "microseconds for the next state before sleeping (default 200; 0 = off)")
     ap.add_argument("--cpu", type=int, default=None, metavar="N",
                     help="pin the process to CPU N (see auv-sim --cpu)")
     ap.add_argument("--timing", action="store_true",
@@ -80,6 +83,10 @@ def build_core(args, send, log) -> AutopilotCore:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if not (0.0 <= args.spin_us <= 1e6):
+        print(f"auv-autopilot: error: --spin-us: expected 0..1e6 microseconds, got {args.spin_us}",
+              file=sys.stderr)
+        return 2
     log = (lambda text: None) if args.quiet else (
         lambda text: print(f"auv-autopilot: {text}", file=sys.stderr, flush=True))
     try:
@@ -117,13 +124,19 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, _stop)
     log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}")
     mono = time.monotonic
+    spin_s, spin = args.spin_us * 1e-6, 0.0
+    last_state = -1.0
     try:
         while running:
             core.tick(mono())
-            for data in link.datagrams(timeout=0.02):
+            for data in link.datagrams(timeout=0.02, spin_s=spin):
                 state = fastcodec.decode_state(data, ids.SIM_SYSID)
                 if state is not None:
                     now = mono()
+                    # States closer than 1 ms apart: lockstep (or a fast speed-up), where
+                    # the next one follows our command within microseconds; poll for it.
+                    spin = spin_s if now - last_state < LOCKSTEP_GAP_S else 0.0
+                    last_state = now
                     core.on_state(*state, now)
                     if args.timing:
                         stamps.append(now)
@@ -137,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.timing:
         print(timing_report(stamps, 1.0 / args.rate_hz), file=sys.stderr, flush=True)
     return 0
+
+
+LOCKSTEP_GAP_S = 1e-3
 
 
 class FrameBatcher:

@@ -1,21 +1,24 @@
 """Benchmark: lockstep SITL speed against a bare UDP ping-pong, and real-time jitter.
 
-    python benchmarks/bench_sitl.py            # pinned to one CPU, the default below
-    python benchmarks/bench_sitl.py --no-pin   # let the scheduler place the processes
+    python benchmarks/bench_sitl.py              # all placements, median of 5 runs each
+    python benchmarks/bench_sitl.py --repeats 1  # quicker, noisier
 
-Prints, side by side in one run:
-- ping-pong: round trips per second between two Python processes on loopback UDP, each
-  waiting in select() like the sim and the autopilot do (the ceiling for any two-process
-  lockstep, where every step is one round trip);
+Prints, side by side in one run, for each placement of the two processes (both on one
+CPU; one CPU each; left to the scheduler) and the way they wait for a datagram there
+(sleep in select(), or poll first with the ``wait_readable`` the sim and autopilot use):
+- ping-pong: round trips per second of a bare 80-byte UDP ping-pong between two Python
+  processes (the ceiling for any two-process lockstep, where every step is a round trip);
+- codec ping-pong: the same, but each side decodes what it receives and encodes its answer
+  as the lockstep does (LOCAL_POSITION_NED + ATTITUDE one way, HIL_ACTUATOR_CONTROLS the
+  other, with the fast codec), with no physics and no law: what a Python MAVLink
+  lockstep could reach if everything else were free;
 - lockstep: sim steps per second of auv-sim --lockstep with auv-autopilot flying the
-  paper's line at 200 Hz, times real time, and the fraction of the ping-pong ceiling;
-- real time: p50/p99/max deviation of the autopilot's control period from 5 ms (wall
-  clock), auv-sim in real time.
+  paper's line at 200 Hz, times real time, and the fraction of the ceiling.
+The ceiling is the fastest bare ping-pong of any placement; the summary compares the
+fastest lockstep with it. Then real time: p50/p99/max deviation of the autopilot's control
+period from 5 ms (wall clock) with auv-sim in real time.
 
 Targets (issue 4): >= 50x real time, >= 0.5 of the ceiling, p99 jitter < 1 ms.
-Lockstep is strictly sequential (the sim waits for the autopilot and vice versa), so on
-this 2-CPU machine both processes run best on the same CPU: a wake-up then costs a
-context switch instead of a cross-CPU interrupt and an idle exit.
 """
 
 from __future__ import annotations
@@ -23,14 +26,25 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import select
 import socket
 import statistics
 import subprocess
 import sys
 import time
 
-ROUNDS = 20000
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from autopilot.link import fastcodec, hil  # noqa: E402
+from autopilot.link.udp import wait_readable  # noqa: E402
+
+ROUNDS = 30000
+SPIN_S = 200e-6          # the sim's and autopilot's default --spin-us
+
+# (label, sim CPU, autopilot CPU, poll first?)
+PLACEMENTS = [
+    ("one CPU, sleep", 0, 0, False),
+    ("one CPU each, poll", 0, 1, True),
+    ("scheduler, poll", None, None, True),
+]
 
 
 def _pin(cpu: int | None) -> None:
@@ -44,38 +58,65 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def ping_pong(cpu: int | None, rounds: int = ROUNDS, size: int = 80) -> float:
-    """Round trips per second between this process and a forked echo process."""
+def ping_pong(cpu_a: int | None, cpu_b: int | None, spin_s: float, codec: bool,
+              rounds: int = ROUNDS) -> float:
+    """Round trips per second between this process and a forked echo process.
+
+    ``codec``: the echo side decodes a HIL_ACTUATOR_CONTROLS and answers with an encoded
+    state datagram; this side decodes the state and encodes the next command."""
     port = _free_port()
     pid = os.fork()
-    if pid == 0:                                  # echo side
-        _pin(cpu)
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.bind(("127.0.0.1", port))
-        while True:
-            select.select([s], [], [], 5.0)
-            data, addr = s.recvfrom(2048)
-            if data == b"quit":
-                os._exit(0)
-            s.sendto(data, addr)
-    _pin(cpu)
+    if pid == 0:                                  # the sim's side
+        try:
+            _pin(cpu_b)
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", port))
+            s.setblocking(False)
+            k = 0
+            while True:
+                if not wait_readable(s, 5.0, spin_s):
+                    break
+                data, addr = s.recvfrom(2048)
+                if data == b"quit":
+                    break
+                if codec:
+                    fastcodec.decode_hil(data)
+                    data = fastcodec.encode_state(k & 255, 250, 191, 5 * k, 1.0, 2.0, 0.0,
+                                                  0.5, 0.1, 0.2, 0.01)
+                    k += 1
+                s.sendto(data, addr)
+        finally:
+            os._exit(0)
+    _pin(cpu_a)
     c = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    c.setblocking(False)
+    dst = ("127.0.0.1", port)
+    controls = hil.encode_controls(10.0, 1.0)
+    msg = (fastcodec.encode_hil(0, 1, 1, 0, controls, 0, hil.FLAG_LOCKSTEP) if codec
+           else b"x" * 80)
     time.sleep(0.2)
-    msg = b"x" * size
-    for _ in range(200):                          # warm-up
-        c.sendto(msg, ("127.0.0.1", port))
-        select.select([c], [], [], 1.0)
-        c.recvfrom(2048)
+
+    def round_trip(k: int) -> bytes:
+        c.sendto(msg, dst)
+        if not wait_readable(c, 2.0, spin_s):
+            raise RuntimeError("ping-pong: no answer")
+        data, _ = c.recvfrom(2048)
+        if codec:
+            state = fastcodec.decode_state(data, 250)
+            return fastcodec.encode_hil(k & 255, 1, 1, state[0] * 1000, controls, 0,
+                                        hil.FLAG_LOCKSTEP)
+        return msg
+
+    for k in range(300):                          # warm-up
+        msg = round_trip(k)
     t0 = time.perf_counter()
-    for _ in range(rounds):
-        c.sendto(msg, ("127.0.0.1", port))
-        select.select([c], [], [], 1.0)
-        c.recvfrom(2048)
+    for k in range(rounds):
+        msg = round_trip(k)
     elapsed = time.perf_counter() - t0
-    c.sendto(b"quit", ("127.0.0.1", port))
+    c.sendto(b"quit", dst)
     os.waitpid(pid, 0)
-    if cpu is not None:
-        os.sched_setaffinity(0, set(range(os.cpu_count() or 1)))
+    c.close()
+    os.sched_setaffinity(0, set(range(os.cpu_count() or 1)))
     return rounds / elapsed
 
 
@@ -96,11 +137,15 @@ def _run_pair(sim_args: list[str], ap_args: list[str], timeout: float) -> tuple[
     return sim_err, ap_err
 
 
-def lockstep(cpu: int | None, duration_s: float = 60.0) -> tuple[float, float]:
+def lockstep(cpu_sim: int | None, cpu_ap: int | None, poll: bool,
+             duration_s: float = 60.0) -> tuple[float, float]:
     """(steps per second, times real time) of a lockstep run of the paper's line."""
-    pin = ["--cpu", str(cpu)] if cpu is not None else []
-    sim_err, _ = _run_pair(["--lockstep", "--duration", str(duration_s), *pin],
-                           ["--reference", "line", "--autostart", "--quiet", *pin], 120)
+    spin = ["--spin-us", str(SPIN_S * 1e6 if poll else 0.0)]
+    pin_sim = ["--cpu", str(cpu_sim)] if cpu_sim is not None else []
+    pin_ap = ["--cpu", str(cpu_ap)] if cpu_ap is not None else []
+    sim_err, _ = _run_pair(["--lockstep", "--duration", str(duration_s), *spin, *pin_sim],
+                           ["--reference", "line", "--autostart", "--quiet", *spin, *pin_ap],
+                           120)
     m = re.search(r"lockstep (\d+) steps in ([\d.]+) s wall: (\d+) steps/s, ([\d.]+)x", sim_err)
     if not m:
         raise RuntimeError(f"no lockstep figure from auv-sim:\n{sim_err}")
@@ -118,22 +163,40 @@ def realtime_jitter(duration_s: float = 20.0) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--no-pin", action="store_true", help="do not pin the processes")
-    ap.add_argument("--cpu", type=int, default=0, help="CPU to pin both processes to")
     ap.add_argument("--repeats", type=int, default=5, help="runs per figure (median)")
     args = ap.parse_args()
-    cpu = None if args.no_pin else args.cpu
-    where = "unpinned" if cpu is None else f"both on CPU {cpu}"
+    if (os.cpu_count() or 1) < 2:
+        sys.exit("bench_sitl: needs at least 2 CPUs for the placements")
     # Medians of a few runs: a VM's scheduling makes single runs vary by +-10 %.
-    pp = statistics.median(ping_pong(cpu) for _ in range(args.repeats))
-    runs = sorted(lockstep(cpu) for _ in range(args.repeats))
-    steps, speed = runs[len(runs) // 2]
-    print(f"placement                 {where}, median of {args.repeats} runs")
-    print(f"UDP ping-pong ceiling     {pp:10.0f} round trips/s ({1e6 / pp:.1f} us)")
-    print(f"lockstep SITL (200 Hz)    {steps:10.0f} steps/s     ({1e6 / steps:.1f} us/step)")
-    print(f"  times real time         {speed:10.1f} x           [target >= 50]")
-    print(f"  fraction of ceiling     {steps / pp:10.2f}             [target >= 0.5]")
-    print(f"real time, 200 Hz         {realtime_jitter()}   [target p99 < 1 ms]")
+    rows = []
+    for label, cpu_sim, cpu_ap, poll in PLACEMENTS:
+        spin = SPIN_S if poll else 0.0
+        bare = statistics.median(ping_pong(cpu_ap, cpu_sim, spin, False)
+                                 for _ in range(args.repeats))
+        codec = statistics.median(ping_pong(cpu_ap, cpu_sim, spin, True)
+                                  for _ in range(args.repeats))
+        runs = sorted(lockstep(cpu_sim, cpu_ap, poll) for _ in range(args.repeats))
+        steps, speed = runs[len(runs) // 2]
+        rows.append((label, bare, codec, steps, speed))
+        print(f"  measured: {label}", file=sys.stderr, flush=True)
+    ceiling = max(r[1] for r in rows)
+    best = max(rows, key=lambda r: r[3])
+    print(f"median of {args.repeats} runs each; round trips or steps per second "
+          f"(us per round trip or step)")
+    print(f"{'placement, wait':22} {'ping-pong':>16} {'codec ping-pong':>22} "
+          f"{'lockstep SITL':>16} {'x real':>7} {'/ own':>6} {'/ ceiling':>9}")
+    for label, bare, codec, steps, speed in rows:
+        print(f"{label:22} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} ({1e6 / codec:4.1f}) "
+              f"{codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) {speed:6.1f}x "
+              f"{steps / bare:6.2f} {steps / ceiling:9.2f}")
+    print(f"ceiling (fastest bare ping-pong)  {ceiling:8.0f} round trips/s")
+    print(f"fastest lockstep ({best[0]})  {best[3]:8.0f} steps/s = {best[4]:.1f}x real time"
+          f"   [target >= 50]")
+    print(f"  fraction of the ceiling         {best[3] / ceiling:8.2f}"
+          f"   [target >= 0.5]")
+    print(f"  codec-only floor / ceiling      {max(r[2] for r in rows) / ceiling:8.2f}"
+          f"   (no physics, no law)")
+    print(f"real time, 200 Hz   {realtime_jitter()}   [target p99 < 1 ms]")
 
 
 if __name__ == "__main__":

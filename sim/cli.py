@@ -45,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="stop after S s of sim time")
+    ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
+                    help="lockstep: busy-poll up to US microseconds for each command before "
+                         "sleeping (default 200; 0 = always sleep)")
     ap.add_argument("--cpu", type=int, default=None, metavar="N",
                     help="pin the process to CPU N (lockstep runs fastest with sim and "
                          "autopilot on the same CPU)")
@@ -62,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
             origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1],
             initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
             initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,
-            yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration)
+            yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration,
+            spin_us=args.spin_us)
         plant = Plant(load_vehicle(args.vehicle), paper_disturbance(args.disturbance))
     except ParameterError as exc:
         print(f"auv-sim: error: {exc}", file=sys.stderr)

@@ -37,6 +37,9 @@ class SimSettings:
         Standard deviations of white measurement noise on the emitted state (default 0).
     seed : int
         Seed of the noise generator; same seed, same run.
+    spin_us : float
+        Lockstep: how long (microseconds) the sim busy-polls for the step's command before
+        it sleeps in select() (0: never poll). See ``autopilot.link.udp.wait_readable``.
     """
 
     port: int = 14550
@@ -56,6 +59,7 @@ class SimSettings:
     yaw_noise_rad: float = 0.0
     seed: int = 0
     duration_s: float | None = None
+    spin_us: float = 200.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.port, int) and 0 < self.port < 65536):
@@ -69,6 +73,8 @@ class SimSettings:
                        "initial_yaw_deg", "depth_m", "position_noise_m", "yaw_noise_rad")
         if abs(self.origin_lat_deg) >= 89.0:
             fail("origin_lat_deg", "a latitude within +-89 deg", self.origin_lat_deg)
+        if not (math.isfinite(self.spin_us) and 0.0 <= self.spin_us <= 1e6):
+            fail("spin_us", "a value in 0..1e6 microseconds", self.spin_us)
         if self.position_noise_m < 0 or self.yaw_noise_rad < 0:
             raise ParameterError("noise: expected standard deviations >= 0")
         if self.duration_s is not None and not (math.isfinite(self.duration_s)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import random
-import select
 import socket
 import sys
 import time
@@ -32,7 +31,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.geo import ned_to_latlon
 from autopilot.link import fastcodec, ids
 from autopilot.link.hil import decode_controls, sim_time_usec
-from autopilot.link.udp import set_buffers
+from autopilot.link.udp import set_buffers, wait_readable
 from autopilot.model.dynamics import State
 from sim.config import SimSettings
 from sim.plant import Plant
@@ -117,12 +116,11 @@ class SimServer:
         for a in dead:
             del self.peers[a]
 
-    def service(self, timeout: float) -> None:
-        """Receive and relay every waiting datagram, waiting up to ``timeout`` s."""
-        if timeout > 0:
-            ready, _, _ = select.select([self.sock], [], [], timeout)
-            if not ready:
-                return
+    def service(self, timeout: float, spin_s: float = 0.0) -> None:
+        """Receive and relay every waiting datagram, waiting up to ``timeout`` s (the first
+        ``spin_s`` of it polling)."""
+        if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
+            return
         now = time.monotonic()
         while True:
             try:
@@ -283,6 +281,7 @@ class SimServer:
         self.log(f"auv-sim: {self.plant.vehicle.name} on 127.0.0.1:{self.port}, "
                  f"{s.clock}{speed}, {s.rate_hz:g} Hz")
         lockstep = s.clock == "lockstep"
+        spin = s.spin_us * 1e-6
         period = self.dt / (s.speedup if s.clock == "speedup" else 1.0)
         self.emit_state()
         next_step = time.monotonic() + period
@@ -317,7 +316,7 @@ class SimServer:
                 if not self.commands_lost:
                     if now - wait_start < s.command_timeout_s:
                         self.service(min(s.command_timeout_s - (now - wait_start),
-                                         max(0.0, self._next_hb - now)))
+                                         max(0.0, self._next_hb - now)), spin)
                         continue
                     self._lose_commands()
                     next_step = now

@@ -34,17 +34,22 @@ def _reach(series: dict, phi: float = 0.01):
     return None
 
 
-@pytest.mark.parametrize("scheme", ["tsmc", "ftsmc", "ntsmc"])
-def test_lockstep_line_matches_offline(tmp_path, scheme):
+# spin_us 0: both processes sleep in select() for every datagram instead of polling first;
+# lockstep makes the run the same either way.
+@pytest.mark.parametrize("scheme, spin_us", [("tsmc", "200"), ("ftsmc", "200"),
+                                             ("ntsmc", "200"), ("tsmc", "0")])
+def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us):
     port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--duration", "8", "--quiet"])
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--duration", "8", "--quiet",
+                       "--spin-us", spin_us])
     with processes(sim, tmp_path=tmp_path) as procs:
         gcs = Gcs(port)
         try:
             time.sleep(0.2)
             ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", scheme,
                                     "--reference", "line", "--autostart",
-                                    "--telem-rate-hz", "200", "--quiet"])
+                                    "--telem-rate-hz", "200", "--quiet",
+                                    "--spin-us", spin_us])
             with processes(ap, tmp_path=tmp_path, settle_s=0.0):
                 s1, s2 = _collect_surfaces(gcs, 7.9)
         finally:

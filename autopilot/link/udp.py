@@ -9,8 +9,10 @@ non-loopback target is refused.
 from __future__ import annotations
 
 import ipaddress
+import os
 import select
 import socket
+import time
 from collections.abc import Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -75,6 +77,29 @@ def is_lockstep_traffic(data: bytes) -> bool:
     return (msgid == 32 and data[5] == 250) or msgid == 93
 
 
+def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> bool:
+    """Wait up to ``timeout`` s for ``sock`` to be readable; True if it is.
+
+    With ``spin_s`` > 0 the first ``spin_s`` s are a busy poll: in lockstep the answer to a
+    datagram comes back within tens of microseconds, and a process asleep in select() on
+    an idle CPU takes longer than that to wake (measured ~40 us per wake-up here). Each poll
+    yields the CPU, so a peer that shares it still runs at once.
+    """
+    if spin_s > 0.0 and timeout > 0.0:
+        poll = select.select
+        end = time.perf_counter() + min(spin_s, timeout)
+        while True:
+            if poll((sock,), (), (), 0.0)[0]:
+                return True
+            if time.perf_counter() >= end:
+                break
+            os.sched_yield()
+        timeout -= spin_s
+    if timeout <= 0.0:
+        return bool(select.select((sock,), (), (), 0.0)[0])
+    return bool(select.select((sock,), (), (), timeout)[0])
+
+
 class MavUdp:
     """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
 
@@ -114,12 +139,11 @@ class MavUdp:
         except OSError:
             pass  # nobody listening yet; UDP semantics
 
-    def datagrams(self, timeout: float = 0.0) -> Iterator[bytes]:
-        """Yield waiting datagrams, waiting up to ``timeout`` s for the first one."""
-        if timeout > 0:
-            ready, _, _ = select.select([self.sock], [], [], timeout)
-            if not ready:
-                return
+    def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0) -> Iterator[bytes]:
+        """Yield waiting datagrams, waiting up to ``timeout`` s for the first one (the first
+        ``spin_s`` of it polling, see :func:`wait_readable`)."""
+        if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
+            return
         while True:
             try:
                 data, _addr = self.sock.recvfrom(65535)

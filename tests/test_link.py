@@ -1,0 +1,88 @@
+"""The UDP link helpers: loopback-only endpoints and the lockstep wait (poll, then sleep)."""
+
+import socket
+import threading
+
+import pytest
+
+from autopilot.cli import main as autopilot_main
+from autopilot.link.udp import check_loopback, parse_endpoint, wait_readable
+from autopilot.params import ParameterError
+from sim.config import SimSettings
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("127.0.0.1:14551", ("127.0.0.1", 14551)),
+    (":14552", ("127.0.0.1", 14552)),
+    ("14553", ("127.0.0.1", 14553)),
+    ("localhost", ("127.0.0.1", 14550)),
+    ("127.0.0.2:9", ("127.0.0.2", 9)),
+])
+def test_parse_endpoint_loopback(text, expected):
+    assert parse_endpoint(text, 14550) == expected
+
+
+@pytest.mark.parametrize("text, words", [
+    ("10.0.0.1:14550", "only IPv4 loopback"),
+    ("example.com:14550", "expected a loopback IP"),
+    ("127.0.0.1:x", "is not a number"),
+    ("127.0.0.1:70000", "outside 1..65535"),
+])
+def test_parse_endpoint_refuses_non_loopback_and_bad_ports(text, words):
+    with pytest.raises(ValueError, match=words):
+        parse_endpoint(text, 14550)
+
+
+def test_check_loopback_refuses_ipv6_loopback():
+    with pytest.raises(ValueError, match="IPv4 loopback"):
+        check_loopback("::1")
+
+
+@pytest.fixture
+def pair():
+    a = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    b = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    a.bind(("127.0.0.1", 0))
+    b.bind(("127.0.0.1", 0))
+    a.setblocking(False)
+    yield a, b
+    a.close()
+    b.close()
+
+
+@pytest.mark.parametrize("spin_s", [0.0, 200e-6, 1.0])
+def test_wait_readable_sees_a_waiting_datagram(pair, spin_s):
+    a, b = pair
+    b.sendto(b"x", a.getsockname())
+    assert wait_readable(a, 1.0, spin_s)
+    assert a.recvfrom(16)[0] == b"x"
+
+
+@pytest.mark.parametrize("timeout, spin_s", [(0.02, 0.0), (0.02, 200e-6), (0.01, 0.05)])
+def test_wait_readable_false_without_data(pair, timeout, spin_s):
+    a, _ = pair
+    assert not wait_readable(a, timeout, spin_s)
+
+
+@pytest.mark.parametrize("spin_s", [0.0, 0.002])
+def test_wait_readable_wakes_for_a_late_datagram(pair, spin_s):
+    """A datagram sent after the poll window (or during it) still ends the wait."""
+    a, b = pair
+    timer = threading.Timer(0.01, lambda: b.sendto(b"late", a.getsockname()))
+    timer.start()
+    try:
+        assert wait_readable(a, 5.0, spin_s)
+        assert a.recvfrom(16)[0] == b"late"
+    finally:
+        timer.cancel()
+
+
+@pytest.mark.parametrize("value", [-1.0, float("nan"), 2e6])
+def test_sim_settings_refuse_bad_spin(value):
+    with pytest.raises(ParameterError, match="spin_us"):
+        SimSettings(spin_us=value)
+
+
+def test_autopilot_refuses_bad_spin(capsys):
+    assert autopilot_main(["--spin-us", "-5"]) == 2
+    assert "--spin-us" in capsys.readouterr().err
