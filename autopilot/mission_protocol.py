@@ -612,11 +612,20 @@ class MissionServer:
                 up.retries += 1
                 self._request(up, now)
 
+    def _served_type(self, msg, partner, allowed=(MISSION_TYPE_MISSION,)) -> int | None:
+        """The message's mission_type if in ``allowed``; otherwise answer
+        MAV_MISSION_UNSUPPORTED and return None (only plain missions are served: no fence,
+        no rally)."""
+        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mtype in allowed:
+            return mtype
+        self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+        return None
+
     # ----------------------------------------------------------------- upload
     def _on_count(self, msg, partner, now: float) -> None:
-        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mtype != MISSION_TYPE_MISSION:
-            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+        mtype = self._served_type(msg, partner)
+        if mtype is None:
             return
         up = self._upload
         if up is not None and up.partner != partner:
@@ -776,9 +785,8 @@ class MissionServer:
 
     # ----------------------------------------------------------------- download
     def _on_request_list(self, msg, partner, now: float) -> None:
-        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mtype != MISSION_TYPE_MISSION:
-            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+        mtype = self._served_type(msg, partner)
+        if mtype is None:
             return
         up = self._upload
         if up is not None and up.partner == partner:
@@ -794,9 +802,8 @@ class MissionServer:
             partner[0], partner[1], len(self._items), MISSION_TYPE_MISSION))
 
     def _on_request(self, msg, partner) -> None:
-        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mtype != MISSION_TYPE_MISSION:
-            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+        mtype = self._served_type(msg, partner)
+        if mtype is None:
             return
         started = self._downloads.get(partner)
         if started is not None and started != self._generation:
@@ -835,9 +842,8 @@ class MissionServer:
 
     # ----------------------------------------------------------------- clear, current
     def _on_clear_all(self, msg, partner, now: float) -> None:
-        mtype = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mtype not in (MISSION_TYPE_MISSION, MISSION_TYPE_ALL):
-            self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mtype)
+        mtype = self._served_type(msg, partner, (MISSION_TYPE_MISSION, MISSION_TYPE_ALL))
+        if mtype is None:
             return
         up = self._upload
         if up is not None and up.partner != partner:
