@@ -88,13 +88,13 @@ class PathArrays:
         return math.cos(yaw), math.sin(yaw)
 
 
-def boundary_speeds(length, cap, accel, v_start: float | None, v_end: float | None
-                    ) -> np.ndarray:
-    """Speeds at the piece boundaries (E + 1) from the forward and backward passes.
+def _forward_speeds(length, cap, accel, v_start: float | None, v_end: float | None
+                    ) -> tuple[list[float], list[float]]:
+    """Boundary speeds after the forward pass, and 2 a L per piece (for a backward pass).
 
-    ``v_start``/``v_end`` fix the first/last boundary (None: free, limited by the caps).
-    The result may violate a fixed end when it is unreachable; callers compare.
-    """
+    Each boundary starts at the lower cap of its two pieces (``v_start``/``v_end`` fix the
+    ends; None: the end piece's cap), then is lowered to what accelerating from the
+    previous boundary can reach, v^2 = v0^2 + 2 a L."""
     E = len(length)
     b = np.empty(E + 1)
     b[0] = cap[0] if v_start is None else v_start
@@ -106,7 +106,18 @@ def boundary_speeds(length, cap, accel, v_start: float | None, v_end: float | No
         reach = math.sqrt(bl[j] * bl[j] + two_a_l[j])
         if reach < bl[j + 1]:
             bl[j + 1] = reach
-    for j in range(E - 1, -1, -1):
+    return bl, two_a_l
+
+
+def boundary_speeds(length, cap, accel, v_start: float | None, v_end: float | None
+                    ) -> np.ndarray:
+    """Speeds at the piece boundaries (E + 1) from the forward and backward passes.
+
+    ``v_start``/``v_end`` fix the first/last boundary (None: free, limited by the caps).
+    The result may violate a fixed end when it is unreachable; callers compare.
+    """
+    bl, two_a_l = _forward_speeds(length, cap, accel, v_start, v_end)
+    for j in range(len(length) - 1, -1, -1):
         reach = math.sqrt(bl[j + 1] * bl[j + 1] + two_a_l[j])
         if reach < bl[j]:
             bl[j] = reach
@@ -120,18 +131,7 @@ def max_start_speed(length, cap, accel) -> float:
 
 def forward_reach(length, cap, accel, v_start: float) -> np.ndarray:
     """Highest speeds reachable at each boundary from ``v_start`` (forward pass only)."""
-    E = len(length)
-    b = np.empty(E + 1)
-    b[0] = v_start
-    b[1:E] = np.minimum(cap[:-1], cap[1:])
-    b[E] = cap[E - 1]
-    bl = b.tolist()
-    two_a_l = (2.0 * np.asarray(accel) * np.asarray(length)).tolist()
-    for j in range(E):
-        reach = math.sqrt(bl[j] * bl[j] + two_a_l[j])
-        if reach < bl[j + 1]:
-            bl[j + 1] = reach
-    return np.asarray(bl)
+    return np.asarray(_forward_speeds(length, cap, accel, v_start, None)[0])
 
 
 @dataclass(frozen=True)
