@@ -94,10 +94,8 @@ def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> b
             if time.perf_counter() >= end:
                 break
             os.sched_yield()
-        timeout -= spin_s
-    if timeout <= 0.0:
-        return bool(select.select((sock,), (), (), 0.0)[0])
-    return bool(select.select((sock,), (), (), timeout)[0])
+        timeout -= spin_s   # the poll just before this found nothing
+    return timeout > 0.0 and bool(select.select((sock,), (), (), timeout)[0])
 
 
 class MavUdp:
