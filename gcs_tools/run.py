@@ -89,7 +89,6 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
-    from autopilot.link.udp import is_lockstep_traffic
     from gcs_tools.mission_client import upload_blocking
     from gcs_tools.mission_files import load_items
     from gcs_tools.vehicle_link import VehicleLink, result_name
@@ -111,8 +110,7 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
                                                   "--udp", f"127.0.0.1:{port}", "--force",
                                                   "--quiet"], log_dir))
         time.sleep(0.3)
-        link = VehicleLink(port)
-        link.link.skip = is_lockstep_traffic     # the logger records it; we need not read it
+        link = VehicleLink(port)     # skips the lockstep loop's datagrams; the logger has them
         try:
             children.append(_start(f"{stem}-autopilot",
                                    ["autopilot.cli", "--connect", f"127.0.0.1:{port}",

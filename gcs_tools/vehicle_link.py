@@ -3,6 +3,14 @@
 Used by the `auv-gcs` subcommands, `auv-run` and the end-to-end tests. It joins the sim's
 port as a GCS (system 255, component 190), sends a heartbeat every second while it
 waits, and keeps what it received in ``backlog`` until a wait consumes it.
+
+By default it drops the control loop's own traffic undecoded: the sim's per-step state
+(LOCAL_POSITION_NED + ATTITUDE of system 250) and the autopilot's per-step
+HIL_ACTUATOR_CONTROLS. The sim relays both to every peer, and in lockstep they arrive at
+tens of thousands of datagrams a second, more than pymavlink can decode; a ground station
+that decoded them fell behind by seconds and missed the vehicle's mission requests. The
+vehicle's own telemetry (system 1) carries the state a ground station needs; the logger
+records the loop. ``skip_sim_stream=False`` keeps everything (tests of the sim use it).
 """
 
 from __future__ import annotations
@@ -13,7 +21,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
-from autopilot.link.udp import MavUdp
+from autopilot.link.udp import MavUdp, is_lockstep_traffic
 
 
 def result_name(enum: str, value: int) -> str:
@@ -28,8 +36,10 @@ class VehicleLink:
     def __init__(self, port: int, host: str = "127.0.0.1", sysid: int = ids.GCS_SYSID,
                  compid: int = ids.GCS_COMPID, target: tuple[int, int] = (ids.VEHICLE_SYSID,
                                                                           ids.VEHICLE_COMPID),
-                 heartbeat_type: int = mav.MAV_TYPE_GCS) -> None:
+                 heartbeat_type: int = mav.MAV_TYPE_GCS, skip_sim_stream: bool = True) -> None:
         self.link = MavUdp((host, port), sysid, compid)
+        if skip_sim_stream:
+            self.link.skip = is_lockstep_traffic
         self.mav = self.link.mav
         self.target = target
         self.heartbeat_type = heartbeat_type

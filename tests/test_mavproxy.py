@@ -73,7 +73,7 @@ def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path):
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"])
     ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     with processes(sim, ap, tmp_path=tmp_path):
-        watcher = Gcs(port)
+        watcher = Gcs(port, skip_sim_stream=False)   # it reads the sim's true state
         console = Console(port, tmp_path)
         try:
             console.expect("online system 1")

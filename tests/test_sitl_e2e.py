@@ -82,7 +82,7 @@ def test_bad_input_leaves_sim_and_autopilot_running(tmp_path):
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "5"])
     ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line"])
     with processes(sim, ap, tmp_path=tmp_path) as procs:
-        gcs = Gcs(port)
+        gcs = Gcs(port, skip_sim_stream=False)   # it checks the sim still streams
         try:
             assert gcs.wait_type("HEARTBEAT", 5) is not None
             out = procs[1].output()
@@ -114,7 +114,7 @@ def test_sim_zeroes_actuators_without_commands(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--command-timeout", "0.3"])
     with processes(sim, tmp_path=tmp_path):
-        gcs = Gcs(port)
+        gcs = Gcs(port, skip_sim_stream=False)
         fake = Gcs(port, sysid=ids.VEHICLE_SYSID, compid=ids.VEHICLE_COMPID)
         try:
             for k in range(20):   # a vehicle that commands full thrust, then goes silent
