@@ -86,3 +86,39 @@ def test_sim_settings_refuse_bad_spin(value):
 def test_autopilot_refuses_bad_spin(capsys):
     assert autopilot_main(["--spin-us", "-5"]) == 2
     assert "--spin-us" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("skip", [True, False])
+def test_vehicle_link_drops_the_lockstep_loop_undecoded_by_default(skip):
+    """A ground station skips the sim's per-step state and the per-step actuator commands
+    (relayed to every peer, ~28,000/s in lockstep) but still reads everything else,
+    including the sim's other messages and the vehicle's LOCAL_POSITION_NED."""
+    from pymavlink.dialects.v20 import common as mav
+
+    from gcs_tools.vehicle_link import VehicleLink
+
+    hub = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    hub.bind(("127.0.0.1", 0))
+    link = VehicleLink(hub.getsockname()[1], skip_sim_stream=skip)
+    try:
+        sim, veh = mav.MAVLink(None, 250, 191), mav.MAVLink(None, 1, 1)
+        sent = [sim.local_position_ned_encode(5, 1, 2, 0, 0, 0, 0).pack(sim)
+                + sim.attitude_encode(5, 0, 0, 0.5, 0, 0, 0).pack(sim),
+                veh.hil_actuator_controls_encode(5000, [0.1] * 16, 0, 0).pack(veh),
+                sim.system_time_encode(1, 5).pack(sim),
+                veh.local_position_ned_encode(5, 1, 2, 0, 0, 0, 0).pack(veh),
+                veh.heartbeat_encode(12, 0, 0, 0, 4).pack(veh)]
+        for data in sent:
+            hub.sendto(data, ("127.0.0.1", link.link.local_port))
+        got = []
+        for _ in range(20):
+            got += [(m.get_srcSystem(), m.get_type()) for m in link.poll(0.05)]
+            if len(got) >= (3 if skip else 6):
+                break
+        got += [(m.get_srcSystem(), m.get_type()) for m in link.poll(0.1)]   # nothing more
+        kept = [(250, "SYSTEM_TIME"), (1, "LOCAL_POSITION_NED"), (1, "HEARTBEAT")]
+        loop = [(250, "LOCAL_POSITION_NED"), (250, "ATTITUDE"), (1, "HIL_ACTUATOR_CONTROLS")]
+        assert sorted(got) == sorted(kept if skip else kept + loop)
+    finally:
+        link.close()
+        hub.close()
