@@ -459,6 +459,13 @@ class AutopilotCore:
         if cmd == mav.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return mav.MAV_RESULT_DENIED
+            if math.isfinite(p[2]) and p[2] != 0:
+                # A custom sub mode means PX4's (main, sub) encoding, e.g. MAVSDK's start
+                # mission (4, 4) for a generic autopilot; read as ours, 4 would be GUIDED.
+                self.statustext(f"DO_SET_MODE refused: custom sub mode {p[2]:g} not supported"
+                                " (param2 alone is the mode: 3 AUTO, 4 GUIDED, 7 LOITER,"
+                                " 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
+                return mav.MAV_RESULT_DENIED
             mode = Mode.from_custom(p[1])
             return mav.MAV_RESULT_DENIED if mode is None else self.set_mode(mode)
         if cmd == mav.MAV_CMD_MISSION_START:
