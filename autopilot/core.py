@@ -499,14 +499,14 @@ class AutopilotCore:
     def _reposition(self, p, frame: int | None) -> int:
         if self.planner is None:
             return mav.MAV_RESULT_UNSUPPORTED
-        lat, lon = p[4], p[5]
-        if frame is not None and frame in (mav.MAV_FRAME_GLOBAL_INT,
-                                           mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                           mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
-            if frame in (mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-                lat, lon = lat / 1e7, lon / 1e7
-        elif frame is not None and frame != mav.MAV_FRAME_GLOBAL:
-            return mav.MAV_RESULT_UNSUPPORTED
+        lat, lon = p[4], p[5]       # COMMAND_LONG: degrees
+        if frame is not None:
+            # COMMAND_INT: x, y are degE7 in every global frame; the *_INT frames are
+            # deprecated synonyms (common.xml). MAVSDK's goto_location sends MAV_FRAME_GLOBAL.
+            if frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                             mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+                return mav.MAV_RESULT_UNSUPPORTED
+            lat, lon = lat / 1e7, lon / 1e7
         if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
             return mav.MAV_RESULT_DENIED
         north, east = latlon_to_ned(lat, lon, self.settings.origin_lat_deg,

@@ -223,12 +223,16 @@ def check_item(item: MissionItem) -> MissionRefused | None:
       in float ... params to indicate optional/default values"); +-inf is refused with
       MAV_MISSION_INVALID_PARAM1..4 (no command gives inf a meaning).
     - z (param7): NaN or inf is refused with MAV_MISSION_INVALID_PARAM7 (a deviation from
-      the "NaN = default" rule: a vehicle must never guess an altitude/depth).
+      the "NaN = default" rule: a vehicle must never guess an altitude/depth). In
+      MAV_FRAME_MISSION z is no position (e.g. MAV_CMD_DO_CHANGE_SPEED, which MAVSDK
+      sends with z = NaN), so there only inf is refused.
     - x, y are integers here and always finite (INT32_MAX, "unset", goes to the validator).
     """
     for k, code in enumerate(_PARAM_RESULTS, start=1):
         if math.isinf(getattr(item, f"param{k}")):
             return MissionRefused(code, item.seq, f"param{k} is invalid (inf)")
+    if item.frame == mavlink2.MAV_FRAME_MISSION and math.isnan(item.z):
+        return None
     if not math.isfinite(item.z):
         return MissionRefused(mavlink2.MAV_MISSION_INVALID_PARAM7, item.seq,
                               "z/altitude is invalid (NaN or inf)")

@@ -93,13 +93,17 @@ def test_guided_by_set_position_target_then_loiters_there():
     assert max(abs(d - 20.0) for d in dists) < 1.0
 
 
-def test_do_reposition_goes_to_latlon_and_survives_state_loss():
+@pytest.mark.parametrize("frame", [mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT,
+                                   mav.MAV_FRAME_GLOBAL_RELATIVE_ALT])
+def test_do_reposition_goes_to_latlon_and_survives_state_loss(frame):
+    """COMMAND_INT x, y are degE7 in every global frame (MAVSDK's goto_location sends
+    MAV_FRAME_GLOBAL; the *_INT frames are deprecated synonyms)."""
     loop = Loop()
     loop.run(0.1)
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     s = loop.core.settings
     lat, lon = ned_to_latlon(-25.0, 40.0, s.origin_lat_deg, s.origin_lon_deg)
-    loop.gcs(GCS.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_DO_REPOSITION,
+    loop.gcs(GCS.command_int_encode(1, 1, frame, mav.MAV_CMD_DO_REPOSITION,
                                     0, 0, -1, mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0,
                                     math.nan, int(round(lat * 1e7)), int(round(lon * 1e7)),
                                     0.0))

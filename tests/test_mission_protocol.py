@@ -415,6 +415,23 @@ def test_nan_in_param1_to_4_is_accepted_as_use_the_default():
     assert v.server.items[0].wire_equal(it) and math.isnan(v.server.items[0].param4)
 
 
+def test_nan_z_is_accepted_only_where_z_is_no_position():
+    """MAV_FRAME_MISSION items (DO_CHANGE_SPEED as MAVSDK sends it: z = NaN) pass; the
+    same NaN z on a waypoint is an altitude the vehicle would have to guess."""
+    v = Vehicle()
+    speed = wp(1, command=mav.MAV_CMD_DO_CHANGE_SPEED, frame=mav.MAV_FRAME_MISSION,
+               param1=1.0, param2=1.5, param3=-1.0, x=0, y=0, z=NAN)
+    v.feed(count(2))
+    v.feed(item_msg(wp(0), 0))
+    assert v.feed(item_msg(speed, 1))[0] == ack("ACCEPTED")
+    assert math.isnan(v.server.items[1].z)
+    v = Vehicle()
+    v.feed(count(2))
+    v.feed(item_msg(wp(0), 0))
+    out = v.feed(item_msg(wp(1, frame=mav.MAV_FRAME_MISSION, z=INF), 1))
+    assert out[-1] == ack("INVALID_PARAM7")
+
+
 def test_legacy_items_are_converted_per_frame():
     """[frames]: degE7 for global frames, metres * 1e4 for local frames, as-is for
     MAV_FRAME_MISSION."""
