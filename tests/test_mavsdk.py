@@ -9,6 +9,7 @@ MAV_CMD_MISSION_START through MavlinkDirect.send_command, as the README says.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -23,7 +24,9 @@ from tests.sitl import Gcs, free_udp_port, processes
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
 from mavsdk.plugins.action import Action                       # noqa: E402
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage  # noqa: E402
+from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult  # noqa: E402
+from mavsdk.plugins.param import Param, ParamError             # noqa: E402
 from mavsdk.plugins.telemetry import Telemetry                 # noqa: E402
 
 PLAN = Path(__file__).resolve().parents[1] / "missions" / "square.plan"
@@ -40,7 +43,10 @@ def _wait(pred, timeout_s: float, poll_s: float = 0.1):
     return None
 
 
-def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
+@contextlib.contextmanager
+def vehicle_and_mavsdk(tmp_path):
+    """sim (x4) + autopilot, a pymavlink watcher and a MAVSDK ground station on one port;
+    yields (procs, watcher, system); everything is stopped on exit, also on failure."""
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"])
     ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
@@ -53,56 +59,123 @@ def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
                 == mavsdk.ConnectionResult.SUCCESS
             system = sdk.first_autopilot(10.0)
             assert system is not None, procs[1].output()
-            assert system.get_system_id() == ids.VEHICLE_SYSID
-            assert system.vehicle_type() == mavsdk.Vehicle.SUBMARINE
-            telemetry, action = Telemetry(system), Action(system)
-            mission, direct = MissionRaw(system), MavlinkDirect(system)
-
-            # the vehicle's own LOCAL_POSITION_NED, at rest at the origin
-            def position():
-                q = telemetry.position_velocity_ned().position
-                return q if math.isfinite(q.north_m) else None   # NaN until the first
-
-            start = _wait(position, 5.0)
-            assert start is not None and math.hypot(start.north_m, start.east_m) < 0.5
-
-            # MAVSDK reads the shipped QGroundControl plan; the vehicle takes it whole
-            plan = mission.import_qgroundcontrol_mission(str(PLAN))
-            items = plan.mission_items
-            assert len(items) == 4
-            mission.upload_mission(items)
-            back = mission.download_mission()
-            assert [(i.seq, i.frame, i.command, i.x, i.y) for i in back] \
-                == [(i.seq, i.frame, i.command, i.x, i.y) for i in items]
-
-            action.arm()
-            assert _wait(telemetry.armed, 5.0)
-
-            # PX4's (4, 4) is refused, not taken for GUIDED
-            with pytest.raises(MissionRawError) as refused:
-                mission.start_mission()
-            assert refused.value.result == MissionRawResult.DENIED
-            hb = watcher.wait_type("HEARTBEAT", 3, where=lambda m: m.get_srcComponent() == 1)
-            assert hb is not None and hb.custom_mode == Mode.STANDBY
-
-            # MISSION_START as a user would send it with MAVSDK
-            ack = direct.send_command(MavlinkMessage(
-                message_name="COMMAND_LONG", system_id=245, component_id=190,
-                target_system_id=1, target_component_id=1,
-                fields_json=json.dumps({"target_system": 1, "target_component": 1,
-                                        "command": MAV_CMD_MISSION_START, "confirmation": 0,
-                                        **{f"param{k}": 0 for k in range(1, 8)}})))
-            assert json.loads(ack.fields_json)["result"] == 0, ack.fields_json
-            auto = watcher.wait_type("HEARTBEAT", 5, where=lambda m: m.custom_mode == Mode.AUTO)
-            assert auto is not None
-
-            # MAVSDK sees the mission progress (MISSION_CURRENT) and the vehicle move
-            progress = _wait(lambda: (p := mission.mission_progress()).current >= 1 and p, 60.0)
-            assert progress is not None, procs[1].output()
-            assert progress.total == 4
-            now = telemetry.position_velocity_ned().position
-            assert math.hypot(now.north_m - start.north_m, now.east_m - start.east_m) > 50.0
+            yield procs, watcher, system
         finally:
             sdk.destroy()
             watcher.close()
         assert all(p.alive() for p in procs), [p.output() for p in procs]
+
+
+def _position(telemetry):
+    q = telemetry.position_velocity_ned().position
+    return q if math.isfinite(q.north_m) else None     # NaN until the first message
+
+
+def _param(watcher, name: str) -> float:
+    """The vehicle's value of ``name`` now: what the watcher heard before (MAVSDK's
+    PARAM_VALUEs reach it too) is dropped first."""
+    watcher.poll(0.0)
+    watcher.backlog.clear()
+    return watcher.param_get(name).param_value
+
+
+def _vehicle_mode(watcher):
+    """custom_mode of the vehicle's next HEARTBEAT (older ones are dropped first)."""
+    watcher.poll(0.0)
+    watcher.backlog.clear()
+    hb = watcher.wait_type("HEARTBEAT", 3, where=lambda m: m.get_srcComponent() == 1)
+    return None if hb is None else hb.custom_mode
+
+
+def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
+    with vehicle_and_mavsdk(tmp_path) as (procs, watcher, system):
+        assert system.get_system_id() == ids.VEHICLE_SYSID
+        assert system.vehicle_type() == mavsdk.Vehicle.SUBMARINE
+        telemetry, action = Telemetry(system), Action(system)
+        mission, direct = MissionRaw(system), MavlinkDirect(system)
+
+        # the vehicle's own LOCAL_POSITION_NED, at rest at the origin
+        start = _wait(lambda: _position(telemetry), 5.0)
+        assert start is not None and math.hypot(start.north_m, start.east_m) < 0.5
+
+        # MAVSDK reads the shipped QGroundControl plan; the vehicle takes it whole
+        items = mission.import_qgroundcontrol_mission(str(PLAN)).mission_items
+        assert len(items) == 4
+        mission.upload_mission(items)
+        back = mission.download_mission()
+        assert [(i.seq, i.frame, i.command, i.x, i.y) for i in back] \
+            == [(i.seq, i.frame, i.command, i.x, i.y) for i in items]
+
+        action.arm()
+        assert _wait(telemetry.armed, 5.0)
+
+        # PX4's (4, 4) is refused, not taken for GUIDED
+        with pytest.raises(MissionRawError) as refused:
+            mission.start_mission()
+        assert refused.value.result == MissionRawResult.DENIED
+        assert _vehicle_mode(watcher) == Mode.STANDBY
+
+        # MISSION_START as a user would send it with MAVSDK
+        ack = direct.send_command(MavlinkMessage(
+            message_name="COMMAND_LONG", system_id=245, component_id=190,
+            target_system_id=1, target_component_id=1,
+            fields_json=json.dumps({"target_system": 1, "target_component": 1,
+                                    "command": MAV_CMD_MISSION_START, "confirmation": 0,
+                                    **{f"param{k}": 0 for k in range(1, 8)}})))
+        assert json.loads(ack.fields_json)["result"] == 0, ack.fields_json
+        assert watcher.wait_type("HEARTBEAT", 5,
+                                 where=lambda m: m.custom_mode == Mode.AUTO) is not None
+
+        # MAVSDK sees the mission progress (MISSION_CURRENT) and the vehicle move
+        progress = _wait(lambda: (p := mission.mission_progress()).current >= 1 and p, 60.0)
+        assert progress is not None, procs[1].output()
+        assert progress.total == 4
+        now = telemetry.position_velocity_ned().position
+        assert math.hypot(now.north_m - start.north_m, now.east_m - start.east_m) > 50.0
+
+
+def test_mavsdk_parameters_mission_plugin_and_goto(tmp_path):
+    """Param: the list, a get, a set that takes effect, a refused set that leaves the
+    value. Mission (the high-level plugin): its waypoints come with a DO_CHANGE_SPEED each
+    (z = NaN, MAV_FRAME_MISSION); upload and download agree. Action.goto_location
+    (DO_REPOSITION in COMMAND_INT, MAV_FRAME_GLOBAL, degE7) drives the vehicle there."""
+    with vehicle_and_mavsdk(tmp_path) as (procs, watcher, system):
+        telemetry, action = Telemetry(system), Action(system)
+        param, mission = Param(system), Mission(system)
+
+        names = {p.name for p in param.get_all_params().float_params}
+        assert {"CTRL_SCHEME", "TSMC_W1", "LOIT_RADIUS_M"} <= names
+        assert param.get_param_float("TSMC_W1") == pytest.approx(0.5)
+        param.set_param_float("TSMC_W1", 0.8)
+        assert _param(watcher, "TSMC_W1") == pytest.approx(0.8)
+        with pytest.raises(ParamError):
+            param.set_param_float("LOIT_RADIUS_M", -5.0)     # refused: echo unchanged
+        assert _param(watcher, "LOIT_RADIUS_M") == pytest.approx(20.0)
+
+        origin = _wait(telemetry.position, 5.0)
+        lat0, lon0 = origin.latitude_deg, origin.longitude_deg
+        nan = math.nan
+
+        def waypoint(north_m, east_m):
+            return MissionItem(
+                latitude_deg=lat0 + north_m / 111_132.0,
+                longitude_deg=lon0 + east_m / (111_320.0 * math.cos(math.radians(lat0))),
+                relative_altitude_m=0.0, speed_m_s=1.5, is_fly_through=True,
+                acceptance_radius_m=2.0, yaw_deg=nan, loiter_time_s=nan,
+                gimbal_pitch_deg=nan, gimbal_yaw_deg=nan, camera_photo_interval_s=1.0,
+                camera_photo_distance_m=nan)
+
+        plan = [waypoint(60.0, 0.0), waypoint(60.0, 60.0)]
+        mission.upload_mission(MissionPlan(plan))
+        back = mission.download_mission().mission_items
+        assert [(round(i.latitude_deg, 6), round(i.longitude_deg, 6), i.speed_m_s)
+                for i in back] == [(round(i.latitude_deg, 6), round(i.longitude_deg, 6), 1.5)
+                                   for i in plan]
+
+        action.arm()
+        assert _wait(telemetry.armed, 5.0)
+        action.goto_location(lat0 + 30.0 / 111_132.0, lon0, 0.0, nan)
+        assert _vehicle_mode(watcher) == Mode.GUIDED
+        near = _wait(lambda: (q := _position(telemetry)) is not None
+                     and math.hypot(q.north_m - 30.0, q.east_m) < 3.0, 60.0)
+        assert near, procs[1].output()
