@@ -629,8 +629,10 @@ class AutopilotCore:
             self.send_heartbeat()
         elif msgid == mav.MAVLINK_MSG_ID_SYS_STATUS:
             sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_GPS
-                       | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+                       | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_PREARM_CHECK)
             health = 0 if self.state_failsafe else sensors
+            if self.x is None:      # arming would be refused (no state yet)
+                health &= ~mav.MAV_SYS_STATUS_PREARM_CHECK
             self.send(m.sys_status_encode(sensors, sensors, health, 0, 0xFFFF, -1, -1,
                                           0, 0, 0, 0, 0, 0))
         elif msgid == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:

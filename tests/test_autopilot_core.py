@@ -181,6 +181,27 @@ def test_param_takes_effect_at_once():
     assert runs[1] - runs[0] == pytest.approx(0.5 / V.M1, rel=1e-6)
 
 
+def test_sys_status_prearm_bit_says_whether_arming_would_be_taken():
+    """MAV_SYS_STATUS_PREARM_CHECK healthy exactly when COMPONENT_ARM_DISARM would be
+    accepted (MAVSDK's health.is_armable reads this bit)."""
+    h = Harness(state_timeout_s=0.5)
+    bit = mav.MAV_SYS_STATUS_PREARM_CHECK
+
+    def health():
+        assert h.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_SYS_STATUS) \
+            == mav.MAV_RESULT_ACCEPTED
+        st = h.of_type("SYS_STATUS")[-1]
+        assert st.onboard_control_sensors_present & bit
+        return bool(st.onboard_control_sensors_health & bit)
+
+    assert not health()                                  # no state: arming is refused
+    h.state()
+    assert health()
+    h.core.tick(h.wall + 0.6)                            # state failsafe
+    assert not health()
+    assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_TEMPORARILY_REJECTED
+
+
 def test_state_failsafe_and_recovery():
     h = Harness(state_timeout_s=0.5)
     h.state()

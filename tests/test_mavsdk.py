@@ -106,6 +106,7 @@ def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
         assert [(i.seq, i.frame, i.command, i.x, i.y) for i in back] \
             == [(i.seq, i.frame, i.command, i.x, i.y) for i in items]
 
+        assert _wait(lambda: telemetry.health().is_armable, 5.0)   # SYS_STATUS prearm bit
         action.arm()
         assert _wait(telemetry.armed, 5.0)
 
