@@ -2,12 +2,14 @@
 
     auv-sim --udp 14550                      # real time
     auv-sim --udp 14550 --lockstep           # deterministic, as fast as the autopilot
+    auv-sim --udp 14550 --lockstep --speedup 4   # the same run, at most 4x real time
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -28,11 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--disturbance", choices=DISTURBANCES, default="none")
     ap.add_argument("--rate-hz", type=float, default=200.0, help="step rate (default 200)")
     ap.add_argument("--substeps", type=int, default=4, help="RK4 steps per sim step")
-    clock = ap.add_mutually_exclusive_group()
-    clock.add_argument("--lockstep", action="store_true",
-                       help="integrate step k only after the command for step k arrived")
-    clock.add_argument("--speedup", type=float, default=None, metavar="N",
-                       help="run N times faster than real time")
+    ap.add_argument("--lockstep", action="store_true",
+                    help="integrate step k only after the command for step k arrived")
+    ap.add_argument("--speedup", type=float, default=None, metavar="N",
+                    help="run N times faster than real time; with --lockstep: at most N "
+                         "times (the same run, slow enough for MAVProxy or QGroundControl)")
     ap.add_argument("--command-timeout", type=float, default=1.0, metavar="S",
                     help="zero the actuators after S s without a command (default 1)")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
@@ -59,9 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     clock = "lockstep" if args.lockstep else ("speedup" if args.speedup else "realtime")
     try:
+        if args.speedup is not None and not (math.isfinite(args.speedup) and args.speedup > 0):
+            raise ParameterError(f"--speedup: expected a positive factor, got {args.speedup:g}")
         settings = SimSettings(
             port=args.udp, rate_hz=args.rate_hz, substeps=args.substeps, clock=clock,
-            speedup=args.speedup or 1.0, command_timeout_s=args.command_timeout,
+            speedup=args.speedup if clock == "speedup" else 1.0,
+            max_speedup=args.speedup if clock == "lockstep" else None,
+            command_timeout_s=args.command_timeout,
             origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1],
             initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
             initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,

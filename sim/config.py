@@ -40,6 +40,11 @@ class SimSettings:
     spin_us : float
         Lockstep: how long (microseconds) the sim busy-polls for the step's command before
         it sleeps in select() (0: never poll). See ``autopilot.link.udp.wait_readable``.
+    max_speedup : float or None
+        Lockstep only: integrate at most ``max_speedup`` times faster than real time
+        (None: as fast as the autopilot answers). The run is the same; only the wall
+        clock differs, so ground stations that cannot read a free-running lockstep
+        (MAVProxy, QGroundControl) can join a deterministic run.
     """
 
     port: int = 14550
@@ -60,6 +65,7 @@ class SimSettings:
     seed: int = 0
     duration_s: float | None = None
     spin_us: float = 200.0
+    max_speedup: float | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.port, int) and 0 < self.port < 65536):
@@ -75,6 +81,13 @@ class SimSettings:
             fail("origin_lat_deg", "a latitude within +-89 deg", self.origin_lat_deg)
         if not (math.isfinite(self.spin_us) and 0.0 <= self.spin_us <= 1e6):
             fail("spin_us", "a value in 0..1e6 microseconds", self.spin_us)
+        if self.max_speedup is not None:
+            if self.clock != "lockstep":
+                fail("max_speedup", "None unless clock is 'lockstep' (use speedup)",
+                     self.max_speedup)
+            if not (isinstance(self.max_speedup, int | float)
+                    and math.isfinite(self.max_speedup) and self.max_speedup > 0):
+                fail("max_speedup", "a positive finite factor", self.max_speedup)
         if self.position_noise_m < 0 or self.yaw_noise_rad < 0:
             raise ParameterError("noise: expected standard deviations >= 0")
         if self.duration_s is not None and not (math.isfinite(self.duration_s)

@@ -12,7 +12,8 @@ ground station takes the sim for the vehicle. It applies HIL_ACTUATOR_CONTROLS (
 
 Clock modes: real time; ``speedup`` N (the same loop paced N times faster); lockstep
 (step k is integrated only after the command whose ``time_usec`` is the sim time of step
-k arrived; before the first command the sim holds step 0 and re-sends it every 0.1 s).
+k arrived; before the first command the sim holds step 0 and re-sends it every 0.1 s),
+optionally also paced to at most ``max_speedup`` times real time.
 No command for ``command_timeout_s``: actuators zeroed, a STATUSTEXT, and (lockstep) the
 sim free-runs in real time until a command for the current step arrives.
 """
@@ -277,16 +278,18 @@ class SimServer:
         """Run until :meth:`stop` (or ``duration_s`` of sim time)."""
         self._running = True
         s = self.s
-        speed = f" x{s.speedup:g}" if s.clock == "speedup" else ""
+        speed = f" x{s.speedup:g}" if s.clock == "speedup" else (
+            f" at most x{s.max_speedup:g}" if s.max_speedup else "")
         self.log(f"auv-sim: {self.plant.vehicle.name} on 127.0.0.1:{self.port}, "
                  f"{s.clock}{speed}, {s.rate_hz:g} Hz")
         lockstep = s.clock == "lockstep"
         spin = s.spin_us * 1e-6
         period = self.dt / (s.speedup if s.clock == "speedup" else 1.0)
+        paced = self.dt / s.max_speedup if lockstep and s.max_speedup else None
         self.emit_state()
         next_step = time.monotonic() + period
         last_hold_send = time.monotonic()
-        wait_start = first_sync = time.monotonic()
+        wait_start = first_sync = next_paced = time.monotonic()
         while self._running and not self._done():
             now = time.monotonic()
             if now >= self._next_hb:
@@ -295,12 +298,19 @@ class SimServer:
                 self._expire_peers(now)
             if lockstep:
                 if self.cmd_step == self.k:
+                    if paced is not None and self.synced and now < next_paced:
+                        self._serve_until(next_paced)   # relay while the pace holds us
+                        continue
                     if self.commands_lost:
                         self.commands_lost = False
                         self._statustext(mavlink2.MAV_SEVERITY_INFO, "sim: lockstep resumed")
                     if not self.synced:
                         self.synced = True
-                        first_sync = now
+                        first_sync = next_paced = now
+                    if paced is not None:
+                        next_paced += paced
+                        if now - next_paced > 0.5:     # fell far behind: don't catch up
+                            next_paced = now + paced
                     self.step(self.cmd)
                     self.lockstep_steps += 1
                     wait_start = time.monotonic()
@@ -328,15 +338,20 @@ class SimServer:
                 if now - next_step > 0.5:        # fell far behind: don't try to catch up
                     next_step = now + period
                 continue
-            wait = next_step - now
-            if wait > 0.002:
-                self.service(wait - 0.001)
-            else:
-                self.service(0.0)
-                while time.monotonic() < next_step:   # busy-wait the last ms for low jitter
-                    pass
+            self._serve_until(next_step)
         self._running = False
         return self.stats
+
+    def _serve_until(self, deadline: float) -> None:
+        """Relay datagrams until the monotonic time ``deadline`` (s), sleeping in select()
+        but for the last millisecond, which is busy-waited for low jitter."""
+        wait = deadline - time.monotonic()
+        if wait > 0.002:
+            self.service(wait - 0.001)
+        else:
+            self.service(0.0)
+            while time.monotonic() < deadline:
+                pass
 
     def close(self) -> None:
         self.sock.close()

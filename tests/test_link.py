@@ -83,6 +83,23 @@ def test_sim_settings_refuse_bad_spin(value):
         SimSettings(spin_us=value)
 
 
+@pytest.mark.parametrize("fields, words", [
+    (dict(clock="lockstep", max_speedup=0.0), "a positive finite factor"),
+    (dict(clock="lockstep", max_speedup=float("inf")), "a positive finite factor"),
+    (dict(clock="speedup", speedup=4.0, max_speedup=4.0), "unless clock is 'lockstep'"),
+])
+def test_sim_settings_refuse_bad_max_speedup(fields, words):
+    with pytest.raises(ParameterError, match=f"max_speedup.*{words}"):
+        SimSettings(**fields)
+
+
+@pytest.mark.parametrize("args", [["--speedup", "0"], ["--lockstep", "--speedup", "-2"]])
+def test_sim_cli_refuses_a_non_positive_speedup(args, capsys):
+    from sim.cli import main as sim_main
+    assert sim_main(["--udp", "0", *args]) == 2
+    assert "--speedup" in capsys.readouterr().err
+
+
 def test_autopilot_refuses_bad_spin(capsys):
     assert autopilot_main(["--spin-us", "-5"]) == 2
     assert "--spin-us" in capsys.readouterr().err

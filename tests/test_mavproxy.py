@@ -68,9 +68,13 @@ class Console:
                 self.p.wait()
 
 
-def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path):
+# Free-running lockstep is more traffic than MAVProxy can read (README); paced to 4x it
+# is the same deterministic run at a rate MAVProxy keeps up with.
+@pytest.mark.parametrize("clock", [["--speedup", "4"], ["--lockstep", "--speedup", "4"]],
+                         ids=["speedup4", "lockstep-paced4"])
+def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path, clock):
     port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"])
+    sim = ("sim.cli", ["--udp", str(port), *clock, "--quiet"])
     ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     with processes(sim, ap, tmp_path=tmp_path):
         watcher = Gcs(port, skip_sim_stream=False)   # it reads the sim's true state

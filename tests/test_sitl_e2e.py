@@ -35,13 +35,15 @@ def _reach(series: dict, phi: float = 0.01):
 
 
 # spin_us 0: both processes sleep in select() for every datagram instead of polling first;
-# lockstep makes the run the same either way.
-@pytest.mark.parametrize("scheme, spin_us", [("tsmc", "200"), ("ftsmc", "200"),
-                                             ("ntsmc", "200"), ("tsmc", "0")])
-def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us):
+# pace 10: lockstep held to at most 10x real time. Lockstep makes the run the same.
+@pytest.mark.parametrize("scheme, spin_us, pace", [
+    ("tsmc", "200", None), ("ftsmc", "200", None), ("ntsmc", "200", None),
+    ("tsmc", "0", None), ("tsmc", "200", 10.0)])
+def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
     port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--duration", "8", "--quiet",
-                       "--spin-us", spin_us])
+    paced = ["--speedup", f"{pace:g}"] if pace else ["--quiet"]
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--duration", "8",
+                       "--spin-us", spin_us, *paced])
     with processes(sim, tmp_path=tmp_path) as procs:
         gcs = Gcs(port)
         try:
@@ -55,6 +57,11 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us):
         finally:
             gcs.close()
         assert procs[0].alive() or procs[0].p.returncode == 0, procs[0].output()
+        if pace:   # the sim's own account of the run: never faster than the pace
+            procs[0].p.wait(10)
+            speed = re.search(r"([\d.]+)x real time", procs[0].output())
+            assert speed is not None, procs[0].output()
+            assert float(speed.group(1)) <= pace * 1.02
     _, off = run_case(Case(scheme=scheme, duration_s=8.0))
     # Every control step's S1 and S2 came over the wire at 200 Hz.
     assert len(s1) >= 1500 and min(s1) == 0
