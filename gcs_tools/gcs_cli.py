@@ -5,6 +5,7 @@ Examples::
     auv-gcs log --out run.mcap                 # record until Ctrl-C
     auv-gcs log --out run.mcap --duration 60 --udp 127.0.0.1:14550
     auv-gcs recover run.mcap                   # -> run.recovered.mcap
+    auv-gcs live                               # ws://127.0.0.1:8765 for Foxglove
 
 Each subcommand lives in its own module, listed in :data:`COMMAND_MODULES`. A module
 provides ``register(subparsers)``, which adds its subparser(s) with
@@ -25,6 +26,7 @@ COMMAND_MODULES = (
     "gcs_tools.vehicle_cli",      # arm, disarm, mode, start, status, param
     "gcs_tools.mcaplog.cli",      # log, recover
     "gcs_tools.analyze_cli",      # analyze
+    "gcs_tools.live_cli",         # live (Foxglove WebSocket)
 )
 """Modules whose ``register(subparsers)`` adds subcommands, in help order."""
 

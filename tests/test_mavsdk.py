@@ -22,12 +22,12 @@ from autopilot.modes import Mode
 from tests.sitl import Gcs, free_udp_port, processes
 
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
-from mavsdk.plugins.action import Action                       # noqa: E402
+from mavsdk.plugins.action import Action  # noqa: E402
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage  # noqa: E402
 from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult  # noqa: E402
-from mavsdk.plugins.param import Param, ParamError             # noqa: E402
-from mavsdk.plugins.telemetry import Telemetry                 # noqa: E402
+from mavsdk.plugins.param import Param, ParamError  # noqa: E402
+from mavsdk.plugins.telemetry import Telemetry  # noqa: E402
 
 PLAN = Path(__file__).resolve().parents[1] / "missions" / "square.plan"
 MAV_CMD_MISSION_START = 300

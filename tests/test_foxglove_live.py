@@ -1,0 +1,163 @@
+"""`auv-gcs live`: the Foxglove WebSocket protocol (foxglove.websocket.v1) server.
+
+Unit: the router (channels, schemas, the per-channel rate limit, the lockstep fast skip)
+on a synthetic session; the binary messageData frame layout of the spec. End to end: sim,
+autopilot and `auv-gcs live` as processes, a WebSocket client that speaks the protocol as
+Foxglove does (serverInfo, advertise, subscribe, messageData, unsubscribe).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import re
+import struct
+import time
+
+import jsonschema
+import pytest
+
+from gcs_tools.foxglove_live import SUBPROTOCOL, LiveRouter, LiveSettings, message_data
+from gcs_tools.mcaplog.testing import synthetic_session
+from tests.sitl import free_udp_port, processes
+
+
+def _route(rate_hz: float, wall_per_sim: float):
+    """Feed a 5 s synthetic session (200 Hz sim state, 10 Hz telemetry) as if it arrived
+    at ``1 / wall_per_sim`` times real time; (router, sent [(channel, t_ns, payload)])."""
+    router = LiveRouter(LiveSettings(max_rate_hz=rate_hz))
+    sent = []
+    for m in synthetic_session(duration_s=5.0):
+        sent += router.feed(m.data, m.sim_time_ns / 1e9 * wall_per_sim)
+    return router, sent
+
+
+def test_router_serves_the_logger_channels_with_their_schemas():
+    router, sent = _route(rate_hz=1000.0, wall_per_sim=1.0)
+    topics = {ch.topic: ch for ch in router.channels}
+    for topic in ("/mavlink/250/191/LOCAL_POSITION_NED", "/mavlink/1/1/HIL_ACTUATOR_CONTROLS",
+                  "/mavlink/1/1/NAMED_VALUE_FLOAT", "/tf", "/vehicle/pose",
+                  "/vehicle/location", "/reference/path", "/mission/waypoints", "/log"):
+        assert topic in topics, sorted(topics)
+    assert topics["/vehicle/pose"].schema_name == "foxglove.PoseInFrame"
+    assert [ch.id for ch in router.channels] == list(range(1, len(router.channels) + 1))
+    # every payload is valid against its channel's advertised schema
+    checked = set()
+    for ch, _, payload in sent:
+        if ch.topic not in checked:
+            jsonschema.validate(json.loads(payload), json.loads(ch.schema))
+            checked.add(ch.topic)
+    assert checked == set(topics)
+    # log times are sim time and never go back
+    times = [t for _, t, _ in sent]
+    assert times == sorted(times) and times[-1] == pytest.approx(5e9, abs=2e7)
+
+
+def test_router_rate_limit_per_channel_keeps_the_static_transform():
+    # the session arriving at 10x real time: 0.5 s of wall time for 5 s of sim
+    router, sent = _route(rate_hz=20.0, wall_per_sim=0.1)
+    per_topic: dict[str, int] = {}
+    for ch, _, _ in sent:
+        per_topic[ch.topic] = per_topic.get(ch.topic, 0) + 1
+    # at most one per 1/20 s of wall time (+1 for the first) on every channel
+    limit = 0.5 * 20 + 1
+    assert all(n <= limit for t, n in per_topic.items() if t != "/tf"), per_topic
+    assert per_topic["/mavlink/250/191/LOCAL_POSITION_NED"] == limit
+    # /tf: the vehicle's ned -> base_link at the limit, and every world -> ned besides
+    frames = [json.loads(p)["child_frame_id"] for ch, _, p in sent if ch.topic == "/tf"]
+    assert frames.count("base_link") == limit and frames.count("ned") >= 5
+    # the sim's 200 Hz state whose channel was not due was dropped without decoding
+    assert router.skipped >= 1000 - limit - 5
+
+
+def test_message_data_frame_layout():
+    frame = message_data(7, 123_456_789_000, b'{"a":1}')
+    assert frame[0] == 0x01
+    assert struct.unpack_from("<IQ", frame, 1) == (7, 123_456_789_000)
+    assert frame[13:] == b'{"a":1}'
+
+
+@pytest.mark.parametrize("fields, words", [
+    (dict(ws_host="0.0.0.0"), "loopback"),
+    (dict(ws_port=70000), "ws_port"),
+    (dict(max_rate_hz=0.0), "max_rate_hz"),
+    (dict(remote=("10.1.2.3", 14550)), "loopback"),
+])
+def test_live_settings_refuse_bad_values(fields, words):
+    with pytest.raises(ValueError, match=words):
+        LiveSettings(**fields)
+
+
+async def _session(ws_port: int) -> dict:
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{ws_port}",
+                                  subprotocols=[SUBPROTOCOL]) as ws:
+        assert ws.subprotocol == SUBPROTOCOL
+        first = json.loads(await asyncio.wait_for(ws.recv(), 5))
+        assert first["op"] == "serverInfo" and first["name"]
+        channels: dict[int, dict] = {}
+        deadline = time.monotonic() + 10
+        while not any(c["topic"] == "/vehicle/pose" for c in channels.values()):
+            assert time.monotonic() < deadline, channels
+            msg = await asyncio.wait_for(ws.recv(), 5)
+            if isinstance(msg, str):
+                adv = json.loads(msg)
+                assert adv["op"] == "advertise"
+                channels.update({c["id"]: c for c in adv["channels"]})
+        pose = next(c for c in channels.values() if c["topic"] == "/vehicle/pose")
+        await ws.send(json.dumps({"op": "subscribe",
+                                  "subscriptions": [{"id": 42, "channelId": pose["id"]}]}))
+        frames = []
+        while len(frames) < 10:
+            msg = await asyncio.wait_for(ws.recv(), 5)
+            if isinstance(msg, bytes):
+                frames.append(msg)
+        await ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": [42]}))
+        after = []
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            try:
+                msg = await asyncio.wait_for(ws.recv(), 0.2)
+            except TimeoutError:
+                continue
+            if isinstance(msg, bytes):
+                after.append(msg)
+        return {"pose": pose, "frames": frames, "after": after}
+
+
+def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
+    pytest.importorskip("websockets")
+    port = free_udp_port()
+    specs = [("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"]),
+             ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line",
+                                "--autostart", "--quiet"]),
+             ("gcs_tools.gcs_cli", ["live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
+                                    "--max-rate-hz", "20"])]
+    with processes(*specs, tmp_path=tmp_path) as procs:
+        deadline = time.monotonic() + 10
+        while (found := re.search(r"ws://127\.0\.0\.1:(\d+)", procs[2].output())) is None:
+            assert time.monotonic() < deadline and procs[2].alive(), procs[2].output()
+            time.sleep(0.1)
+        got = asyncio.run(_session(int(found.group(1))))
+        assert procs[2].alive(), procs[2].output()
+    pose = got["pose"]
+    assert (pose["encoding"], pose["schemaName"], pose["schemaEncoding"]) == \
+        ("json", "foxglove.PoseInFrame", "jsonschema")
+    schema = json.loads(pose["schema"])
+    stamps, norths = [], []
+    for f in got["frames"]:
+        op, sub, t_ns = struct.unpack_from("<BIQ", f)
+        assert (op, sub) == (0x01, 42)
+        body = json.loads(f[13:])
+        jsonschema.validate(body, schema)
+        assert body["frame_id"] == "ned"
+        assert body["timestamp"]["sec"] * 10**9 + body["timestamp"]["nsec"] == t_ns
+        stamps.append(t_ns)
+        norths.append(body["pose"]["position"]["x"])
+    assert stamps == sorted(stamps) and stamps[-1] > stamps[0]
+    # 20 per wall second at most, against 40 poses a second at 4x (10 Hz telemetry)
+    assert (stamps[-1] - stamps[0]) / 1e9 >= 9 * 4 / 20 * 0.8
+    assert norths[-1] > norths[0]                   # the line reference moves it north
+    # after unsubscribe nothing more for subscription 42 (at most what was in flight)
+    assert len([f for f in got["after"] if struct.unpack_from("<I", f, 1)[0] == 42]) <= 3
