@@ -13,10 +13,12 @@ live and the other way round. Message times are sim time (the same clock rule).
 The protocol subset served: ``serverInfo`` and ``advertise`` on connect, ``advertise`` for
 each channel first seen later, ``subscribe`` / ``unsubscribe`` from the client, and binary
 ``messageData`` frames (opcode 1, uint32 subscription id, uint64 log time in ns, the JSON
-payload; little-endian). A live view needs no more than a screen refreshes, so each
-channel is sent at most ``max_rate_hz`` times a wall-clock second (the newest message
-wins); the MCAP log is the complete record. A client that cannot keep up loses its oldest
-queued frames, never the server's time.
+payload; little-endian). A new subscription gets the channel's newest message at once
+(like a latched topic: the mission's waypoints are on the wire only at upload). A live
+view needs no more than a screen refreshes, so each channel is sent at most
+``max_rate_hz`` times a wall-clock second (a message is sent when its channel's slot is
+due, the others are dropped); the MCAP log is the complete record. A client that cannot keep up loses its oldest queued frames, never the
+server's time.
 
 The pure part (:class:`LiveRouter`: datagrams in, channel messages out) has no sockets and
 no clock; :func:`run_live` is the shell (UDP + websockets on one asyncio loop).
@@ -229,6 +231,7 @@ class LiveServer:
         self.name = name
         self.channels: dict[int, Channel] = {}
         self.clients: set[_Client] = set()
+        self.last: dict[int, tuple[int, bytes]] = {}   # channel id -> newest (t_ns, payload)
 
     def info(self) -> str:
         return json.dumps({"op": "serverInfo", "name": self.name, "capabilities": [],
@@ -242,6 +245,7 @@ class LiveServer:
             c.put(text)
 
     def publish(self, ch: Channel, log_time_ns: int, payload: bytes) -> None:
+        self.last[ch.id] = (log_time_ns, payload)
         for c in self.clients:
             for sub_id, cid in c.subs.items():
                 if cid == ch.id:
@@ -258,6 +262,10 @@ class LiveServer:
                 if isinstance(s, dict) and s.get("channelId") in self.channels \
                         and isinstance(s.get("id"), int):
                     c.subs[s["id"]] = s["channelId"]
+                    # the newest message at once: mission waypoints are sent on upload
+                    # only, and a view opened mid-mission must still show them
+                    if s["channelId"] in self.last:
+                        c.put(message_data(s["id"], *self.last[s["channelId"]]))
         elif op == "unsubscribe":
             for sub_id in msg.get("subscriptionIds", []):
                 c.subs.pop(sub_id, None)

@@ -17,7 +17,14 @@ import time
 import jsonschema
 import pytest
 
-from gcs_tools.foxglove_live import SUBPROTOCOL, LiveRouter, LiveSettings, message_data
+from gcs_tools.foxglove_live import (
+    SUBPROTOCOL,
+    LiveRouter,
+    LiveServer,
+    LiveSettings,
+    _Client,
+    message_data,
+)
 from gcs_tools.mcaplog.testing import synthetic_session
 from tests.sitl import free_udp_port, processes
 
@@ -75,6 +82,32 @@ def test_message_data_frame_layout():
     assert frame[0] == 0x01
     assert struct.unpack_from("<IQ", frame, 1) == (7, 123_456_789_000)
     assert frame[13:] == b'{"a":1}'
+
+
+def test_a_new_subscription_gets_the_newest_message_at_once():
+    """Mission waypoints are derived only when the mission is on the wire (upload): a
+    view opened later still gets them when it subscribes; later messages follow."""
+    router, sent = _route(rate_hz=1000.0, wall_per_sim=1.0)
+    server = LiveServer()
+    for ch in router.channels:
+        server.advertise(ch)
+    for ch, t_ns, payload in sent:
+        server.publish(ch, t_ns, payload)
+    wp = next(ch for ch in router.channels if ch.topic == "/mission/waypoints")
+    newest = [(t, p) for ch, t, p in sent if ch is wp][-1]
+    client = _Client(ws=None)
+    server.clients.add(client)
+    server._on_client_text(client, json.dumps(
+        {"op": "subscribe", "subscriptions": [{"id": 5, "channelId": wp.id},
+                                              {"id": 6, "channelId": 9999}]}))
+    assert client.subs == {5: wp.id}                       # unknown channel ignored
+    assert client.queue.get_nowait() == message_data(5, *newest)
+    assert len(json.loads(newest[1])["poses"]) == 4         # the four waypoints
+    server.publish(wp, newest[0] + 1, b"{}")
+    assert client.queue.get_nowait() == message_data(5, newest[0] + 1, b"{}")
+    server._on_client_text(client, json.dumps({"op": "unsubscribe", "subscriptionIds": [5]}))
+    server.publish(wp, newest[0] + 2, b"{}")
+    assert client.queue.empty()
 
 
 @pytest.mark.parametrize("fields, words", [
