@@ -17,8 +17,8 @@ payload; little-endian). A new subscription gets the channel's newest message at
 (like a latched topic: the mission's waypoints are on the wire only at upload). A live
 view needs no more than a screen refreshes, so each channel is sent at most
 ``max_rate_hz`` times a wall-clock second (a message is sent when its channel's slot is
-due, the others are dropped); the MCAP log is the complete record. A client that cannot keep up loses its oldest queued frames, never the
-server's time.
+due, the others are dropped); the MCAP log is the complete record. A client that cannot
+keep up loses its oldest queued frames, never the server's time.
 
 The pure part (:class:`LiveRouter`: datagrams in, channel messages out) has no sockets and
 no clock; :func:`run_live` is the shell (UDP + websockets on one asyncio loop).
