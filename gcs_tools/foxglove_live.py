@@ -273,9 +273,11 @@ class LiveServer:
     async def handle(self, ws) -> None:
         """One client connection (the websockets handler)."""
         c = _Client(ws)
-        await ws.send(self.info())
+        # queued and registered without an await between: a channel created meanwhile is
+        # advertised to this client too, after these
+        c.put(self.info())
         if self.channels:
-            await ws.send(json.dumps({"op": "advertise", "channels": [
+            c.put(json.dumps({"op": "advertise", "channels": [
                 ch.advertisement() for ch in self.channels.values()]}))
         self.clients.add(c)
         sender = asyncio.ensure_future(self._send_loop(c))
