@@ -188,9 +188,9 @@ def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
         assert body["timestamp"]["sec"] * 10**9 + body["timestamp"]["nsec"] == t_ns
         stamps.append(t_ns)
         norths.append(body["pose"]["position"]["x"])
+    # (the rate limit is checked in the router's unit test: here the sim's speed, and so
+    # the poses' spacing, depends on the machine's load)
     assert stamps == sorted(stamps) and stamps[-1] > stamps[0]
-    # 20 per wall second at most, against 40 poses a second at 4x (10 Hz telemetry)
-    assert (stamps[-1] - stamps[0]) / 1e9 >= 9 * 4 / 20 * 0.8
     assert norths[-1] > norths[0]                   # the line reference moves it north
     # after unsubscribe nothing more for subscription 42 (at most what was in flight)
     assert len([f for f in got["after"] if struct.unpack_from("<I", f, 1)[0] == 42]) <= 3
