@@ -24,7 +24,7 @@ from autopilot.controller import Controller
 from autopilot.geo import latlon_to_ned, ned_to_latlon
 from autopilot.link import hil, ids
 from autopilot.model.vehicle import VehicleParams
-from autopilot.modes import Mode
+from autopilot.modes import PX4_MODES, Mode
 from autopilot.navigation import Navigation
 from autopilot.param_table import ParamTable, build_specs
 from autopilot.settings import AutopilotSettings
@@ -462,10 +462,13 @@ class AutopilotCore:
             if math.isfinite(p[2]) and p[2] != 0:
                 # A custom sub mode means PX4's (main, sub) encoding, e.g. MAVSDK's start
                 # mission (4, 4) for a generic autopilot; read as ours, 4 would be GUIDED.
-                self.statustext(f"DO_SET_MODE refused: custom sub mode {p[2]:g} not supported"
-                                " (param2 alone is the mode: 3 AUTO, 4 GUIDED, 7 LOITER,"
-                                " 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
-                return mav.MAV_RESULT_DENIED
+                mode = PX4_MODES.get((p[1], p[2]))
+                if mode is None:
+                    self.statustext(f"DO_SET_MODE refused: PX4 mode ({p[1]:g}, {p[2]:g}) is"
+                                    " not one of this vehicle's (without a sub mode: 3 AUTO,"
+                                    " 4 GUIDED, 7 LOITER, 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
+                    return mav.MAV_RESULT_DENIED
+                return self.set_mode(mode)
             mode = Mode.from_custom(p[1])
             return mav.MAV_RESULT_DENIED if mode is None else self.set_mode(mode)
         if cmd == mav.MAV_CMD_MISSION_START:

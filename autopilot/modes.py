@@ -17,6 +17,12 @@ LOITER      7            CIRCLE                  circle about the position where
 ArduSub's MANUAL with no pilot input commands zero thrust, which is what STANDBY does.
 HEARTBEAT.base_mode carries MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, SAFETY_ARMED when armed,
 and AUTO_ENABLED / GUIDED_ENABLED in the corresponding modes.
+
+These modes have no sub modes. A MAV_CMD_DO_SET_MODE with a custom sub mode (param3) is
+PX4's (main, sub) encoding, which MAVSDK uses for any MAV_AUTOPILOT_GENERIC vehicle: the
+two pairs that name one of these modes are taken (:data:`PX4_MODES`: AUTO.MISSION is
+AUTO, AUTO.LOITER, MAVSDK's "hold", is LOITER), every other pair is refused. Read as
+ours, PX4's main mode 4 would be GUIDED.
 """
 
 from __future__ import annotations
@@ -44,3 +50,8 @@ class Mode(IntEnum):
         aliases = {"MANUAL": "STANDBY", "CIRCLE": "LOITER"}
         key = aliases.get(name.upper(), name.upper())
         return cls.__members__.get(key)
+
+
+PX4_MODES = {(4, 4): Mode.AUTO, (4, 3): Mode.LOITER}
+"""PX4 (main mode, sub mode) pairs of DO_SET_MODE taken as these modes: AUTO.MISSION and
+AUTO.LOITER (px4_custom_mode.h: main mode AUTO = 4; sub modes LOITER = 3, MISSION = 4)."""

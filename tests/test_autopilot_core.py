@@ -77,25 +77,28 @@ def test_unknown_command_unsupported_and_modes():
     assert h.cmd(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_DENIED
 
 
-def test_do_set_mode_refuses_a_custom_sub_mode():
+def test_do_set_mode_with_a_sub_mode_is_read_as_px4s_pair():
     """MAVSDK's start_mission for a generic autopilot sends PX4's (main 4 AUTO, sub 4
-    MISSION); taking param2 alone would put this vehicle in GUIDED (4). It is refused,
-    said, and the mode is unchanged; NaN (MAVSDK's unused) or 0 as param3 is no sub mode."""
+    MISSION); taking param2 alone would put this vehicle in GUIDED (4). The pair is AUTO;
+    a pair that names none of this vehicle's modes (4, 5: RTL) is refused and said, the
+    mode unchanged; NaN (MAVSDK's unused) or 0 as param3 is no sub mode."""
     h = Harness()
     h.state()
     assert h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     armed_custom = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED
     before = len(h.sent)
-    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, 4, 4) == mav.MAV_RESULT_DENIED
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, 4, 5) == mav.MAV_RESULT_DENIED
     assert h.core.mode is Mode.STANDBY
     texts = [m.text for m in h.sent[before:] if m.get_type() == "STATUSTEXT"]
-    assert "custom sub mode 4 not supported" in "".join(texts), texts
-    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, Mode.AUTO, math.nan) \
-        == mav.MAV_RESULT_ACCEPTED
+    assert "PX4 mode (4, 5) is not one of this vehicle's" in "".join(texts), texts
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, 4, 4) == mav.MAV_RESULT_ACCEPTED
     assert h.core.mode is Mode.AUTO
-    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, Mode.STANDBY, 0) \
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, Mode.STANDBY, math.nan) \
         == mav.MAV_RESULT_ACCEPTED
     assert h.core.mode is Mode.STANDBY
+    assert h.cmd(mav.MAV_CMD_DO_SET_MODE, armed_custom, Mode.AUTO, 0) \
+        == mav.MAV_RESULT_ACCEPTED
+    assert h.core.mode is Mode.AUTO
 
 
 def test_analytic_auto_flies_and_streams():

@@ -120,12 +120,14 @@ def test_do_reposition_goes_to_latlon_and_survives_state_loss(frame):
     assert any("recovered" in x for x in loop.texts())
 
 
-def test_loiter_circles_where_it_was_entered():
+# (4, 3): PX4's AUTO.LOITER, what MAVSDK's Action.hold() sends to a generic autopilot
+@pytest.mark.parametrize("mode_params", [(Mode.LOITER,), (4, 3)], ids=["loiter", "px4-hold"])
+def test_loiter_circles_where_it_was_entered(mode_params):
     loop = Loop()
     loop.run(0.1)
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert loop.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                    Mode.LOITER) == mav.MAV_RESULT_ACCEPTED
+                    *mode_params) == mav.MAV_RESULT_ACCEPTED
     hb = [m for m in loop.sent if m.get_type() == "HEARTBEAT"][-1]
     assert hb.custom_mode == 7      # MAVProxy shows CIRCLE
     loop.run(DT)                    # planned from the next state, as every activation

@@ -1,16 +1,16 @@
 """MAVSDK (the native binding, mavsdk >= 4) as the ground station: discover, telemetry,
-QGroundControl plan import and upload, download back, arm, start, the vehicle moves.
+QGroundControl plan import and upload, download back, arm, start, hold, the vehicle moves;
+parameters; the high-level Mission plugin; goto_location.
 
-MAVSDK treats a MAV_AUTOPILOT_GENERIC vehicle like PX4: its MissionRaw.start_mission
-sends DO_SET_MODE with PX4's (main AUTO 4, sub MISSION 4), which this vehicle refuses
-(its custom_mode 4 is GUIDED, see autopilot.core). A MAVSDK user starts the mission with
-MAV_CMD_MISSION_START through MavlinkDirect.send_command, as the README says.
+MAVSDK treats a MAV_AUTOPILOT_GENERIC vehicle like PX4: start_mission and hold send
+DO_SET_MODE with PX4's (main, sub) pairs (4, 4) and (4, 3), which this vehicle takes as
+AUTO and LOITER (autopilot.modes.PX4_MODES); a pair it has no mode for, such as RTL
+(4, 5), is refused.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import time
 from pathlib import Path
@@ -22,15 +22,13 @@ from autopilot.modes import Mode
 from tests.sitl import Gcs, free_udp_port, processes
 
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
-from mavsdk.plugins.action import Action  # noqa: E402
-from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage  # noqa: E402
+from mavsdk.plugins.action import Action, ActionError, ActionResult  # noqa: E402
 from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan  # noqa: E402
-from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionRaw  # noqa: E402
 from mavsdk.plugins.param import Param, ParamError  # noqa: E402
 from mavsdk.plugins.telemetry import Telemetry  # noqa: E402
 
 PLAN = Path(__file__).resolve().parents[1] / "missions" / "square.plan"
-MAV_CMD_MISSION_START = 300
 
 
 def _wait(pred, timeout_s: float, poll_s: float = 0.1):
@@ -92,7 +90,7 @@ def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
         assert system.get_system_id() == ids.VEHICLE_SYSID
         assert system.vehicle_type() == mavsdk.Vehicle.SUBMARINE
         telemetry, action = Telemetry(system), Action(system)
-        mission, direct = MissionRaw(system), MavlinkDirect(system)
+        mission = MissionRaw(system)
 
         # the vehicle's own LOCAL_POSITION_NED, at rest at the origin
         start = _wait(lambda: _position(telemetry), 5.0)
@@ -110,20 +108,8 @@ def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
         action.arm()
         assert _wait(telemetry.armed, 5.0)
 
-        # PX4's (4, 4) is refused, not taken for GUIDED
-        with pytest.raises(MissionRawError) as refused:
-            mission.start_mission()
-        assert refused.value.result == MissionRawResult.DENIED
-        assert _vehicle_mode(watcher) == Mode.STANDBY
-
-        # MISSION_START as a user would send it with MAVSDK
-        ack = direct.send_command(MavlinkMessage(
-            message_name="COMMAND_LONG", system_id=245, component_id=190,
-            target_system_id=1, target_component_id=1,
-            fields_json=json.dumps({"target_system": 1, "target_component": 1,
-                                    "command": MAV_CMD_MISSION_START, "confirmation": 0,
-                                    **{f"param{k}": 0 for k in range(1, 8)}})))
-        assert json.loads(ack.fields_json)["result"] == 0, ack.fields_json
+        # PX4's AUTO.MISSION (4, 4): AUTO, not GUIDED (this vehicle's 4)
+        mission.start_mission()
         assert watcher.wait_type("HEARTBEAT", 5,
                                  where=lambda m: m.custom_mode == Mode.AUTO) is not None
 
@@ -133,6 +119,14 @@ def test_mavsdk_uploads_a_qgc_plan_arms_starts_and_vehicle_moves(tmp_path):
         assert progress.total == 4
         now = telemetry.position_velocity_ned().position
         assert math.hypot(now.north_m - start.north_m, now.east_m - start.east_m) > 50.0
+
+        # hold (PX4's AUTO.LOITER) circles where it is; RTL (4, 5) has no mode here
+        action.hold()
+        assert _vehicle_mode(watcher) == Mode.LOITER
+        with pytest.raises(ActionError) as refused:
+            action.return_to_launch()
+        assert refused.value.result == ActionResult.COMMAND_DENIED
+        assert _vehicle_mode(watcher) == Mode.LOITER
 
 
 def test_mavsdk_parameters_mission_plugin_and_goto(tmp_path):
