@@ -15,10 +15,13 @@ each channel first seen later, ``subscribe`` / ``unsubscribe`` from the client, 
 ``messageData`` frames (opcode 1, uint32 subscription id, uint64 log time in ns, the JSON
 payload; little-endian). A new subscription gets the channel's newest message at once
 (like a latched topic: the mission's waypoints are on the wire only at upload). A live
-view needs no more than a screen refreshes, so each channel is sent at most
-``max_rate_hz`` times a wall-clock second (a message is sent when its channel's slot is
-due, the others are dropped); the MCAP log is the complete record. A client that cannot
-keep up loses its oldest queued frames, never the server's time.
+view needs no more than a screen refreshes, so a periodic stream (a message with a time
+field; NAMED_VALUE_FLOAT per name; the derived pose, location and transforms, /tf per
+child frame) is sent at most ``max_rate_hz`` times a wall-clock second, a message being
+sent when its slot is due and the others dropped. Events (STATUSTEXT and /log, the mission
+protocol, parameters, acknowledgements, the waypoints) are never dropped. The MCAP log is
+the complete record. A client that cannot keep up loses its oldest queued frames, never
+the server's time.
 
 The pure part (:class:`LiveRouter`: datagrams in, channel messages out) has no sockets and
 no clock; :func:`run_live` is the shell (UDP + websockets on one asyncio loop).
@@ -40,7 +43,14 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link import ids
 from autopilot.link.udp import MavUdp, check_loopback, is_lockstep_traffic
-from gcs_tools.foxglove import TOPIC_TF, DeriverSettings, FoxgloveDeriver, load_schema
+from gcs_tools.foxglove import (
+    TOPIC_LOCATION,
+    TOPIC_POSE,
+    TOPIC_TF,
+    DeriverSettings,
+    FoxgloveDeriver,
+    load_schema,
+)
 from gcs_tools.mavlink_json import FrameDecoder
 from gcs_tools.mcaplog.clock import SimClock
 from gcs_tools.mcaplog.logger import MAVLINK_TOPIC
@@ -124,7 +134,9 @@ class LiveRouter:
         self._decoder = FrameDecoder()
         self.clock = SimClock(settings.clock_sources)
         self._deriver = FoxgloveDeriver(settings.deriver)
-        self._by_key: dict[tuple[int, int, int], tuple[Channel, bool, bool]] = {}
+        # (sysid, compid, msgid) -> (channel, advances clock, feeds deriver, rate-limit
+        # key function or None: messages without a time field are events, never dropped)
+        self._by_key: dict[tuple[int, int, int], tuple] = {}
         self._by_topic: dict[str, Channel] = {}
         self._next_wall: dict[object, float] = {}   # rate-limit key -> earliest next send
         self.channels: list[Channel] = []
@@ -139,12 +151,19 @@ class LiveRouter:
         self.on_new_channel(ch)
         return ch
 
-    def _mavlink(self, sysid: int, compid: int, codec) -> tuple[Channel, bool, bool]:
+    def _mavlink(self, sysid: int, compid: int, codec) -> tuple:
         topic = MAVLINK_TOPIC.format(sysid=sysid, compid=compid, name=codec.name)
         ch = self._new_channel(topic, codec.schema_name,
                                json.dumps(codec.schema(), separators=(",", ":")))
+        limit = None
+        if codec.time_index is not None:          # a periodic stream
+            named = [f.item_offset for f in codec.fields if f.name == "name"]
+            if named:                             # NAMED_VALUE_FLOAT s1, s2 ...: per name
+                limit = lambda values, cid=ch.id, k=named[0]: (cid, values[k])  # noqa: E731
+            else:
+                limit = lambda values, cid=ch.id: cid                          # noqa: E731
         entry = (ch, self.clock.trusts(sysid, compid) and codec.time_index is not None,
-                 self._deriver.wants(sysid, compid, codec.name))
+                 self._deriver.wants(sysid, compid, codec.name), limit)
         self._by_key[(sysid, compid, codec.msgid)] = entry
         return entry
 
@@ -163,12 +182,14 @@ class LiveRouter:
 
     @staticmethod
     def _derived_key(topic: str, payload: bytes) -> object:
-        """Rate-limit key of a derived message: its topic; on /tf the topic and the child
-        frame, so the rare world -> ned transform is never crowded out by the vehicle's."""
+        """Rate-limit key of a derived message, None if it is never dropped: the vehicle's
+        pose and location by topic; /tf by topic and child frame, so the rare world -> ned
+        transform is never crowded out by the vehicle's; the rest (/log, the mission's
+        waypoints, the reference path, which the deriver already thins) not at all."""
         if topic == TOPIC_TF:
             i = payload.find(b'"child_frame_id":"')
             return (topic, payload[i + 18:payload.find(b'"', i + 18)] if i >= 0 else b"")
-        return topic
+        return topic if topic in (TOPIC_POSE, TOPIC_LOCATION) else None
 
     def feed(self, data: bytes, wall_s: float) -> list[tuple[Channel, int, bytes]]:
         """Decode one datagram; the channel messages due now.
@@ -178,7 +199,7 @@ class LiveRouter:
         dropped after a look at its header, undecoded."""
         if is_lockstep_traffic(data):
             entry = self._by_key.get((data[5], data[6], data[7] | data[8] << 8 | data[9] << 16))
-            if entry is not None and not entry[2] \
+            if entry is not None and not entry[2] and entry[3] is not None \
                     and wall_s < self._next_wall.get(entry[0].id, 0.0):
                 self.skipped += 1
                 return []
@@ -188,16 +209,17 @@ class LiveRouter:
             entry = self._by_key.get((sysid, compid, codec.msgid))
             if entry is None:
                 entry = self._mavlink(sysid, compid, codec)
-            ch, advances, derive = entry
+            ch, advances, derive, limit = entry
             now = (self.clock.observe(values[codec.time_index] * codec.time_scale_ns)
                    if advances else self.clock.now_ns)
-            if self._due(ch.id, wall_s):
+            if limit is None or self._due(limit(values), wall_s):
                 out.append((ch, now, codec.json_bytes(values)))
             if derive:     # the deriver keeps state (paths, waypoints): feed it every message
                 for topic, schema, payload in self._deriver.feed(
                         sysid, compid, codec.name, codec.as_dict(values), now):
                     dch = self._derived(topic, schema)
-                    if self._due(self._derived_key(topic, payload), wall_s):
+                    key = self._derived_key(topic, payload)
+                    if key is None or self._due(key, wall_s):
                         out.append((dch, now, payload))
         self.sent += len(out)
         return out

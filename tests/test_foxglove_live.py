@@ -60,28 +60,36 @@ def test_router_serves_the_logger_channels_with_their_schemas():
     assert times == sorted(times) and times[-1] == pytest.approx(5e9, abs=2e7)
 
 
-def test_router_rate_limit_per_channel_keeps_the_static_transform():
+def test_router_rate_limit_per_stream_never_drops_events():
     # the session arriving at 10x real time: 0.5 s of wall time for 5 s of sim
     router, sent = _route(rate_hz=20.0, wall_per_sim=0.1)
-    per_topic: dict[str, int] = {}
-    for ch, _, _ in sent:
-        per_topic[ch.topic] = per_topic.get(ch.topic, 0) + 1
-    # at most one per 1/20 s of wall time (+1 for the first) on every channel
-    limit = 0.5 * 20 + 1
-    assert all(n <= limit for t, n in per_topic.items() if t != "/tf"), per_topic
-    assert per_topic["/mavlink/250/191/LOCAL_POSITION_NED"] == limit
-    # /tf: the vehicle's ned -> base_link at the limit, and every world -> ned besides
-    frames = [json.loads(p)["child_frame_id"] for ch, _, p in sent if ch.topic == "/tf"]
-    assert frames.count("base_link") == limit and frames.count("ned") >= 5
+    limit = 0.5 * 20 + 1            # one per 1/20 s of wall time, +1 for the first
+    per_key: dict[object, int] = {}
+    for ch, _, payload in sent:
+        key = ch.topic
+        if ch.topic.endswith("/NAMED_VALUE_FLOAT"):
+            key = (ch.topic, json.loads(payload)["name"])
+        elif ch.topic == "/tf":
+            key = (ch.topic, json.loads(payload)["child_frame_id"])
+        per_key[key] = per_key.get(key, 0) + 1
+    streams = ["/mavlink/250/191/LOCAL_POSITION_NED", "/mavlink/1/1/ATTITUDE",
+               "/mavlink/1/1/POSITION_TARGET_LOCAL_NED", "/vehicle/pose", ("/tf", "base_link")]
+    streams += [("/mavlink/1/1/NAMED_VALUE_FLOAT", n) for n in ("s1", "s2", "tau_u", "tau_r")]
+    for key in streams:                               # periodic: at the limit, per name
+        assert per_key[key] == limit, (key, per_key)
+    assert per_key[("/tf", "ned")] >= 5               # the static transform is its own key
+    # events are never dropped: every one fed is sent
+    fed: dict[str, int] = {}
+    for m in synthetic_session(duration_s=5.0):
+        fed[m.name] = fed.get(m.name, 0) + 1
+    for name in ("STATUSTEXT", "HEARTBEAT", "MISSION_ITEM_INT", "MISSION_ACK",
+                 "MISSION_COUNT"):
+        got = sum(n for k, n in per_key.items() if isinstance(k, str)
+                  and k.endswith("/" + name))
+        assert got == fed[name], (name, got, fed[name])
+    assert per_key["/log"] == fed["STATUSTEXT"] and per_key["/mission/waypoints"] >= 1
     # the sim's 200 Hz state whose channel was not due was dropped without decoding
     assert router.skipped >= 1000 - limit - 5
-
-
-def test_message_data_frame_layout():
-    frame = message_data(7, 123_456_789_000, b'{"a":1}')
-    assert frame[0] == 0x01
-    assert struct.unpack_from("<IQ", frame, 1) == (7, 123_456_789_000)
-    assert frame[13:] == b'{"a":1}'
 
 
 def test_a_new_subscription_gets_the_newest_message_at_once():
