@@ -491,6 +491,8 @@ class AutopilotCore:
             return self.set_message_interval(int(p[0]), p[1])
         if cmd == mav.MAV_CMD_REQUEST_MESSAGE:
             return self.request_message(int(p[0]))
+        if cmd == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:   # deprecated; older GCSs
+            return self.request_message(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
         if cmd == mav.MAV_CMD_DO_REPOSITION:
             return self._reposition(p, frame)
         if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:

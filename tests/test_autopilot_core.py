@@ -141,6 +141,11 @@ def test_message_interval_changes_rate_and_request_message():
     assert types.index("COMMAND_ACK") < types.index("AUTOPILOT_VERSION")
     av = h.of_type("AUTOPILOT_VERSION")[-1]
     assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    # the deprecated request older ground stations still send: the same answer
+    before = len(h.sent)
+    assert h.cmd(mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1) == mav.MAV_RESULT_ACCEPTED
+    types = [m.get_type() for m in h.sent[before:]]
+    assert types.index("COMMAND_ACK") < types.index("AUTOPILOT_VERSION")
 
 
 def test_params_list_set_and_refuse():
