@@ -2,6 +2,7 @@
 
     auv-run                                   # survey mission, TSMC, FTSMC and NTSMC
     auv-run missions/square.yaml --scheme ntsmc,smc --out out/square
+    auv-run --live --pace 10                  # watch it in Foxglove at 10x real time
 
 For each scheme: start auv-sim (lockstep), auv-autopilot and the MCAP logger on a free
 loopback port; upload the mission, arm, start; show progress until the mission's last
@@ -83,9 +84,28 @@ def _progress_line(text: str, tty: bool) -> None:
     sys.stderr.flush()
 
 
+def _announce_live(live: Child, timeout_s: float = 10.0) -> None:
+    """Wait for ``auv-gcs live`` to listen and say where (its first line names the URL)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = live.tail(5)
+        if "ws://" in text:
+            url = text[text.index("ws://"):].split()[0]
+            print(f"live: {url} (Foxglove / Lichtblick: Open connection, Foxglove WebSocket)",
+                  file=sys.stderr, flush=True)
+            return
+        if live.proc.poll() is not None:
+            raise RunError(f"auv-gcs live exited ({live.proc.returncode}):\n" + live.tail())
+        time.sleep(0.05)
+    raise RunError("auv-gcs live did not start listening:\n" + live.tail())
+
+
 def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter_laps: float,
-            timeout_s: float, pin: bool) -> Path:
-    """Fly ``mission_path`` with ``scheme`` in lockstep; returns the MCAP file."""
+            timeout_s: float, pin: bool, pace: float | None = None,
+            live_port: int | None = None) -> Path:
+    """Fly ``mission_path`` with ``scheme`` in lockstep (at most ``pace`` x real time if
+    given); returns the MCAP file. With ``live_port`` an ``auv-gcs live`` serves the run on
+    ws://127.0.0.1:<live_port> (0: a free port, printed)."""
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
@@ -103,12 +123,20 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     children: list[Child] = []
     tty = sys.stderr.isatty()
     try:
+        paced = ["--speedup", f"{pace:g}"] if pace else []
         children.append(_start(f"{stem}-sim", ["sim.cli", "--udp", str(port), "--lockstep",
-                                               "--vehicle", vehicle, "--quiet", *cpu], log_dir))
+                                               *paced, "--vehicle", vehicle, "--quiet", *cpu],
+                               log_dir))
         time.sleep(0.2)
         children.append(_start(f"{stem}-logger", ["gcs_tools.gcs_cli", "log", "--out", str(mcap),
                                                   "--udp", f"127.0.0.1:{port}", "--force",
                                                   "--quiet"], log_dir))
+        if live_port is not None:
+            live = _start(f"{stem}-live", ["gcs_tools.gcs_cli", "live", "--udp",
+                                           f"127.0.0.1:{port}", "--ws-port", str(live_port),
+                                           "--quiet"], log_dir)
+            children.append(live)
+            _announce_live(live)
         time.sleep(0.3)
         link = VehicleLink(port)     # skips the lockstep loop's datagrams; the logger has them
         try:
@@ -202,7 +230,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-pin", action="store_true",
                     help="do not pin sim and autopilot to one CPU")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--pace", type=float, default=None, metavar="N",
+                    help="run the lockstep at most N times real time (the same runs; to "
+                         "watch them, with --live)")
+    ap.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                    help="serve each run live to Foxglove / Lichtblick on "
+                         "ws://127.0.0.1:PORT (default 8765; 0 = a free port per run)")
     args = ap.parse_args(argv)
+    if args.pace is not None and not (math.isfinite(args.pace) and args.pace > 0):
+        print(f"auv-run: error: --pace: expected a positive factor, got {args.pace:g}",
+              file=sys.stderr)
+        return 2
+    if args.live is not None and not 0 <= args.live < 65536:
+        print(f"auv-run: error: --live: expected a port in 0..65535, got {args.live}",
+              file=sys.stderr)
+        return 2
     schemes = [s.strip() for s in args.scheme.split(",") if s.strip()]
     bad = [s for s in schemes if s not in SCHEMES]
     if bad or not schemes:
@@ -226,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for scheme in schemes:
             files.append(fly_one(mission_path, scheme, args.out, args.vehicle, args.loiter_laps,
-                                 args.timeout, not args.no_pin))
+                                 args.timeout, not args.no_pin, pace=args.pace,
+                                 live_port=args.live))
     except KeyboardInterrupt:
         print("\nauv-run: interrupted; every process was stopped", file=sys.stderr)
         return 130
