@@ -39,8 +39,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from autopilot.link import ids
 from autopilot.link.udp import MavUdp, check_loopback, is_lockstep_traffic
 from gcs_tools.foxglove import (
@@ -53,7 +51,7 @@ from gcs_tools.foxglove import (
 )
 from gcs_tools.mavlink_json import FrameDecoder
 from gcs_tools.mcaplog.clock import SimClock
-from gcs_tools.mcaplog.logger import MAVLINK_TOPIC
+from gcs_tools.mcaplog.logger import channel_traits, join_heartbeat
 
 SUBPROTOCOL = "foxglove.websocket.v1"
 OP_MESSAGE_DATA = 0x01
@@ -152,9 +150,9 @@ class LiveRouter:
         return ch
 
     def _mavlink(self, sysid: int, compid: int, codec) -> tuple:
-        topic = MAVLINK_TOPIC.format(sysid=sysid, compid=compid, name=codec.name)
-        ch = self._new_channel(topic, codec.schema_name,
-                               json.dumps(codec.schema(), separators=(",", ":")))
+        topic, schema, advances, derive = channel_traits(sysid, compid, codec, self.clock,
+                                                         self._deriver)
+        ch = self._new_channel(topic, codec.schema_name, schema)
         limit = None
         if codec.time_index is not None:          # a periodic stream
             named = [f.item_offset for f in codec.fields if f.name == "name"]
@@ -162,8 +160,7 @@ class LiveRouter:
                 limit = lambda values, cid=ch.id, k=named[0]: (cid, values[k])  # noqa: E731
             else:
                 limit = lambda values, cid=ch.id: cid                          # noqa: E731
-        entry = (ch, self.clock.trusts(sysid, compid) and codec.time_index is not None,
-                 self._deriver.wants(sysid, compid, codec.name), limit)
+        entry = (ch, advances, derive, limit)
         self._by_key[(sysid, compid, codec.msgid)] = entry
         return entry
 
@@ -322,11 +319,6 @@ class LiveServer:
             pass
 
 
-def _heartbeat(udp: MavUdp) -> None:
-    udp.send(udp.mav.heartbeat_encode(mavlink2.MAV_TYPE_LOG, mavlink2.MAV_AUTOPILOT_INVALID,
-                                      0, 0, mavlink2.MAV_STATE_ACTIVE))
-
-
 async def _serve(settings: LiveSettings, stop: threading.Event, ready: Callable[[int], None],
                  status: Callable[[LiveRouter, LiveServer], None] | None) -> None:
     import websockets
@@ -354,7 +346,7 @@ async def _serve(settings: LiveSettings, stop: threading.Event, ready: Callable[
                     now = time.monotonic()
                     if now >= next_beat:
                         next_beat = now + 1.0
-                        _heartbeat(udp)
+                        join_heartbeat(udp)
                         if status is not None:
                             status(router, server)
                     await asyncio.sleep(0.1)

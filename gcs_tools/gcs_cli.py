@@ -19,7 +19,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 
 COMMAND_MODULES = (
     "gcs_tools.mission_cli",      # upload, download, clear
@@ -36,6 +39,22 @@ EXIT_INTERRUPTED = 130
 
 class CommandError(Exception):
     """An expected failure of a subcommand; the message names the file, field or endpoint."""
+
+
+@contextmanager
+def stop_on_signals():
+    """An Event set by SIGINT or SIGTERM while the block runs (handlers restored after)."""
+    stop = threading.Event()
+
+    def handler(signum, frame):
+        stop.set()
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gcs_tools.gcs_cli import CommandError
+from gcs_tools.gcs_cli import CommandError, stop_on_signals
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,7 +29,6 @@ def run_live_cmd(args: argparse.Namespace) -> int:
     from autopilot.link import ids
     from autopilot.link.udp import parse_endpoint
     from gcs_tools.foxglove_live import LiveSettings, run_live
-    from gcs_tools.mcaplog.cli import _stop_on_signals
 
     try:
         settings = LiveSettings(remote=parse_endpoint(args.udp, ids.DEFAULT_PORT),
@@ -41,7 +40,7 @@ def run_live_cmd(args: argparse.Namespace) -> int:
         print(f"live: serving ws://127.0.0.1:{port} (Foxglove WebSocket) from "
               f"{settings.remote[0]}:{settings.remote[1]}", file=sys.stderr, flush=True)
 
-    with _stop_on_signals() as stop:
+    with stop_on_signals() as stop:
         run_live(settings, stop=stop, ready=ready,
                  status_stream=None if args.quiet else sys.stderr)
     return 0

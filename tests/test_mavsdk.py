@@ -69,18 +69,21 @@ def _position(telemetry):
     return q if math.isfinite(q.north_m) else None     # NaN until the first message
 
 
-def _param(watcher, name: str) -> float:
-    """The vehicle's value of ``name`` now: what the watcher heard before (MAVSDK's
-    PARAM_VALUEs reach it too) is dropped first."""
+def _drop_heard(watcher) -> None:
+    """Forget what the watcher has heard so far (MAVSDK's traffic reaches it too)."""
     watcher.poll(0.0)
     watcher.backlog.clear()
+
+
+def _param(watcher, name: str) -> float:
+    """The vehicle's value of ``name`` now (older PARAM_VALUEs dropped first)."""
+    _drop_heard(watcher)
     return watcher.param_get(name).param_value
 
 
 def _vehicle_mode(watcher):
     """custom_mode of the vehicle's next HEARTBEAT (older ones are dropped first)."""
-    watcher.poll(0.0)
-    watcher.backlog.clear()
+    _drop_heard(watcher)
     hb = watcher.wait_type("HEARTBEAT", 3, where=lambda m: m.get_srcComponent() == 1)
     return None if hb is None else hb.custom_mode
 

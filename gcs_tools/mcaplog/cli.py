@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
-from gcs_tools.gcs_cli import CommandError
+from gcs_tools.gcs_cli import CommandError, stop_on_signals
 
 LOG_EPILOG = """\
 Joins the sim's port with a heartbeat every second and records every MAVLink message on the
@@ -61,22 +58,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(run=run_recover)
 
 
-@contextmanager
-def _stop_on_signals():
-    """An Event set by SIGINT or SIGTERM while the block runs (handlers restored after)."""
-    stop = threading.Event()
-
-    def handler(signum, frame):
-        stop.set()
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield stop
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
 def run_log(args: argparse.Namespace) -> int:
     from autopilot.link import ids
     from autopilot.link.udp import parse_endpoint
@@ -94,7 +75,7 @@ def run_log(args: argparse.Namespace) -> int:
     if args.out.parent and not args.out.parent.is_dir():
         raise CommandError(f"{args.out}: directory {args.out.parent} does not exist")
     try:
-        with _stop_on_signals() as stop:
+        with stop_on_signals() as stop:
             stats = run_logger(settings, stop=stop)
     except FileExistsError as exc:
         raise CommandError(str(exc)) from None

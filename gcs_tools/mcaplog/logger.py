@@ -157,6 +157,18 @@ def compression_type(name: str) -> CompressionType:
             "none": CompressionType.NONE}[name]
 
 
+def channel_traits(sysid: int, compid: int, codec: MessageCodec | UnknownCodec,
+                   clock: SimClock, deriver: FoxgloveDeriver | None
+                   ) -> tuple[str, str, bool, bool]:
+    """(topic, JSON schema text, advances the sim clock, feeds the deriver) of the
+    channel of ``codec``'s messages from ``(sysid, compid)``; shared by the logger and
+    ``auv-gcs live`` so both serve the same channels."""
+    return (MAVLINK_TOPIC.format(sysid=sysid, compid=compid, name=codec.name),
+            json.dumps(codec.schema(), separators=(",", ":")),
+            clock.trusts(sysid, compid) and codec.time_index is not None,
+            deriver is not None and deriver.wants(sysid, compid, codec.name))
+
+
 class McapLogger:
     """Writes MAVLink datagrams to an MCAP file.
 
@@ -221,14 +233,13 @@ class McapLogger:
 
     def _mavlink_channel(self, sysid: int, compid: int,
                          codec: MessageCodec | UnknownCodec) -> tuple[int, bool, bool]:
-        sid = self._schema_id(codec.schema_name,
-                              json.dumps(codec.schema(), separators=(",", ":")).encode())
-        topic = MAVLINK_TOPIC.format(sysid=sysid, compid=compid, name=codec.name)
+        topic, schema, advances, derive = channel_traits(sysid, compid, codec, self.clock,
+                                                         self._deriver)
+        sid = self._schema_id(codec.schema_name, schema.encode())
         cid = self._writer.register_channel(topic, "json", sid, {
             "sysid": str(sysid), "compid": str(compid), "msgid": str(codec.msgid),
             "msgname": codec.name, "dialect": dialect_name(self.dialect)})
-        entry = (cid, self.clock.trusts(sysid, compid) and codec.time_index is not None,
-                 self._deriver is not None and self._deriver.wants(sysid, compid, codec.name))
+        entry = (cid, advances, derive)
         self._mav_channels[(sysid, compid, codec.msgid)] = entry
         return entry
 
@@ -333,7 +344,7 @@ class McapLogger:
         self.close()
 
 
-def _heartbeat(udp: MavUdp) -> None:
+def join_heartbeat(udp: MavUdp) -> None:
     """The join heartbeat. MAV_TYPE_LOG, not MAV_TYPE_GCS: the logger must not keep a
     vehicle's GCS-loss failsafe from firing (the autopilot counts GCS-type heartbeats)."""
     udp.send(udp.mav.heartbeat_encode(mavlink2.MAV_TYPE_LOG, mavlink2.MAV_AUTOPILOT_INVALID,
@@ -414,7 +425,7 @@ def run_logger(settings: LoggerSettings, stop: threading.Event | None = None,
             if now >= deadline:
                 break
             if now >= next_hb:
-                _heartbeat(udp)
+                join_heartbeat(udp)
                 next_hb = now + settings.heartbeat_interval_s
             if now >= next_flush:
                 logger.flush()
