@@ -4,7 +4,7 @@ The log is generated once and cached (``out/bench/analyze_1h_<telemetry>.mcap``,
 git): ``auv-sim --lockstep --duration 3600``, ``auv-gcs log`` and ``auv-autopilot`` on a free
 loopback port, a ground station reading the parameters, uploading seven lawnmower survey
 loops (84 waypoints, 3555 s planned; the reference then loiters to the end of the hour),
-arming and starting. Then :func:`gcs_tools.analyze.analyze_file` is timed (best of
+arming and starting. Then :func:`gcs_tools.analysis.analyze.analyze_file` is timed (best of
 ``--repeat``) with its reading stage apart, and, with ``--compare-readers``, reading the
 same channels with mcap's own reader (``iter_messages(topics=...)``) for comparison.
 
@@ -63,9 +63,9 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
     """Fly the long mission in the lockstep SITL with the logger; write ``out``."""
     from pymavlink.dialects.v20 import common as mav
 
-    from gcs_tools.mission_client import upload_blocking
-    from gcs_tools.mission_files import load_items
-    from gcs_tools.vehicle_link import VehicleLink
+    from gcs_tools.mission.client import upload_blocking
+    from gcs_tools.mission.files import load_items
+    from gcs_tools.vehicle.link import VehicleLink
 
     out.parent.mkdir(parents=True, exist_ok=True)
     part = out.with_suffix(".part.mcap")      # renamed to ``out`` once complete
@@ -75,9 +75,9 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     cmds = [
         ["sim.cli", "--udp", str(port), "--lockstep", "--duration", str(duration_s)],
-        ["gcs_tools.gcs_cli", "log", "--out", str(part), "--udp", f"127.0.0.1:{port}",
+        ["gcs_tools.cli", "log", "--out", str(part), "--udp", f"127.0.0.1:{port}",
          "--force", "--quiet"],
-        ["autopilot.cli", "--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"],
+        ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"],
     ]
     procs: list[subprocess.Popen] = []
     logs = []
@@ -138,7 +138,7 @@ def file_messages(path: Path) -> int:
 
 
 def bench(path: Path, repeat: int, compare: bool) -> None:
-    from gcs_tools import analyze
+    from gcs_tools.analysis import analyze
 
     n_file = file_messages(path)
     size = path.stat().st_size

@@ -14,8 +14,8 @@ import time
 from autopilot.control import RefSample, default_config
 from autopilot.control.laws import make_law
 from autopilot.model import load_vehicle
-from gcs_tools.experiment.case import Case, build
-from gcs_tools.experiment.runner import simulate
+from experiments.case import Case, build
+from experiments.runner import simulate
 
 
 def bench_step(scheme: str, n: int = 20000, repeats: int = 7) -> float:

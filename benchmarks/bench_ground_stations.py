@@ -71,7 +71,7 @@ def mavproxy_upload(clock: list[str], timeout_s: float, logdir: Path) -> float |
     mavproxy = shutil.which("mavproxy.py")
     port = free_udp_port()
     with started(["sim.cli", "--udp", str(port), *clock, "--quiet"],
-                 ["autopilot.cli", "--connect", f"127.0.0.1:{port}", "--quiet"], logdir=logdir):
+                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--quiet"], logdir=logdir):
         p = subprocess.Popen([sys.executable, mavproxy, f"--master=udpout:127.0.0.1:{port}",
                               "--nowait", "--default-modules=wp,mode,arm,cmdlong,link"],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -140,9 +140,9 @@ async def _client(ws_port: int, seconds: float) -> dict:
 def live_rates(clock: list[str], seconds: float, logdir: Path) -> dict:
     port = free_udp_port()
     with started(["sim.cli", "--udp", str(port), *clock, "--quiet"],
-                 ["autopilot.cli", "--connect", f"127.0.0.1:{port}", "--reference", "line",
+                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--reference", "line",
                   "--autostart", "--quiet"],
-                 ["gcs_tools.gcs_cli", "live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
+                 ["gcs_tools.cli", "live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
                   "--quiet"], logdir=logdir) as procs:
         log = procs[2][1]
         deadline = time.monotonic() + 10

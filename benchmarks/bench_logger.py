@@ -1,7 +1,7 @@
 """Throughput, loss and crash-loss window of ``auv-gcs log`` over loopback UDP.
 
 A sender (this process) blasts a synthetic sim/autopilot session
-(:func:`gcs_tools.mcaplog.testing.synthetic_session`, one message per datagram) at a fixed
+(:func:`tests/mcap_doubles.py: synthetic_session`, one message per datagram) at a fixed
 rate to a logger subprocess, then stops the logger with SIGINT (or SIGKILL and ``recover``)
 and counts what the file holds. By default the sender sends straight to the logger's socket
 (``auv-gcs log --bind-port``: same receive path, no relay hop); ``--relay`` runs a relay
@@ -33,10 +33,12 @@ from pathlib import Path
 from mcap.reader import make_reader
 from pymavlink.dialects.v20 import common as mavlink2
 
-from gcs_tools.mavlink_json import FrameDecoder
+from gcs_tools.mavjson.codec import FrameDecoder
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 from gcs_tools.mcaplog.recover import recover
-from gcs_tools.mcaplog.testing import SentMessage, send_session, synthetic_session
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from mcap_doubles import SentMessage, send_session, synthetic_session  # noqa: E402
 
 warnings.simplefilter("ignore")  # pymavlink's deprecation chatter
 
@@ -113,10 +115,10 @@ def run(args) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench.mcap"
         relay = None
-        cmd = [sys.executable, "-m", "gcs_tools.gcs_cli", "log", "--out", str(out), "--quiet"]
+        cmd = [sys.executable, "-m", "gcs_tools.cli", "log", "--out", str(out), "--quiet"]
         if args.relay:
             relay_port = free_port()
-            relay = subprocess.Popen([sys.executable, "-m", "gcs_tools.mcaplog.testing",
+            relay = subprocess.Popen([sys.executable, str(Path(__file__).resolve().parents[1] / "tests" / "mcap_doubles.py"),
                                       "relay", "--port", str(relay_port)])
             cmd += ["--udp", f"127.0.0.1:{relay_port}"]
             target = ("127.0.0.1", relay_port)

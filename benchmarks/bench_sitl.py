@@ -125,7 +125,7 @@ def _run_pair(sim_args: list[str], ap_args: list[str], timeout: float) -> tuple[
     sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--udp", port, *sim_args],
                            stderr=subprocess.PIPE, text=True)
     time.sleep(0.3)
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--connect",
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
                            f"127.0.0.1:{port}", *ap_args], stderr=subprocess.PIPE, text=True)
     try:
         _, sim_err = sim.communicate(timeout=timeout)

@@ -109,9 +109,9 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
-    from gcs_tools.mission_client import upload_blocking
-    from gcs_tools.mission_files import load_items
-    from gcs_tools.vehicle_link import VehicleLink, result_name
+    from gcs_tools.mission.client import upload_blocking
+    from gcs_tools.mission.files import load_items
+    from gcs_tools.vehicle.link import VehicleLink, result_name
 
     items = load_items(mission_path, vehicle)
     port = _free_port()
@@ -128,11 +128,11 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
                                                *paced, "--vehicle", vehicle, "--quiet", *cpu],
                                log_dir))
         time.sleep(0.2)
-        children.append(_start(f"{stem}-logger", ["gcs_tools.gcs_cli", "log", "--out", str(mcap),
+        children.append(_start(f"{stem}-logger", ["gcs_tools.cli", "log", "--out", str(mcap),
                                                   "--udp", f"127.0.0.1:{port}", "--force",
                                                   "--quiet"], log_dir))
         if live_port is not None:
-            live = _start(f"{stem}-live", ["gcs_tools.gcs_cli", "live", "--udp",
+            live = _start(f"{stem}-live", ["gcs_tools.cli", "live", "--udp",
                                            f"127.0.0.1:{port}", "--ws-port", str(live_port),
                                            "--quiet"], log_dir)
             children.append(live)
@@ -141,7 +141,7 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
         link = VehicleLink(port)     # skips the lockstep loop's datagrams; the logger has them
         try:
             children.append(_start(f"{stem}-autopilot",
-                                   ["autopilot.cli", "--connect", f"127.0.0.1:{port}",
+                                   ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}",
                                     "--scheme", scheme, "--vehicle", vehicle, "--quiet", *cpu],
                                    log_dir))
             if link.wait_vehicle(15) is None:
@@ -251,8 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-run: error: --scheme: expected a comma-separated list of {list(SCHEMES)}, "
               f"got {args.scheme!r}", file=sys.stderr)
         return 2
-    from autopilot.params import ParameterError
-    from gcs_tools.experiment.mission_run import resolve_mission_path
+    from autopilot.validation import ParameterError
+    from experiments.mission_run import resolve_mission_path
     try:
         mission_path = resolve_mission_path(args.mission)
     except ParameterError as exc:
@@ -277,7 +277,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nauv-run: error: {exc}", file=sys.stderr)
         return 1
     flown = time.monotonic() - t0
-    from gcs_tools.analyze import AnalysisError, analyze_file, comparison_table, write_plots
+    from gcs_tools.analysis.analyze import (
+        AnalysisError,
+        analyze_file,
+        comparison_table,
+        write_plots,
+    )
     try:
         # end='auto': the window ends when the vehicle leaves armed AUTO (auv-run disarms
         # before the logger stops; the zero-control tail is not part of the mission).

@@ -15,7 +15,7 @@ import signal
 import sys
 
 from autopilot.model.vehicle import load_vehicle
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 from sim.config import SimSettings
 from sim.disturbances import DISTURBANCES, paper_disturbance
 from sim.plant import Plant

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.params import ParameterError, fail, require_finite, require_positive
+from autopilot.validation import ParameterError, fail, require_finite, require_positive
 
 CLOCK_MODES = ("realtime", "speedup", "lockstep")
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import cos, sin
 
-from autopilot.params import ParameterError, require_finite, require_positive
+from autopilot.validation import ParameterError, require_finite, require_positive
 
 DISTURBANCES = ("none", "constant", "sinusoidal", "pulse")
 

@@ -26,9 +26,8 @@ import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+from mcap_doubles import LoopbackRelay
 from pymavlink.dialects.v20 import common as mavlink2
-
-from gcs_tools.mcaplog.testing import LoopbackRelay
 
 
 def wire(msg, sysid: int, compid: int):
@@ -47,7 +46,7 @@ def _check_fraction(name: str, value: float) -> float:
 
 # --------------------------------------------------------------------- UDP relay
 class LossyRelay(LoopbackRelay):
-    """The package's loopback hub (``gcs_tools.mcaplog.testing.LoopbackRelay``) with
+    """The package's loopback hub (``tests/mcap_doubles.py: LoopbackRelay``) with
     this module's defaults: 20 % drop and 5 % duplication in each direction.
 
     Arguments: ``drop``, ``duplicate``, ``seed``, ``port``, ``peer_timeout_s``.

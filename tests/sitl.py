@@ -13,7 +13,7 @@ import time
 from collections.abc import Iterator
 
 from autopilot.link import ids
-from gcs_tools.vehicle_link import VehicleLink
+from gcs_tools.vehicle.link import VehicleLink
 
 
 def free_udp_port() -> int:

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mav
 from autopilot.link import ids
 from autopilot.mission import Loiter, Mission, MissionProgress, SpeedChange, Waypoint
 from autopilot.model.vehicle import load_vehicle
-from gcs_tools.analyze import (
+from gcs_tools.analysis.analyze import (
     AnalysisError,
     analyze_file,
     arrivals_from_positions,
@@ -34,7 +34,7 @@ from gcs_tools.analyze import (
     scheme_from_name,
     write_plots,
 )
-from gcs_tools.gcs_cli import main as gcs_main
+from gcs_tools.cli import main as gcs_main
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 
 DT = 0.005            # sim step (s)

@@ -4,7 +4,7 @@ auv-sim (--lockstep), auv-gcs log and auv-autopilot run as subprocesses on a fre
 port; a ground station reads the parameters (so CTRL_SCHEME and the phi are logged), uploads
 missions/square.yaml, arms, starts, waits for 'mission complete', and the logger is stopped
 with SIGINT. ``auv-gcs analyze`` of the file is compared with
-``gcs_tools.experiment.mission_run`` flying the same mission and scheme offline for the
+``experiments.mission_run`` flying the same mission and scheme offline for the
 same time. Both start at rest at the origin heading north with zero commands before, and
 analyze's times are from the mission start, so arrival times compare directly.
 
@@ -26,11 +26,11 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from gcs_tools.analyze import analyze_file
-from gcs_tools.experiment.mission_run import MissionCase, run_mission
-from gcs_tools.gcs_cli import main as gcs_main
-from gcs_tools.mission_client import upload_blocking
-from gcs_tools.mission_files import load_items
+from experiments.mission_run import MissionCase, run_mission
+from gcs_tools.analysis.analyze import analyze_file
+from gcs_tools.cli import main as gcs_main
+from gcs_tools.mission.client import upload_blocking
+from gcs_tools.mission.files import load_items
 from tests.sitl import Gcs, free_udp_port, processes
 
 SQUARE = Path(__file__).resolve().parents[1] / "missions" / "square.yaml"
@@ -62,9 +62,9 @@ def fly_logged_mission(tmp_path: Path, scheme: str, telemetry: str,
     out = tmp_path / f"{mission.stem}_{scheme}_{telemetry}.mcap"
     rate = "200" if telemetry == "telem200" else "10"
     specs = [("sim.cli", ["--udp", str(port), "--lockstep", "--quiet"]),
-             ("gcs_tools.gcs_cli", ["log", "--out", str(out), "--udp", f"127.0.0.1:{port}",
+             ("gcs_tools.cli", ["log", "--out", str(out), "--udp", f"127.0.0.1:{port}",
                                     "--quiet"]),
-             ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", scheme,
+             ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", scheme,
                                 "--telem-rate-hz", rate, "--quiet"])]
     with processes(*specs, tmp_path=tmp_path) as procs:
         logger = procs[1]

@@ -9,12 +9,12 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.core import AutopilotCore
 from autopilot.guidance.analytic import paper_reference
 from autopilot.link import ids
 from autopilot.model import load_vehicle
-from autopilot.modes import Mode
-from autopilot.settings import AutopilotSettings
+from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.modes import Mode
+from autopilot.vehicle.settings import AutopilotSettings
 from tests.lossy_relay import wire
 
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)

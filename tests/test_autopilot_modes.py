@@ -9,14 +9,14 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.core import AutopilotCore
 from autopilot.geo import ned_to_latlon
 from autopilot.link import ids
 from autopilot.link.hil import decode_controls
-from autopilot.mission_nav import MissionPlanner
 from autopilot.model import load_vehicle
-from autopilot.modes import Mode
-from autopilot.settings import AutopilotSettings
+from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.mission_service import MissionPlanner
+from autopilot.vehicle.modes import Mode
+from autopilot.vehicle.settings import AutopilotSettings
 from sim.plant import Plant
 from tests.lossy_relay import wire
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs_tools.foxglove_live import SUBPROTOCOL
+from gcs_tools.foxglove.live import SUBPROTOCOL
 
 
 async def _poses(url: str, n: int) -> list[dict]:

@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from gcs_tools.experiment.case import Case, run_case
-from gcs_tools.experiment.cli import main
-from gcs_tools.experiment.runner import CSV_COLUMNS
+from experiments.case import Case, run_case
+from experiments.cli import main
+from experiments.runner import CSV_COLUMNS
 
 # Paper section 5 (line, no disturbance): S1 and S2 reaching times, S1(0).
 PAPER = {"tsmc": (1.5, 5.2, -0.75), "ftsmc": (1.4, 5.2, -0.70), "ntsmc": (0.9, 4.1, None)}
@@ -82,7 +82,7 @@ def test_cli_bad_vehicle_exits_2(tmp_path):
     bad = tmp_path / "v.yaml"
     bad.write_text("name: x\nm_kg: -3\nIz_kg_m2: 3.45\nXu_kg_s: -8.8\nYv_kg_s: -65\n"
                    "Nr_kg_m2_s: -6.7\nXudot_kg: -0.93\nYvdot_kg: -35.5\nNrdot_kg_m2: -4.88\n")
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.experiment.cli", "--vehicle",
+    proc = subprocess.run([sys.executable, "-m", "experiments.cli", "--vehicle",
                            str(bad), "--json"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "v.yaml" in proc.stderr and "m_kg" in proc.stderr

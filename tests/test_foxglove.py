@@ -10,7 +10,7 @@ import jsonschema
 import numpy as np
 import pytest
 
-from gcs_tools import foxglove as fx
+from gcs_tools.foxglove import derived as fx
 
 SHARED = Path("/work/shared/foxglove-jsonschema")
 VEHICLE = (1, 1)

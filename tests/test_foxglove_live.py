@@ -16,8 +16,9 @@ import time
 
 import jsonschema
 import pytest
+from mcap_doubles import synthetic_session
 
-from gcs_tools.foxglove_live import (
+from gcs_tools.foxglove.live import (
     SUBPROTOCOL,
     LiveRouter,
     LiveServer,
@@ -25,7 +26,6 @@ from gcs_tools.foxglove_live import (
     _Client,
     message_data,
 )
-from gcs_tools.mcaplog.testing import synthetic_session
 from tests.sitl import free_udp_port, processes
 
 
@@ -171,9 +171,9 @@ def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
     pytest.importorskip("websockets")
     port = free_udp_port()
     specs = [("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"]),
-             ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line",
+             ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line",
                                 "--autostart", "--quiet"]),
-             ("gcs_tools.gcs_cli", ["live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
+             ("gcs_tools.cli", ["live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
                                     "--max-rate-hz", "20"])]
     with processes(*specs, tmp_path=tmp_path) as procs:
         deadline = time.monotonic() + 10

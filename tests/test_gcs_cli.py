@@ -7,12 +7,12 @@ import sys
 
 import pytest
 
-from gcs_tools.mission_files import MissionFileError, load_items
+from gcs_tools.mission.files import MissionFileError, load_items
 from tests.sitl import free_udp_port, processes
 
 
 def gcs(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", *args],
+    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *args],
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -58,7 +58,7 @@ def test_malformed_file_is_refused_and_nothing_sent(tmp_path, name):
 def test_refused_mission_reported_and_old_mission_stays(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "5", "--quiet"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     land = tmp_path / "land.waypoints"
     land.write_text("QGC WPL 110\n"
                     "0\t1\t3\t16\t0\t2\t0\t0\t41.5270\t-70.6731\t0\t1\n"

@@ -26,7 +26,7 @@ from autopilot.control import (
 )
 from autopilot.control.laws import kinematics, make_law, sat
 from autopilot.model import load_vehicle, state_derivative
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 
 P = load_vehicle("remus100-paper")
 H = 1e-5  # central-difference step: truncation ~h^2 * S''' ~ 1e-10, rounding ~1e-16/h

@@ -5,9 +5,9 @@ import threading
 
 import pytest
 
-from autopilot.cli import main as autopilot_main
 from autopilot.link.udp import check_loopback, parse_endpoint, wait_readable
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
+from autopilot.vehicle.cli import main as autopilot_main
 from sim.config import SimSettings
 
 
@@ -112,7 +112,7 @@ def test_vehicle_link_drops_the_lockstep_loop_undecoded_by_default(skip):
     including the sim's other messages and the vehicle's LOCAL_POSITION_NED."""
     from pymavlink.dialects.v20 import common as mav
 
-    from gcs_tools.vehicle_link import VehicleLink
+    from gcs_tools.vehicle.link import VehicleLink
 
     hub = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     hub.bind(("127.0.0.1", 0))

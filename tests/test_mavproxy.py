@@ -75,7 +75,7 @@ class Console:
 def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path, clock):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), *clock, "--quiet"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     with processes(sim, ap, tmp_path=tmp_path):
         watcher = Gcs(port, skip_sim_stream=False)   # it reads the sim's true state
         console = Console(port, tmp_path)

@@ -4,7 +4,7 @@ parameters; the high-level Mission plugin; goto_location.
 
 MAVSDK treats a MAV_AUTOPILOT_GENERIC vehicle like PX4: start_mission and hold send
 DO_SET_MODE with PX4's (main, sub) pairs (4, 4) and (4, 3), which this vehicle takes as
-AUTO and LOITER (autopilot.modes.PX4_MODES); a pair it has no mode for, such as RTL
+AUTO and LOITER (autopilot.vehicle.modes.PX4_MODES); a pair it has no mode for, such as RTL
 (4, 5), is refused.
 """
 
@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from autopilot.link import ids
-from autopilot.modes import Mode
+from autopilot.vehicle.modes import Mode
 from tests.sitl import Gcs, free_udp_port, processes
 
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
@@ -47,7 +47,7 @@ def vehicle_and_mavsdk(tmp_path):
     yields (procs, watcher, system); everything is stopped on exit, also on failure."""
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     with processes(sim, ap, tmp_path=tmp_path) as procs:
         watcher = Gcs(port)
         sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(

@@ -14,15 +14,15 @@ import warnings
 import pytest
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
-
-from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
-from gcs_tools.mcaplog.recover import RecoveryError, default_output, recover
-from gcs_tools.mcaplog.testing import (
+from mcap_doubles import (
     LoggerProcess,
     LoopbackRelay,
     send_session,
     synthetic_session,
 )
+
+from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
+from gcs_tools.mcaplog.recover import RecoveryError, default_output, recover
 
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
@@ -178,21 +178,21 @@ def test_garbage_gives_a_clear_error(tmp_path, content, needle):
 def test_cli_recover_errors_without_traceback(tmp_path, complete_file):
     bad = tmp_path / "garbage.mcap"
     bad.write_bytes(b"\x00" * 1000)
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "recover", str(bad)],
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "recover", str(bad)],
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2
     assert "error:" in proc.stderr and str(bad) in proc.stderr
     assert "Traceback" not in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "recover",
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "recover",
                            str(tmp_path / "missing.mcap")],
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and "no such file" in proc.stderr
     src, _ = complete_file
     out = tmp_path / "o.mcap"
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "recover", str(src),
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "recover", str(src),
                            "--out", str(out)], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 0 and "recovered" in proc.stderr and out.exists()
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "recover", str(src),
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "recover", str(src),
                            "--out", str(out)], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and "exists" in proc.stderr
 

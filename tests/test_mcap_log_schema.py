@@ -12,8 +12,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink2
 
-from gcs_tools.mavlink_json import FrameDecoder, MessageCodec, UnknownCodec
-from gcs_tools.mavlink_schema import (
+from gcs_tools.mavjson.codec import FrameDecoder, MessageCodec, UnknownCodec
+from gcs_tools.mavjson.schema import (
     INT_RANGES,
     message_class,
     message_fields,

@@ -15,16 +15,16 @@ import warnings
 import jsonschema
 import pytest
 from mcap.reader import make_reader
-from pymavlink.dialects.v20 import common as mavlink2
-
-from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
-from gcs_tools.mcaplog.testing import (
+from mcap_doubles import (
     LoggerProcess,
     LoopbackRelay,
     expected_log_times,
     send_session,
     synthetic_session,
 )
+from pymavlink.dialects.v20 import common as mavlink2
+
+from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
@@ -159,7 +159,7 @@ def test_logger_joins_with_a_log_heartbeat_not_a_gcs_one(tmp_path, relay, sender
 def test_existing_output_is_refused_cleanly(tmp_path):
     out = tmp_path / "run.mcap"
     out.write_bytes(b"precious")
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "log", "--out", str(out),
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "log", "--out", str(out),
                            "--udp", "127.0.0.1:9", "--duration", "1"],
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2
@@ -169,7 +169,7 @@ def test_existing_output_is_refused_cleanly(tmp_path):
 
 
 def test_non_loopback_endpoint_is_refused(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.gcs_cli", "log", "--out",
+    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "log", "--out",
                            str(tmp_path / "x.mcap"), "--udp", "10.0.0.1:14550"],
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and "loopback" in proc.stderr

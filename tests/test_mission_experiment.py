@@ -1,7 +1,7 @@
 """Shipped missions in the offline closed loop, and `auv-experiment --mission`.
 
 Each shipped mission is flown once here, the three terminal schemes spread over them (about
-1.5 s a run); ``python -m gcs_tools.experiment.mission_run --table`` flies all 15 runs per
+1.5 s a run); ``python -m experiments.mission_run --table`` flies all 15 runs per
 vehicle (the README's table).
 """
 
@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_tools.experiment.cli import main
-from gcs_tools.experiment.mission_run import MissionCase, run_mission
-from gcs_tools.experiment.runner import CSV_COLUMNS
+from experiments.cli import main
+from experiments.mission_run import MissionCase, run_mission
+from experiments.runner import CSV_COLUMNS
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
 CASES = [("survey", "tsmc"), ("square", "ftsmc"), ("hairpin", "ntsmc"), ("loiter", "tsmc"),

@@ -87,7 +87,7 @@ REFUSALS = [
     (item(0, 31337), "command", mc.MAV_MISSION_UNSUPPORTED, "MAV_CMD 31337"),
     (item(0, 16, frame=mc.MAV_FRAME_GLOBAL_INT), "frame", mc.MAV_MISSION_UNSUPPORTED_FRAME,
      "origin"),
-    (item(0, 16, frame=8), "frame", mc.MAV_MISSION_UNSUPPORTED_FRAME, "MAV_FRAME 8"),
+    (item(0, 16, frame=8), "frame", mc.MAV_MISSION_UNSUPPORTED_FRAME, "MAV_FRAME_BODY_NED"),
     (item(0, 16, param2=-1.0), "param2", mc.MAV_MISSION_INVALID_PARAM2, "acceptance"),
     (item(0, 16, param3=5.0), "param3", mc.MAV_MISSION_INVALID_PARAM3, "pass through"),
     (item(0, 16, z=math.inf), "z", mc.MAV_MISSION_INVALID_PARAM7, "finite"),
@@ -183,7 +183,7 @@ def test_mission_to_items_layout():
 
 
 def test_one_item_type_for_model_and_protocol():
-    from autopilot import mission_protocol
+    from autopilot.mission import protocol as mission_protocol
     assert mission_protocol.MissionItem is MissionItemInt
     # The model's items go to the protocol as they are, and the pymavlink round trip keeps them.
     its = mission_to_items(load_mission(MISSIONS / "square.yaml", load_vehicle("remus100-paper")))

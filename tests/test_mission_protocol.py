@@ -11,20 +11,17 @@ import pytest
 from lossy_relay import wire
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.mission_protocol import (
+from autopilot.mission.protocol import (
     UINT16_MAX,
     MissionItem,
     MissionRefused,
-    MissionServer,
-    MissionServerSettings,
-    ServerState,
-    Transfer,
     describe_result,
     item_from_legacy,
     parse_refusal_text,
     refusal_text,
     statustext_messages,
 )
+from autopilot.mission.server import MissionServer, MissionServerSettings, ServerState, Transfer
 
 GCS = (255, 190)
 OTHER_GCS = (254, 191)

@@ -13,8 +13,8 @@ from lossy_relay import SimNet, wire
 from pymavlink.dialects.v20 import common as mav
 from test_mission_protocol import OLD, summaries, wp
 
-from autopilot.mission_protocol import MissionServer, MissionServerSettings
-from gcs_tools.mission_client import (
+from autopilot.mission.server import MissionServer, MissionServerSettings
+from gcs_tools.mission.client import (
     ClientPhase,
     MissionClient,
     MissionClientSettings,

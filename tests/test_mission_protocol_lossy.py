@@ -23,15 +23,9 @@ from lossy_relay import SimNet
 from pymavlink.dialects.v20 import common as mav
 from test_mission_protocol import OLD, same_items
 
-from autopilot.mission_protocol import (
-    INT32_MAX,
-    INT32_MIN,
-    MissionItem,
-    MissionServer,
-    MissionServerSettings,
-    ServerState,
-)
-from gcs_tools.mission_client import MissionClient, MissionClientSettings
+from autopilot.mission.protocol import INT32_MAX, INT32_MIN, MissionItem
+from autopilot.mission.server import MissionServer, MissionServerSettings, ServerState
+from gcs_tools.mission.client import MissionClient, MissionClientSettings
 
 DROP, DUP = 0.20, 0.05
 ROBUST_SERVER = MissionServerSettings(max_retries=12)

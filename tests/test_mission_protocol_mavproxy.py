@@ -30,8 +30,9 @@ from lossy_relay import SimNet
 from pymavlink.dialects.v20 import common as mav
 from test_mission_protocol import OLD, same_items, wp
 
-from autopilot.mission_protocol import MissionItem, MissionServer
-from gcs_tools.mission_client import MissionClient
+from autopilot.mission.protocol import MissionItem
+from autopilot.mission.server import MissionServer
+from gcs_tools.mission.client import MissionClient
 
 MAVPROXY = (255, 190)
 

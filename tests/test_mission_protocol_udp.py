@@ -23,8 +23,8 @@ from test_mission_protocol import OLD, same_items, wp
 
 from autopilot.link.ids import GCS_COMPID, GCS_SYSID, VEHICLE_COMPID, VEHICLE_SYSID
 from autopilot.link.udp import MavUdp
-from autopilot.mission_protocol import MissionServer, ServerState
-from gcs_tools.mission_client import (
+from autopilot.mission.server import MissionServer, ServerState
+from gcs_tools.mission.client import (
     MissionClient,
     MissionClientSettings,
     clear_blocking,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.model import body_accelerations, load_vehicle, state_derivative, vehicle_names
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 from sim.disturbances import (
     ConstantDisturbance,
     PulseDisturbance,

@@ -21,7 +21,7 @@ from autopilot.guidance import (
 )
 from autopilot.mission import Loiter, Mission, SpeedChange, Waypoint
 from autopilot.model.vehicle import load_vehicle
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 
 VEHICLE = load_vehicle("remus100-paper")
 KIN = KinematicGains()          # the paper's kx = ky = 0.5, lx = ly = 2

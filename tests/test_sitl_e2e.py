@@ -9,7 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
-from gcs_tools.experiment.case import Case, run_case
+from experiments.case import Case, run_case
 from tests.sitl import Gcs, free_udp_port, processes
 
 
@@ -48,7 +48,7 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
         gcs = Gcs(port)
         try:
             time.sleep(0.2)
-            ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", scheme,
+            ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", scheme,
                                     "--reference", "line", "--autostart",
                                     "--telem-rate-hz", "200", "--quiet",
                                     "--spin-us", spin_us])
@@ -87,7 +87,7 @@ def _garbage(rng: random.Random) -> list[bytes]:
 def test_bad_input_leaves_sim_and_autopilot_running(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "5"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line"])
     with processes(sim, ap, tmp_path=tmp_path) as procs:
         gcs = Gcs(port, skip_sim_stream=False)   # it checks the sim still streams
         try:

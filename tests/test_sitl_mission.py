@@ -9,9 +9,9 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec, ids
 from autopilot.link.udp import is_lockstep_traffic
-from gcs_tools.experiment.mission_run import MissionCase, run_mission
-from gcs_tools.mission_client import upload_blocking
-from gcs_tools.mission_files import load_items
+from experiments.mission_run import MissionCase, run_mission
+from gcs_tools.mission.client import upload_blocking
+from gcs_tools.mission.files import load_items
 from tests.sitl import Gcs, free_udp_port, processes
 
 
@@ -55,7 +55,7 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
 def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"])
     items = load_items("missions/survey.yaml")
     with processes(sim, ap, tmp_path=tmp_path):
         gcs = Gcs(port)

@@ -8,9 +8,9 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
-from autopilot.mission_protocol import MissionItem
-from gcs_tools.mission_client import MissionClient, download_blocking, upload_blocking
-from gcs_tools.mission_files import load_items
+from autopilot.mission.protocol import MissionItem
+from gcs_tools.mission.client import MissionClient, download_blocking, upload_blocking
+from gcs_tools.mission.files import load_items
 from tests.lossy_relay import LossyBridge
 from tests.sitl import Gcs, free_udp_port, processes
 
@@ -21,7 +21,7 @@ VEHICLE = (ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
 def sitl(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--quiet"])
-    ap = ("autopilot.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
+    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"])
     with processes(sim, ap, tmp_path=tmp_path) as procs:
         yield port, procs
     # processes() stopped both; they must not have died before that

@@ -17,7 +17,7 @@ from math import atan2, hypot, pi
 
 from autopilot.control.reference import RefSample
 from autopilot.model.vehicle import VehicleParams
-from autopilot.params import require_positive
+from autopilot.validation import require_positive
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from autopilot.params import (
+from autopilot.validation import (
     ParameterError,
     fail,
     from_mapping,

@@ -11,7 +11,7 @@ from math import cos, sin
 from typing import Protocol
 
 from autopilot.control.reference import RefSample
-from autopilot.params import ParameterError, require_finite, require_positive
+from autopilot.validation import ParameterError, require_finite, require_positive
 
 REFERENCES = ("line", "circle")
 

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.model.vehicle import VehicleParams
-from autopilot.params import (
+from autopilot.validation import (
     ParameterError,
     fail,
     from_mapping,

@@ -67,7 +67,7 @@ from autopilot.guidance.profile import (
     phases,
 )
 from autopilot.mission.model import Loiter, Mission, SpeedChange, Waypoint
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 
 TWO_PI = 2.0 * math.pi
 N_LOITER_CANDIDATES = 16      # entry points tried on a loiter circle

@@ -2,7 +2,7 @@
 
 model      Waypoint, SpeedChange, Loiter, Mission (frozen, validated), MissionError
 files      load_mission(path, vehicle), mission_from_mapping, mission_to_mapping
-item       MissionItemInt: one MISSION_ITEM_INT, validated (``autopilot.mission_protocol``
+item       MissionItemInt: one MISSION_ITEM_INT, validated (``autopilot.mission.server``
            exports it as ``MissionItem``; here ``MissionItem`` is the model's item union)
 mavlink    mission_from_items(items, origin, vehicle), mission_to_items
 progress   which item is current and when each is reached, from the vehicle's position

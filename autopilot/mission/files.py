@@ -41,7 +41,7 @@ from autopilot.mission.model import (
     check_speeds,
 )
 from autopilot.model.vehicle import VehicleParams
-from autopilot.params import ParameterError, load_yaml_mapping
+from autopilot.validation import ParameterError, load_yaml_mapping
 
 TOP_KEYS = ("name", "description", "origin", "start", "acceptance_radius_m", "items")
 ITEM_KEYS = {

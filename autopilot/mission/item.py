@@ -1,5 +1,5 @@
 """One MAVLink mission item in MISSION_ITEM_INT form: the type both the mission model and the
-mission microservice (:mod:`autopilot.mission_protocol`) speak.
+mission microservice (:mod:`autopilot.mission.protocol`) speak.
 
 Spec: common.xml MISSION_ITEM_INT; https://mavlink.io/en/services/mission.html
 (*Frames & Positional Information*, *Deprecated Types: MISSION_ITEM*).
@@ -9,7 +9,7 @@ messages (:meth:`MissionItemInt.to_int_msg`, :meth:`MissionItemInt.to_legacy_msg
 mission model can use the type without it.
 
 Within :mod:`autopilot.mission` the type is ``MissionItemInt`` (``MissionItem`` there is the
-model's ``Waypoint | SpeedChange | Loiter``); :mod:`autopilot.mission_protocol` exports the
+model's ``Waypoint | SpeedChange | Loiter``); :mod:`autopilot.mission.protocol` exports the
 same class as ``MissionItem``.
 """
 
@@ -165,16 +165,14 @@ class MissionItemInt:
                       seq: int | None = None, current: int | None = None):
         """A (deprecated) pymavlink MISSION_ITEM message: x/y unscaled back to degrees or
         metres (INT32_MAX, "unset", becomes NaN, the float form's "unset"), with the scale
-        of :func:`autopilot.mission_protocol.position_scale`.
+        of :func:`autopilot.mission.constants.position_scale`.
 
         Degrees in a float32 keep about 7 significant digits (~0.5 m at 45 deg), which is
         why MISSION_ITEM is deprecated.
         """
         from pymavlink.dialects.v20 import common as mavlink2  # only here: the module is pure
 
-        from autopilot.mission_protocol import position_scale
-
-        scale = position_scale(self.frame) or 1.0
+        scale = mc.position_scale(self.frame) or 1.0
         x = math.nan if self.x == INT32_MAX else self.x / scale
         y = math.nan if self.y == INT32_MAX else self.y / scale
         return mavlink2.MAVLink_mission_item_message(

@@ -67,7 +67,7 @@ def _position(item: MissionItemInt, origin: GeoOrigin | None, name: str
     if item.frame == mc.MAV_FRAME_LOCAL_NED:
         north, east = item.x / LOCAL_SCALE, item.y / LOCAL_SCALE
         depth = item.z
-    elif item.frame in mc.GLOBAL_FRAMES:
+    elif item.frame in mc.FLOWN_GLOBAL_FRAMES:
         if origin is None:
             raise MissionError("frame", "MAV_FRAME_LOCAL_NED, or a mission origin to convert "
                                f"{mc.frame_name(item.frame)} about", mc.frame_name(item.frame),
@@ -276,7 +276,7 @@ def mission_to_items(mission: Mission, origin: GeoOrigin | None = None,
                                mc.frame_name(frame), result=mc.MAV_MISSION_UNSUPPORTED_FRAME)
     else:
         pos_frame = mc.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT if frame is None else frame
-        if pos_frame not in mc.GLOBAL_FRAMES:
+        if pos_frame not in mc.FLOWN_GLOBAL_FRAMES:
             raise MissionError("frame", "a global frame with an origin", mc.frame_name(frame),
                                result=mc.MAV_MISSION_UNSUPPORTED_FRAME)
     z_sign = 1.0 if pos_frame == mc.MAV_FRAME_LOCAL_NED else -1.0

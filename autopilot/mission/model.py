@@ -23,7 +23,7 @@ from types import MappingProxyType
 from typing import Any, ClassVar
 
 from autopilot.mission import constants as mc
-from autopilot.params import ParameterError
+from autopilot.validation import ParameterError
 
 # Default acceptance radius of a waypoint (m). About the vehicle's length (REMUS 100: 1.6 m)
 # plus the position error a sliding-mode law leaves while it settles; four times the 0.5 m

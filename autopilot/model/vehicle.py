@@ -15,7 +15,13 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from autopilot.params import ParameterError, fail, load_dataclass, require_finite, require_positive
+from autopilot.validation import (
+    ParameterError,
+    fail,
+    load_dataclass,
+    require_finite,
+    require_positive,
+)
 
 VEHICLE_DIR = "vehicles"
 

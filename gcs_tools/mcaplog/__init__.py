@@ -8,13 +8,13 @@ sim/autopilot session for tests and benchmarks).
 File layout
 -----------
 - ``/mavlink/<sysid>/<compid>/<MSGNAME>``: every MAVLink message, JSON (see
-  :mod:`gcs_tools.mavlink_schema`), schema ``mavlink.common.<MSGNAME>`` (jsonschema), channel
+  :mod:`gcs_tools.mavjson.schema`), schema ``mavlink.common.<MSGNAME>`` (jsonschema), channel
   metadata ``sysid``, ``compid``, ``msgid``, ``msgname``, ``dialect``; the MCAP message
   ``sequence`` is the MAVLink packet sequence number. Ids the dialect lacks go to
   ``/mavlink/<sysid>/<compid>/UNKNOWN_<msgid>`` (schema ``mavlink.UNKNOWN``, payload hex).
 - Foxglove channels (``/tf``, ``/vehicle/pose``, ``/vehicle/location``, ``/reference/path``,
   ``/mission/waypoints``, ``/log``) with Foxglove's own schemas; frames in
-  :mod:`gcs_tools.foxglove`.
+  :mod:`gcs_tools.foxglove.derived`.
 - Metadata ``auv-gcs.log`` (how the file was made and the time rule) at the start and
   ``auv-gcs.log.stats`` (counters) at a clean finish.
 

@@ -1,4 +1,4 @@
-"""The ``auv-gcs log`` and ``auv-gcs recover`` subcommands (see :mod:`gcs_tools.gcs_cli`)."""
+"""The ``auv-gcs log`` and ``auv-gcs recover`` subcommands (see :mod:`gcs_tools.cli`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from gcs_tools.gcs_cli import CommandError, stop_on_signals
+from gcs_tools.command import CommandError, stop_on_signals
 
 LOG_EPILOG = """\
 Joins the sim's port with a heartbeat every second and records every MAVLink message on the

@@ -31,9 +31,9 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link import ids
 from autopilot.link.udp import MavUdp
-from gcs_tools.foxglove import DeriverSettings, FoxgloveDeriver, load_schema
-from gcs_tools.mavlink_json import FrameDecoder, MessageCodec, UnknownCodec
-from gcs_tools.mavlink_schema import dialect_name
+from gcs_tools.foxglove.derived import DeriverSettings, FoxgloveDeriver, load_schema
+from gcs_tools.mavjson.codec import FrameDecoder, MessageCodec, UnknownCodec
+from gcs_tools.mavjson.schema import dialect_name
 from gcs_tools.mcaplog.clock import SimClock
 
 COMPRESSIONS = ("zstd", "lz4", "none")
@@ -76,7 +76,7 @@ class LoggerSettings:
     overwrite : bool
         Replace an existing ``out``.
     foxglove : bool
-        Also write the Foxglove channels (:mod:`gcs_tools.foxglove`).
+        Also write the Foxglove channels (:mod:`gcs_tools.foxglove.derived`).
     clock_sources : tuple of (int, int)
         Sources whose time fields are sim time (see :mod:`gcs_tools.mcaplog`).
     heartbeat_interval_s, status_interval_s : float

@@ -1,0 +1,204 @@
+"""`auv-autopilot`: the vehicle a ground station sees, flying a sliding-mode law.
+
+    auv-autopilot --scheme tsmc                    # join 127.0.0.1:14550, wait for a mission
+    auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.guidance.analytic import REFERENCES, paper_reference
+from autopilot.link import fastcodec, ids
+from autopilot.link.udp import MavUdp, parse_endpoint
+from autopilot.model.vehicle import load_vehicle
+from autopilot.validation import ParameterError
+from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="auv-autopilot", description=__doc__.split("\n")[1])
+    ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
+    ap.add_argument("--connect", default="127.0.0.1:14550", metavar="HOST:PORT",
+                    help="the sim's UDP port to join (loopback only; default 127.0.0.1:14550)")
+    ap.add_argument("--vehicle", default="remus100-paper",
+                    help="nominal model: vehicle name or YAML path")
+    ap.add_argument("--gains", type=Path, default=None, metavar="YAML",
+                    help="gains overriding the paper's (same format as auv-experiment)")
+    ap.add_argument("--rate-hz", type=float, default=200.0, help="control rate (default 200)")
+    ap.add_argument("--telem-rate-hz", type=float, default=10.0,
+                    help="ground-station telemetry rate (default 10)")
+    ap.add_argument("--reference", choices=REFERENCES, default=None,
+                    help="AUTO flies the paper's analytic reference instead of a mission")
+    ap.add_argument("--autostart", action="store_true",
+                    help="arm and enter AUTO at the first vehicle state")
+    ap.add_argument("--state-timeout", type=float, default=0.5, metavar="S",
+                    help="failsafe when the vehicle state is older than S s (default 0.5)")
+    ap.add_argument("--gcs-failsafe", choices=GCS_FAILSAFE_ACTIONS, default="none",
+                    help="action when GCS heartbeats stop (default none)")
+    ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
+    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+                    metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
+                    help="in lockstep (states closer than 1 ms apart) busy-poll up to US "
+                         "microseconds for the next state before sleeping (default 200; 0 = off)")
+    ap.add_argument("--cpu", type=int, default=None, metavar="N",
+                    help="pin the process to CPU N (see auv-sim --cpu)")
+    ap.add_argument("--timing", action="store_true",
+                    help="print control-period statistics (wall clock) at exit")
+    ap.add_argument("--quiet", action="store_true", help="no event lines on stderr")
+    return ap
+
+
+def build_core(args, send, log) -> AutopilotCore:
+    """Settings, nominal model and planner from the command line; raises ParameterError."""
+    vehicle = load_vehicle(args.vehicle)
+    laws = {s: load_gains(s, args.gains) for s in SCHEMES}
+    planner = None
+    try:
+        from autopilot.vehicle.mission_service import MissionPlanner
+        planner = MissionPlanner.default(vehicle)
+    except ImportError:
+        planner = None
+    settings = AutopilotSettings(
+        scheme=args.scheme, laws=laws, rate_hz=args.rate_hz, telem_rate_hz=args.telem_rate_hz,
+        state_timeout_s=args.state_timeout, gcs_failsafe=args.gcs_failsafe,
+        gcs_timeout_s=args.gcs_timeout, origin_lat_deg=args.origin[0],
+        origin_lon_deg=args.origin[1],
+        guidance=planner.limits if planner is not None else None)
+    analytic = paper_reference(args.reference) if args.reference else None
+    core = AutopilotCore(settings, vehicle, send, planner=planner, analytic=analytic,
+                         autostart=args.autostart, log=log)
+    if planner is not None:
+        planner.attach(core)
+    return core
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if not (0.0 <= args.spin_us <= 1e6):
+        print(f"auv-autopilot: error: --spin-us: expected 0..1e6 microseconds, got {args.spin_us}",
+              file=sys.stderr)
+        return 2
+    log = (lambda text: None) if args.quiet else (
+        lambda text: print(f"auv-autopilot: {text}", file=sys.stderr, flush=True))
+    try:
+        host, port = parse_endpoint(args.connect, ids.DEFAULT_PORT)
+    except ValueError as exc:
+        print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        return 2
+    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+    out = FrameBatcher(link)
+    try:
+        core = build_core(args, out.add, log)
+    except ParameterError as exc:
+        print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        link.close()
+        return 2
+    mav = link.mav
+
+    def send_hil(time_usec, controls, mode, flags):
+        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                             time_usec, controls, mode, flags))
+        mav.seq = (mav.seq + 1) % 256
+    core.send_hil = send_hil
+    if args.cpu is not None:
+        try:
+            os.sched_setaffinity(0, {args.cpu})
+        except (OSError, AttributeError) as exc:
+            log(f"warning: cannot pin to CPU {args.cpu}: {exc}")
+    stamps: list[float] = []
+    running = True
+
+    def _stop(signum, frame):
+        nonlocal running
+        running = False
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}")
+    mono = time.monotonic
+    spin_s, spin = args.spin_us * 1e-6, 0.0
+    last_state = -1.0
+    try:
+        while running:
+            core.tick(mono())
+            for data in link.datagrams(timeout=0.02, spin_s=spin):
+                state = fastcodec.decode_state(data, ids.SIM_SYSID)
+                if state is not None:
+                    now = mono()
+                    # States closer than 1 ms apart: lockstep (or a fast speed-up), where
+                    # the next one follows our command within microseconds; poll for it.
+                    spin = spin_s if now - last_state < LOCKSTEP_GAP_S else 0.0
+                    last_state = now
+                    core.on_state(*state, now)
+                    if args.timing:
+                        stamps.append(now)
+                else:
+                    for msg in link.decode(data):
+                        core.handle(msg, mono())
+                out.flush()
+            out.flush()
+    finally:
+        link.close()
+    if args.timing:
+        print(timing_report(stamps, 1.0 / args.rate_hz), file=sys.stderr, flush=True)
+    return 0
+
+
+LOCKSTEP_GAP_S = 1e-3
+
+
+class FrameBatcher:
+    """Packs outgoing messages and sends them in as few datagrams as possible.
+
+    Several MAVLink frames per UDP datagram is normal MAVLink-over-UDP (pymavlink, MAVProxy
+    and QGroundControl parse every frame of a datagram); it cuts the system calls and the
+    sim's relaying work per control step. HIL_ACTUATOR_CONTROLS does not go through here:
+    it is sent at once, alone, so the sim's lockstep path sees it without delay.
+    """
+
+    MAX_BYTES = 1400
+
+    def __init__(self, link: MavUdp) -> None:
+        self.link = link
+        self.parts: list[bytes] = []
+        self.size = 0
+
+    def add(self, msg) -> None:
+        data = msg.pack(self.link.mav)
+        self.link.mav.seq = (self.link.mav.seq + 1) % 256
+        if self.size + len(data) > self.MAX_BYTES:
+            self.flush()
+        self.parts.append(data)
+        self.size += len(data)
+
+    def flush(self) -> None:
+        if self.parts:
+            self.link.send_bytes(b"".join(self.parts))
+            self.parts.clear()
+            self.size = 0
+
+
+def timing_report(stamps: list[float], period_s: float) -> str:
+    """Control-period statistics from the wall-clock times of the control steps."""
+    if len(stamps) < 3:
+        return "timing: too few control steps"
+    periods = sorted(b - a for a, b in zip(stamps, stamps[1:], strict=False))
+    jitter = sorted(abs(p - period_s) for p in periods)
+
+    def pct(values, q):
+        return values[min(len(values) - 1, int(q * len(values)))]
+    return (f"timing: {len(stamps)} steps, period mean {sum(periods) / len(periods) * 1e3:.3f} ms, "
+            f"jitter p50 {pct(jitter, 0.5) * 1e3:.3f} ms, p99 {pct(jitter, 0.99) * 1e3:.3f} ms, "
+            f"max {jitter[-1] * 1e3:.3f} ms")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,748 @@
+"""The vehicle: state intake, modes, control, commands, parameters and telemetry.
+
+:class:`AutopilotCore` is sans-IO: the process shell (:mod:`autopilot.vehicle.cli`) feeds it every
+decoded MAVLink message with :meth:`handle` and calls :meth:`tick` with the wall clock;
+it sends through the ``send`` callback. Its clock is sim time, read from the sim's state
+messages: one control step per state (LOCAL_POSITION_NED + ATTITUDE with the same
+time_boot_ms), answered at once with HIL_ACTUATOR_CONTROLS, which is what lockstep needs.
+
+Telemetry for ground stations is scheduled in sim time (default 10 Hz); HEARTBEAT goes
+at 1 Hz of wall time so link supervision works whatever the sim's speed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.control.controller import Controller
+from autopilot.control.fallback import fallback_step
+from autopilot.control.laws import LawStatus
+from autopilot.geo import latlon_to_ned, ned_to_latlon
+from autopilot.link import hil, ids
+from autopilot.mission import constants as mc
+from autopilot.model.vehicle import VehicleParams
+from autopilot.vehicle.modes import PX4_MODES, Mode
+from autopilot.vehicle.navigation import Navigation
+from autopilot.vehicle.parameters import ParamTable, build_specs
+from autopilot.vehicle.settings import AutopilotSettings
+
+Send = Callable[[object], None]
+
+STATUS_MAX = 50
+STREAMABLE = {
+    mav.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: None,      # None: the telemetry rate
+    mav.MAVLINK_MSG_ID_ATTITUDE: None,
+    mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: None,
+    mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: None,
+    mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: None,
+    mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: None,
+    mav.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mav.MAVLINK_MSG_ID_HOME_POSITION: 1.0,
+    mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 1.0,
+}
+REQUESTABLE = set(STREAMABLE) | {mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                                 mav.MAVLINK_MSG_ID_HEARTBEAT}
+CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT)
+
+
+def _f(x: float) -> float:
+    """Never put NaN or inf on the wire."""
+    return x if math.isfinite(x) else 0.0
+
+
+@dataclass
+class StepOutput:
+    """What the last control step did (for telemetry and tests)."""
+
+    t: float = 0.0
+    tau_u: float = 0.0
+    tau_r: float = 0.0
+    s1: float = 0.0
+    s2: float = 0.0
+    xd: float = 0.0
+    yd: float = 0.0
+    vxd: float = 0.0
+    vyd: float = 0.0
+    axd: float = 0.0
+    ayd: float = 0.0
+
+
+class AutopilotCore:
+    """The vehicle (system 1, component 1, MAV_TYPE_SUBMARINE), without sockets.
+
+    Parameters
+    ----------
+    settings : AutopilotSettings
+        Gains, rates, failsafes; changed at run time through PARAM_SET.
+    vehicle : VehicleParams
+        Nominal model used by the laws.
+    send : callable
+        Called with each outgoing pymavlink message object.
+    planner : object, optional
+        Builds :class:`Navigation` objects for missions, loiter and go-to (see
+        :mod:`autopilot.vehicle.mission_service`); None limits the vehicle to analytic references.
+    analytic : Reference, optional
+        With ``--reference line|circle``: AUTO flies this reference instead of a mission.
+    autostart : bool
+        Arm and enter AUTO at the first state received.
+    """
+
+    def __init__(self, settings: AutopilotSettings, vehicle: VehicleParams, send: Send,
+                 planner=None, analytic=None, autostart: bool = False,
+                 log: Callable[[str], None] | None = None) -> None:
+        self.settings = settings
+        self.vehicle = vehicle
+        self.send = send
+        self.planner = planner
+        self.analytic = analytic
+        self.autostart = autostart
+        self.log = log or (lambda text: None)
+        self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
+        guidance_params = planner.param_fields() if planner is not None else {}
+        self.params = ParamTable(build_specs(settings, guidance_params))
+        self.mode = Mode.STANDBY
+        self.armed = False
+        self.nav: Navigation | None = None
+        # The same runtime wrapper the offline runner drives: law, reference, eu~.
+        self.controller: Controller | None = None
+        self.last_law_t: float | None = None
+        self.fallback = False
+        self.ok_since: float | None = None
+        self.out = StepOutput()
+        # state
+        self.t: float | None = None
+        self.x: tuple[float, ...] | None = None
+        self._lp = None
+        self.last_state_wall: float | None = None
+        self.state_failsafe = False
+        self._last_cmd = (0.0, 0.0)
+        self._last_cmd_t: float | None = None
+        # ground stations
+        self.gcs_last_wall: float | None = None
+        self.gcs_failsafe_active = False
+        # telemetry
+        self._custom_interval: dict[int, float] = {}
+        self._next_t: dict[int, float] = {}
+        self._next_due = 0.0          # earliest next_t of any enabled stream
+        self._next_hb_wall = 0.0
+        self.last_status = ""
+        self._status_id = 0
+        self._after_ack: list[int] = []
+        self._pending: tuple | None = None    # activation to plan at the next state
+        self._guided_target: tuple[float, float] | None = None
+        self.mission_server = None
+        self.mission = None          # the accepted mission object (planner's type)
+        self.mission_items: list = []
+        self.mission_current = 0
+        self.reached: list[int] = []
+
+    # ------------------------------------------------------------------ helpers
+    def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
+        """Send STATUSTEXT (split into 50-char chunks) and log it."""
+        self.last_status = text
+        self.log(text)
+        chunks = [text[i:i + STATUS_MAX] for i in range(0, len(text), STATUS_MAX)] or [""]
+        msg_id = 0
+        if len(chunks) > 1:   # multi-chunk texts share a non-zero id (STATUSTEXT.id)
+            self._status_id = self._status_id % 65535 + 1
+            msg_id = self._status_id
+        for i, chunk in enumerate(chunks[:20]):
+            self.send(self.mav.statustext_encode(severity, chunk.encode(), msg_id, i))
+
+    @property
+    def sim_ms(self) -> int:
+        return int(round((self.t or 0.0) * 1000.0)) & 0xFFFFFFFF
+
+    def _for_me(self, msg) -> bool:
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, ids.VEHICLE_SYSID) and tc in (0, ids.VEHICLE_COMPID)
+
+    # ------------------------------------------------------------------ inputs
+    def handle(self, msg, wall: float) -> None:
+        """Process one decoded message from the network."""
+        mtype = msg.get_type()
+        src = msg.get_srcSystem()
+        if src == ids.SIM_SYSID:
+            if mtype == "LOCAL_POSITION_NED":
+                self._lp = msg
+            elif mtype == "ATTITUDE" and self._lp is not None \
+                    and self._lp.time_boot_ms == msg.time_boot_ms:
+                lp = self._lp
+                self._lp = None
+                self.on_state(lp.time_boot_ms, lp.x, lp.y, lp.vx, lp.vy, msg.yaw,
+                              msg.yawspeed, wall)
+            return
+        if src == ids.VEHICLE_SYSID:
+            return  # our own traffic relayed back, or another vehicle with our id
+        if mtype == "HEARTBEAT":
+            if msg.type == mav.MAV_TYPE_GCS:
+                self.gcs_last_wall = wall
+                if self.gcs_failsafe_active:
+                    self.gcs_failsafe_active = False
+                    self.statustext("GCS link recovered")
+            return
+        handler = getattr(self, f"_on_{mtype.lower()}", None)
+        if handler is not None and self._for_me(msg):
+            handler(msg, wall)
+        elif self.mission_server is not None and mtype.startswith("MISSION_"):
+            self.mission_server.handle(msg, wall)
+
+    def tick(self, wall: float) -> None:
+        """Wall-clock duties: heartbeat, failsafes, protocol timeouts."""
+        if wall >= self._next_hb_wall:
+            self._next_hb_wall = wall + 1.0
+            self.send_heartbeat()
+        if (self.last_state_wall is not None and not self.state_failsafe
+                and wall - self.last_state_wall > self.settings.state_timeout_s):
+            self.state_failsafe = True
+            self.statustext(f"failsafe: no vehicle state for {self.settings.state_timeout_s:g} s,"
+                            " actuators zeroed", mav.MAV_SEVERITY_CRITICAL)
+            self.send_command(self.t or 0.0, 0.0, 0.0)
+        if (self.settings.gcs_failsafe != "none" and self.gcs_last_wall is not None
+                and not self.gcs_failsafe_active
+                and wall - self.gcs_last_wall > self.settings.gcs_timeout_s):
+            self.gcs_failsafe_active = True
+            action = self.settings.gcs_failsafe
+            self.statustext(f"failsafe: GCS heartbeat lost for {self.settings.gcs_timeout_s:g} s,"
+                            f" {action}", mav.MAV_SEVERITY_CRITICAL)
+            if action == "loiter" and self.armed and self.mode is not Mode.STANDBY:
+                self.set_mode(Mode.LOITER)
+            elif action == "standby":
+                self.set_mode(Mode.STANDBY)
+        if self.mission_server is not None:
+            self.mission_server.tick(wall)
+
+    # ------------------------------------------------------------------ state & control
+    def on_state(self, time_boot_ms: int, px: float, py: float, vx: float, vy: float,
+                 yaw: float, yawspeed: float, wall: float) -> None:
+        """One vehicle state from the sim (LOCAL_POSITION_NED + ATTITUDE): run a step.
+
+        Body velocities come from the NED velocity rotated by the yaw:
+        u = vx cos(psi) + vy sin(psi), v = -vx sin(psi) + vy cos(psi).
+        """
+        if not math.isfinite(px + py + vx + vy + yaw + yawspeed):
+            self.statustext("rejected non-finite vehicle state", mav.MAV_SEVERITY_WARNING)
+            return
+        t = time_boot_ms / 1000.0
+        psi = yaw
+        c, s = math.cos(psi), math.sin(psi)
+        x = (px, py, psi, vx * c + vy * s, -vx * s + vy * c, yawspeed)
+        self.last_state_wall = wall
+        if self.state_failsafe:
+            self.state_failsafe = False
+            self.statustext("vehicle state recovered", mav.MAV_SEVERITY_NOTICE)
+            if self.armed and self.mode is not Mode.STANDBY:
+                self._activate(self.mode, x_now=x, t_now=t)
+        if self._last_cmd_t is not None and t == self._last_cmd_t:
+            # The same state again (lockstep hold): answer with the same command.
+            self.send_command(t, *self._last_cmd)
+            return
+        if self.t is not None and t < self.t:
+            self.statustext("sim time went backwards: restarting", mav.MAV_SEVERITY_WARNING)
+            self.nav = None
+            if self.armed and self.mode is not Mode.STANDBY:
+                self.t, self.x = t, x
+                self._activate(self.mode)
+        self.t, self.x = t, x
+        if self.autostart:
+            self.autostart = False
+            self.arm(True)
+            self.set_mode(Mode.AUTO)
+        if self._pending is not None:
+            mode, first_item, target = self._pending
+            self._pending = None
+            if self.armed and mode is self.mode:
+                self._plan_now(mode, first_item, target, t, x)
+        tau_u, tau_r = self._control(t, x)
+        self.send_command(t, tau_u, tau_r)
+        self._telemetry(t)
+
+    def send_command(self, t: float, tau_u: float, tau_r: float) -> None:
+        """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``."""
+        self._last_cmd, self._last_cmd_t = (tau_u, tau_r), t
+        self.send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
+                      self._base_mode(), hil.FLAG_LOCKSTEP)
+
+    def send_hil(self, time_usec: int, controls: list[float], mode: int, flags: int) -> None:
+        """Send one HIL_ACTUATOR_CONTROLS (the process shell replaces this with a fast
+        encoder; the message is the same)."""
+        self.send(self.mav.hil_actuator_controls_encode(time_usec, controls, mode, flags))
+
+    def _control(self, t: float, x) -> tuple[float, float]:
+        out = self.out
+        if not self.armed or self.mode is Mode.STANDBY or self.nav is None:
+            out.tau_u = out.tau_r = 0.0
+            return 0.0, 0.0
+        ctl = self.controller
+        if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
+            return out.tau_u, out.tau_r      # hold between control instants
+        self.last_law_t = t
+        res, ref = ctl.update(t, x)
+        out.t, out.xd, out.yd, out.vxd, out.vyd = t, ref.xd, ref.yd, ref.xd1, ref.yd1
+        out.axd, out.ayd = ref.xd2, ref.yd2
+        out.s1, out.s2 = res.s1, res.s2
+        if res.status is LawStatus.OK:
+            if self.fallback:
+                if self.ok_since is None:
+                    self.ok_since = t
+                if t - self.ok_since >= self.settings.recover_s:
+                    self.fallback = False
+                    ctl.reset()
+                    self.statustext(f"{self.settings.scheme}: assumptions hold again, law resumed",
+                                    mav.MAV_SEVERITY_NOTICE)
+            if not self.fallback:
+                out.tau_u, out.tau_r = res.tau_u, res.tau_r
+        else:
+            self.ok_since = None
+            if not self.fallback:
+                self.fallback = True
+                self.statustext(f"{self.settings.scheme} at t={t:.2f}s: {res.status.name}, "
+                                f"fallback law", mav.MAV_SEVERITY_WARNING)
+                self.log(f"  reason: {res.reason}")
+        if self.fallback:
+            out.tau_u, out.tau_r = fallback_step(self.settings.fallback, self.vehicle, ref, x)
+        for seq in self.nav.progress(t, x[0], x[1]):
+            self._item_reached(seq)
+        return out.tau_u, out.tau_r
+
+    def _item_reached(self, seq: int) -> None:
+        self.reached.append(seq)
+        self.send(self.mav.mission_item_reached_encode(seq))
+        self.statustext(f"waypoint {seq} reached")
+        if self.nav is not None:
+            self.mission_current = self.nav.current_seq
+        self._sync_executor()
+        self.send_mission_current()
+        if self.nav is not None and self.nav.finished:
+            self.statustext("mission complete, loitering at its end")
+
+    def _sync_executor(self) -> None:
+        if self.planner is not None and hasattr(self.planner, "executor_moved"):
+            finished = self.nav is not None and self.nav.finished and self.mode is Mode.AUTO
+            active = self.armed and self.mode is Mode.AUTO and self.nav is not None
+            self.planner.executor_moved(self.mission_current, finished, active)
+
+    def set_mode_standby_after_clear(self) -> None:
+        """The mission flown in AUTO was cleared: stop (STANDBY), say so."""
+        self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
+        self.set_mode(Mode.STANDBY)
+
+    # ------------------------------------------------------------------ modes
+    def arm(self, on: bool) -> int:
+        """Arm or disarm; returns a MAV_RESULT."""
+        if on == self.armed:
+            return mav.MAV_RESULT_ACCEPTED
+        if on and (self.x is None or self.state_failsafe):
+            self.statustext("arming refused: no vehicle state", mav.MAV_SEVERITY_WARNING)
+            return mav.MAV_RESULT_TEMPORARILY_REJECTED
+        self.armed = on
+        self.statustext("armed" if on else "disarmed")
+        if on and self.mode is not Mode.STANDBY:
+            self._activate(self.mode)
+        if not on:
+            self.nav = None
+            self._pending = None
+            self.mode = Mode.STANDBY
+        self.send_heartbeat()
+        self._sync_executor()
+        return mav.MAV_RESULT_ACCEPTED
+
+    def set_mode(self, mode: Mode) -> int:
+        """Switch mode; returns a MAV_RESULT."""
+        if mode is Mode.AUTO and self.analytic is None and self.mission is None:
+            self.statustext("AUTO refused: no mission", mav.MAV_SEVERITY_WARNING)
+            return mav.MAV_RESULT_DENIED
+        if mode in (Mode.LOITER, Mode.GUIDED) and self.planner is None:
+            return mav.MAV_RESULT_UNSUPPORTED
+        if mode in (Mode.LOITER, Mode.GUIDED) and self.x is None:
+            return mav.MAV_RESULT_TEMPORARILY_REJECTED
+        changed = mode is not self.mode
+        self.mode = mode
+        if changed and mode is Mode.GUIDED:
+            self._guided_target = None       # GUIDED by mode change: hold where it is
+        if self.armed and mode is not Mode.STANDBY:
+            if changed or self.nav is None:
+                self._activate(mode)
+        elif mode is Mode.STANDBY:
+            self.nav = None
+            self._pending = None
+        if changed:
+            self.statustext(f"mode {mode.name}")
+            self.send_heartbeat()
+            self._sync_executor()
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _activate(self, mode: Mode, first_item: int | None = None, target=None,
+                  x_now=None, t_now=None) -> None:
+        """Plan what ``mode`` flies, from the state of the next control step.
+
+        A command arrives between states; planning from the last state would start the
+        reference one step in the past (the offline runner plans at t_k from x_k and runs
+        the law at t_k). So the plan is made when the next state comes in, before its
+        control step; until then the previous plan, if any, keeps flying. With
+        ``t_now``/``x_now`` (called from a state) it plans at once.
+        """
+        if t_now is None:
+            self._pending = (mode, first_item, target)
+            return
+        self._plan_now(mode, first_item, target, t_now, x_now)
+
+    def _plan_now(self, mode: Mode, first_item, target, t: float, x) -> None:
+        """Plan what ``mode`` flies from state ``x`` at sim time ``t``; reset the law."""
+        if t is None or x is None:
+            self.nav = None
+            return
+        try:
+            if mode is Mode.AUTO and self.analytic is not None:
+                self.nav = Navigation(self.analytic, t0=t, label="analytic")
+            elif mode is Mode.AUTO:
+                start = self.mission_current if first_item is None else first_item
+                self.nav = self.planner.mission(self.mission, t, x, start, self.reached)
+            elif mode is Mode.LOITER:
+                self.nav = self.planner.loiter(t, x)
+            elif mode is Mode.GUIDED:
+                # The last GUIDED target survives a re-plan (state failsafe recovery).
+                target = target or self._guided_target or (x[0], x[1])
+                self._guided_target = target
+                self.nav = self.planner.goto(t, x, target)
+            else:
+                self.nav = None
+        except ValueError as exc:  # planning refused (ParameterError/MissionError)
+            self.statustext(f"{mode.name}: cannot plan: {exc}", mav.MAV_SEVERITY_ERROR)
+            self.nav = None
+            self.mode = Mode.STANDBY
+            return
+        self.controller = (Controller(self.settings.law, self.vehicle, self.nav,
+                                      self.settings.rate_hz) if self.nav is not None else None)
+        self.last_law_t = None
+        self.fallback = False
+        self.ok_since = None
+        if self.nav is not None and mode is Mode.AUTO:
+            self.mission_current = self.nav.current_seq
+        self._sync_executor()
+
+    # ------------------------------------------------------------------ commands
+    def _ack(self, msg, command: int, result: int) -> None:
+        self.send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(),
+                                              msg.get_srcComponent()))
+
+    def _on_command_long(self, msg, wall: float) -> None:
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=None))
+        self._flush_after_ack()
+
+    def _on_command_int(self, msg, wall: float) -> None:
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=msg.frame))
+        self._flush_after_ack()
+
+    def _flush_after_ack(self) -> None:
+        # A requested message follows its COMMAND_ACK, as the command protocol expects.
+        pending, self._after_ack = self._after_ack, []
+        for msgid in pending:
+            self._emit(msgid)
+
+    def command(self, cmd: int, p, msg, frame: int | None) -> int:
+        """Execute one MAV_CMD; returns the MAV_RESULT for COMMAND_ACK."""
+        if cmd == mav.MAV_CMD_COMPONENT_ARM_DISARM:
+            if p[0] not in (0.0, 1.0):
+                return mav.MAV_RESULT_DENIED
+            return self.arm(p[0] == 1.0)
+        if cmd == mav.MAV_CMD_DO_SET_MODE:
+            if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                return mav.MAV_RESULT_DENIED
+            if math.isfinite(p[2]) and p[2] != 0:
+                # A custom sub mode means PX4's (main, sub) encoding, e.g. MAVSDK's start
+                # mission (4, 4) for a generic autopilot; read as ours, 4 would be GUIDED.
+                mode = PX4_MODES.get((p[1], p[2]))
+                if mode is None:
+                    self.statustext(f"DO_SET_MODE refused: PX4 mode ({p[1]:g}, {p[2]:g}) is"
+                                    " not one of this vehicle's (without a sub mode: 3 AUTO,"
+                                    " 4 GUIDED, 7 LOITER, 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
+                    return mav.MAV_RESULT_DENIED
+                return self.set_mode(mode)
+            mode = Mode.from_custom(p[1])
+            return mav.MAV_RESULT_DENIED if mode is None else self.set_mode(mode)
+        if cmd == mav.MAV_CMD_MISSION_START:
+            if self.analytic is None and self.mission is None:
+                return mav.MAV_RESULT_DENIED
+            first = int(p[0]) if math.isfinite(p[0]) and p[0] >= 1 else None
+            if first is not None and self.analytic is None:
+                if not 0 <= first < len(self.mission_items):
+                    return mav.MAV_RESULT_DENIED
+                self.mission_current = first
+                self.reached = [r for r in self.reached if r < first]
+            if not self.armed:
+                return mav.MAV_RESULT_DENIED
+            self.mode = Mode.AUTO
+            self._activate(Mode.AUTO, first_item=first)
+            self.statustext("mission started")
+            self.send_heartbeat()
+            return mav.MAV_RESULT_ACCEPTED
+        if cmd == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return self.set_message_interval(int(p[0]), p[1])
+        if cmd == mav.MAV_CMD_REQUEST_MESSAGE:
+            return self.request_message(int(p[0]))
+        if cmd == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:   # deprecated; older GCSs
+            return self.request_message(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        if cmd == mav.MAV_CMD_DO_REPOSITION:
+            return self._reposition(p, frame)
+        if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
+            if self.mission_server is None:
+                return mav.MAV_RESULT_UNSUPPORTED
+            return self.mission_server.do_set_mission_current(p[0], p[1])
+        return mav.MAV_RESULT_UNSUPPORTED
+
+    def _reposition(self, p, frame: int | None) -> int:
+        if self.planner is None:
+            return mav.MAV_RESULT_UNSUPPORTED
+        lat, lon = p[4], p[5]       # COMMAND_LONG: degrees
+        if frame is not None:
+            # COMMAND_INT: x, y are degE7 in every global frame; the *_INT frames are
+            # deprecated synonyms (common.xml). MAVSDK's goto_location sends MAV_FRAME_GLOBAL.
+            if frame not in mc.FLOWN_GLOBAL_FRAMES:
+                return mav.MAV_RESULT_UNSUPPORTED
+            lat, lon = lat / 1e7, lon / 1e7
+        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
+            return mav.MAV_RESULT_DENIED
+        north, east = latlon_to_ned(lat, lon, self.settings.origin_lat_deg,
+                                    self.settings.origin_lon_deg)
+        change_mode = int(p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+        if self.mode is not Mode.GUIDED and not change_mode:
+            return mav.MAV_RESULT_DENIED
+        return self.goto(north, east)
+
+    def goto(self, north: float, east: float) -> int:
+        """Enter GUIDED towards (north, east) in metres."""
+        if self.planner is None:
+            return mav.MAV_RESULT_UNSUPPORTED
+        if self.x is None:
+            return mav.MAV_RESULT_TEMPORARILY_REJECTED
+        changed = self.mode is not Mode.GUIDED
+        self.mode = Mode.GUIDED
+        self._guided_target = (north, east)
+        if self.armed:
+            self._activate(Mode.GUIDED, target=(north, east))
+        self.statustext(f"GUIDED to N {north:.1f} m, E {east:.1f} m")
+        if changed:
+            self.send_heartbeat()
+        return mav.MAV_RESULT_ACCEPTED if self.mode is Mode.GUIDED else mav.MAV_RESULT_FAILED
+
+    def _on_set_position_target_local_ned(self, msg, wall: float) -> None:
+        if msg.coordinate_frame != mav.MAV_FRAME_LOCAL_NED:
+            return
+        if msg.type_mask & 0b11 or not (math.isfinite(msg.x) and math.isfinite(msg.y)):
+            return  # position not given
+        self.goto(msg.x, msg.y)
+
+    def _on_set_mode(self, msg, wall: float) -> None:
+        if msg.target_system not in (0, ids.VEHICLE_SYSID):
+            return
+        mode = Mode.from_custom(msg.custom_mode)
+        if mode is not None and msg.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            self.set_mode(mode)
+
+    # ------------------------------------------------------------------ telemetry
+    def set_message_interval(self, msgid: int, interval_us: float) -> int:
+        if msgid not in STREAMABLE:
+            return mav.MAV_RESULT_UNSUPPORTED if msgid not in REQUESTABLE else \
+                mav.MAV_RESULT_DENIED
+        if not math.isfinite(interval_us):
+            return mav.MAV_RESULT_DENIED
+        if interval_us == 0:
+            self._custom_interval.pop(msgid, None)
+        elif interval_us < 0:
+            self._custom_interval[msgid] = -1.0
+        else:
+            self._custom_interval[msgid] = interval_us / 1e6
+        self._next_t.pop(msgid, None)
+        self._next_due = 0.0
+        return mav.MAV_RESULT_ACCEPTED
+
+    def interval_s(self, msgid: int) -> float:
+        """Current interval (s of sim time) of a stream; <= 0 means off."""
+        if msgid in self._custom_interval:
+            return self._custom_interval[msgid]
+        default = STREAMABLE[msgid]
+        return default if default is not None else 1.0 / self.settings.telem_rate_hz
+
+    def request_message(self, msgid: int) -> int:
+        if msgid not in REQUESTABLE:
+            return mav.MAV_RESULT_UNSUPPORTED
+        self._after_ack.append(msgid)
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _telemetry(self, t: float) -> None:
+        if t + 1e-9 < self._next_due:
+            return                    # nothing due: the common case at 200 Hz
+        for msgid in STREAMABLE:
+            iv = self.interval_s(msgid)
+            if iv <= 0:
+                continue
+            nxt = self._next_t.get(msgid, 0.0)
+            if t + 1e-9 >= nxt:
+                self._next_t[msgid] = t + iv if t - nxt > iv else nxt + iv
+                self._emit(msgid)
+        self._next_due = min(self._next_t.get(m, 0.0) for m in STREAMABLE
+                             if self.interval_s(m) > 0) if self._next_t else 0.0
+
+    def _base_mode(self) -> int:
+        base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.armed:
+            base |= mav.MAV_MODE_FLAG_SAFETY_ARMED
+        if self.mode is Mode.AUTO:
+            base |= mav.MAV_MODE_FLAG_AUTO_ENABLED
+        if self.mode is Mode.GUIDED:
+            base |= mav.MAV_MODE_FLAG_GUIDED_ENABLED
+        return base
+
+    def send_heartbeat(self) -> None:
+        if self.state_failsafe or self.gcs_failsafe_active:
+            status = mav.MAV_STATE_CRITICAL
+        elif self.armed:
+            status = mav.MAV_STATE_ACTIVE
+        else:
+            status = mav.MAV_STATE_STANDBY
+        self.send(self.mav.heartbeat_encode(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC,
+                                            self._base_mode(), int(self.mode), status))
+
+    def send_mission_current(self) -> None:
+        if self.mission_server is not None:
+            self.send(self.mission_server.mission_current_msg())
+            return
+        total = len(self.mission_items)
+        state = mav.MISSION_STATE_NO_MISSION if total == 0 else mav.MISSION_STATE_NOT_STARTED
+        self.send(self.mav.mission_current_encode(self.mission_current, total or 0xFFFF, state,
+                                                  1 if self.mode is Mode.AUTO else 0))
+
+    def _emit(self, msgid: int) -> None:
+        m = self.mav
+        ms = self.sim_ms
+        x = self.x
+        o = self.out
+        s = self.settings
+        if msgid == mav.MAVLINK_MSG_ID_HEARTBEAT:
+            self.send_heartbeat()
+        elif msgid == mav.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_GPS
+                       | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_PREARM_CHECK)
+            health = 0 if self.state_failsafe else sensors
+            if self.x is None:      # arming would be refused (no state yet)
+                health &= ~mav.MAV_SYS_STATUS_PREARM_CHECK
+            self.send(m.sys_status_encode(sensors, sensors, health, 0, 0xFFFF, -1, -1,
+                                          0, 0, 0, 0, 0, 0))
+        elif msgid == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self.send(m.autopilot_version_encode(CAPABILITIES, 0x00010000, 0, 0, 0,
+                                                 b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, 0))
+        elif msgid == mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:
+            self.send(m.gps_global_origin_encode(int(round(s.origin_lat_deg * 1e7)),
+                                                 int(round(s.origin_lon_deg * 1e7)), 0,
+                                                 int(round((self.t or 0.0) * 1e6))))
+        elif msgid == mav.MAVLINK_MSG_ID_HOME_POSITION:
+            self.send(m.home_position_encode(int(round(s.origin_lat_deg * 1e7)),
+                                             int(round(s.origin_lon_deg * 1e7)), 0,
+                                             0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                                             int(round((self.t or 0.0) * 1e6))))
+        elif msgid == mav.MAVLINK_MSG_ID_MISSION_CURRENT:
+            self.send_mission_current()
+        elif x is None:
+            return
+        elif msgid == mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            c, sn = math.cos(x[2]), math.sin(x[2])
+            self.send(m.local_position_ned_encode(ms, _f(x[0]), _f(x[1]), 0.0,
+                                                  _f(x[3] * c - x[4] * sn),
+                                                  _f(x[3] * sn + x[4] * c), 0.0))
+        elif msgid == mav.MAVLINK_MSG_ID_ATTITUDE:
+            self.send(m.attitude_encode(ms, 0.0, 0.0, _f(x[2]), 0.0, 0.0, _f(x[5])))
+        elif msgid == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon = ned_to_latlon(x[0], x[1], s.origin_lat_deg, s.origin_lon_deg)
+            c, sn = math.cos(x[2]), math.sin(x[2])
+            vx, vy = x[3] * c - x[4] * sn, x[3] * sn + x[4] * c
+            hdg = int(round(math.degrees(x[2]) % 360.0 * 100)) % 36000
+            self.send(m.global_position_int_encode(ms, int(round(lat * 1e7)),
+                                                   int(round(lon * 1e7)), 0, 0,
+                                                   int(round(_f(vx) * 100)),
+                                                   int(round(_f(vy) * 100)), 0, hdg))
+        elif msgid == mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED:
+            if self.nav is None:
+                return
+            mask = (mav.POSITION_TARGET_TYPEMASK_Z_IGNORE | mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+                    | mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                    | mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                    | mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+            self.send(m.position_target_local_ned_encode(
+                ms, mav.MAV_FRAME_LOCAL_NED, mask, _f(o.xd), _f(o.yd), 0.0, _f(o.vxd), _f(o.vyd),
+                0.0, _f(o.axd), _f(o.ayd), 0.0, 0.0, 0.0))
+        elif msgid == mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
+            if self.nav is None or self.t is None:
+                return
+            tx, ty = self.nav.target(self.t)
+            dist = math.hypot(tx - x[0], ty - x[1])
+            bearing = int(round(self.nav.bearing_deg(self.t, x[0], x[1]))) % 360
+            nav_bearing = int(round(math.degrees(math.atan2(o.vyd, o.vxd)))) \
+                if math.hypot(o.vxd, o.vyd) > 1e-6 else bearing
+            self.send(m.nav_controller_output_encode(
+                0.0, 0.0, nav_bearing, bearing, min(int(dist), 65535), 0.0, 0.0,
+                _f(self.nav.cross_track(self.t, x[0], x[1]))))
+        elif msgid == mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            for name, value in ((b"s1", o.s1), (b"s2", o.s2), (b"tau_u", o.tau_u),
+                                (b"tau_r", o.tau_r)):
+                self.send(m.named_value_float_encode(ms, name, _f(value)))
+
+    # ------------------------------------------------------------------ parameters
+    def _param_value(self, name: str) -> object:
+        return self.mav.param_value_encode(name.encode(), self.params.get(self.settings, name),
+                                           mav.MAV_PARAM_TYPE_REAL32, len(self.params),
+                                           self.params.index[name])
+
+    def _on_param_request_list(self, msg, wall: float) -> None:
+        for spec in self.params.specs:
+            self.send(self._param_value(spec.name))
+
+    def _on_param_request_read(self, msg, wall: float) -> None:
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        name = name.rstrip("\0")
+        if msg.param_index >= 0:
+            if msg.param_index < len(self.params):
+                self.send(self._param_value(self.params.specs[msg.param_index].name))
+        elif name in self.params.by_name:
+            self.send(self._param_value(name))
+
+    def _on_param_set(self, msg, wall: float) -> None:
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        name = name.rstrip("\0")
+        if name not in self.params.by_name:
+            self.statustext(f"unknown parameter {name}", mav.MAV_SEVERITY_WARNING)
+            return
+        new, err = self.params.set(self.settings, name, float(msg.param_value))
+        if err is not None:
+            self.statustext(f"refused {err}"[:200], mav.MAV_SEVERITY_WARNING)
+        else:
+            self.apply_settings(new)
+        self.send(self._param_value(name))
+
+    def apply_settings(self, new: AutopilotSettings) -> None:
+        """Take new settings at once: recompile the law, keep the integral and the plan."""
+        old = self.settings
+        self.settings = new
+        if self.controller is not None:
+            eu_int = self.controller.eu_int
+            self.controller = Controller(new.law, self.vehicle, self.nav, new.rate_hz)
+            if new.scheme == old.scheme:
+                self.controller.eu_int = eu_int     # same law, new gains: keep its state
+        if new.scheme != old.scheme:
+            self.statustext(f"law {new.scheme}")
+        if new.telem_rate_hz != old.telem_rate_hz:
+            self._next_t.clear()
+            self._next_due = 0.0
+        if self.planner is not None and new.guidance is not old.guidance:
+            self.planner.limits = new.guidance

@@ -1,0 +1,134 @@
+"""One experiment case (scheme x reference x disturbance ...): build, run, summarise."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from autopilot.control.controller import Controller
+from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.guidance.analytic import REFERENCES, paper_reference
+from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.validation import ParameterError
+from experiments import metrics
+from experiments.runner import RunResult, simulate
+from sim.disturbances import DISTURBANCES, paper_disturbance
+from sim.plant import Plant
+
+# The paper starts every run at rest with psi(0) = 0. For its circle that gives
+# ud(0) = -0.49 m/s, which breaks the laws' assumption ud > 0; our default for the
+# circle is the reference's initial direction of motion instead (see README).
+DEFAULT_INITIAL_YAW_DEG = {"line": 0.0, "circle": 90.0}
+
+POS_SETTLE_TOL_M = 0.05
+VEL_SETTLE_TOL_M_S = 0.01
+
+
+@dataclass(frozen=True)
+class Case:
+    """Settings of one offline run (defaults: the paper's line case with TSMC)."""
+
+    scheme: str = "tsmc"
+    reference: str = "line"
+    disturbance: str = "none"
+    duration_s: float = 30.0
+    rate_hz: float = 200.0
+    substeps: int = 4
+    vehicle: str = "remus100-paper"
+    initial_yaw_deg: float | None = None
+    gains: str | None = None
+
+    def __post_init__(self) -> None:
+        checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES))
+        for name, allowed in checks:
+            if getattr(self, name) not in allowed:
+                raise ParameterError(
+                    f"{name}: expected one of {list(allowed)}, got {getattr(self, name)!r}")
+        for name in ("duration_s", "rate_hz"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name}: expected a finite value > 0, got {value!r}")
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ParameterError(f"substeps: expected an integer >= 1, got {self.substeps!r}")
+        if self.initial_yaw_deg is not None and not math.isfinite(self.initial_yaw_deg):
+            raise ParameterError(f"initial_yaw_deg: expected a finite angle, "
+                                 f"got {self.initial_yaw_deg!r}")
+
+    @property
+    def yaw0_deg(self) -> float:
+        if self.initial_yaw_deg is not None:
+            return self.initial_yaw_deg
+        return DEFAULT_INITIAL_YAW_DEG[self.reference]
+
+    @property
+    def label(self) -> str:
+        return f"{self.reference}/{self.disturbance}/{self.scheme}"
+
+
+def build(case: Case) -> tuple[Plant, Controller, tuple[float, ...], VehicleParams]:
+    """Plant, controller and initial state for ``case``. Raises ParameterError."""
+    vehicle = load_vehicle(case.vehicle)
+    cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
+    controller = Controller(cfg, vehicle, paper_reference(case.reference), case.rate_hz)
+    plant = Plant(vehicle, paper_disturbance(case.disturbance))
+    x0 = (0.0, 0.0, math.radians(case.yaw0_deg), 0.0, 0.0, 0.0)
+    return plant, controller, x0, vehicle
+
+
+def run_case(case: Case, progress: Callable[[float], None] | None = None
+             ) -> tuple[RunResult, dict[str, Any]]:
+    """Run ``case`` and return the time series and its summary (see :func:`summarize`)."""
+    plant, controller, x0, vehicle = build(case)
+    result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress)
+    return result, summarize(case, result, vehicle)
+
+
+def _num(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def summarize(case: Case, r: RunResult, vehicle: VehicleParams) -> dict[str, Any]:
+    """The metrics of one run as a JSON-ready dict (None where undefined)."""
+    t = r["t_s"]
+    pe = metrics.position_error(r["x_m"], r["y_m"], r["xd_m"], r["yd_m"])
+    n = r.n
+    out: dict[str, Any] = {
+        "scheme": case.scheme,
+        "reference": case.reference,
+        "disturbance": case.disturbance,
+        "vehicle": vehicle.name,
+        "rate_hz": case.rate_hz,
+        "duration_s": case.duration_s,
+        "initial_yaw_deg": case.yaw0_deg,
+        "s1_0": _num(float(r["s1"][0])) if n else None,
+        "s2_0": _num(float(r["s2"][0])) if n else None,
+        "s1_reach_s": metrics.first_time_within(t, r["s1"], r.phi),
+        "s2_reach_s": metrics.first_time_within(t, r["s2"], r.phi),
+        "eu_settle_s": metrics.last_time_outside(t, r.extra["eu_m_s"], VEL_SETTLE_TOL_M_S),
+        "ev_settle_s": metrics.last_time_outside(t, r.extra["ev_m_s"], VEL_SETTLE_TOL_M_S),
+        "pos_settle_s": metrics.last_time_outside(t, pe, POS_SETTLE_TOL_M),
+        "final_pos_error_m": _num(float(pe[-1])) if n else None,
+        "rms_pos_error_m": _num(metrics.rms(pe)),
+        "max_pos_error_last_10s_m": _num(metrics.max_abs(pe[t >= t[-1] - 10.0])) if n else None,
+        "max_abs_tau_u_N": _num(metrics.max_abs(r["tau_u_N"])),
+        "max_abs_tau_r_Nm": _num(metrics.max_abs(r["tau_r_Nm"])),
+        "effort_tau_u_N2s": metrics.control_effort(t, r["tau_u_N"]),
+        "effort_tau_r_N2m2s": metrics.control_effort(t, r["tau_r_Nm"]),
+        "tv_tau_u_N": metrics.total_variation(r["tau_u_N"]),
+        "tv_tau_r_Nm": metrics.total_variation(r["tau_r_Nm"]),
+        "saturation_share_tau_u": metrics.saturation_share(r["tau_u_N"], vehicle.tau_u_max_N),
+        "saturation_share_tau_r": metrics.saturation_share(r["tau_r_Nm"], vehicle.tau_r_max_Nm),
+        "ok": r.ok,
+        "message": r.message,
+    }
+    if r.fail_time_s is not None:
+        out["fail_time_s"] = r.fail_time_s
+        out["fail_status"] = r.status.name
+    return out
+
+
+def case_dict(case: Case) -> dict[str, Any]:
+    return asdict(case)

@@ -1,0 +1,117 @@
+"""`auv-experiment`: run plant and controller in one process (no sockets).
+
+Examples::
+
+    auv-experiment --scheme tsmc --reference line --json
+    auv-experiment --scheme ntsmc --disturbance pulse --plots out/ --csv out/run.csv
+    auv-experiment --reproduce out/paper
+    auv-experiment --mission missions/square.yaml --scheme ntsmc --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from autopilot.control.gains import SCHEMES
+from autopilot.guidance.analytic import REFERENCES
+from autopilot.validation import ParameterError
+from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
+from experiments.runner import write_csv
+from sim.disturbances import DISTURBANCES
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="auv-experiment",
+        description="Fly the REMUS model with a sliding-mode law in one process: the paper's "
+                    "references and disturbances, metrics, CSV and plots; --reproduce runs "
+                    "every case of the paper and writes REPORT.md.")
+    ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
+    ap.add_argument("--reference", choices=REFERENCES, default="line",
+                    help="the paper's analytic reference")
+    ap.add_argument("--disturbance", choices=DISTURBANCES, default="none",
+                    help="disturbance case of eqs. (62)-(64)")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="simulated time in s (default 30; with --mission: the planned "
+                         "mission time plus one lap of the final loiter)")
+    ap.add_argument("--rate-hz", type=float, default=200.0,
+                    help="controller rate, zero-order hold (default 200)")
+    ap.add_argument("--substeps", type=int, default=4,
+                    help="plant RK4 steps per control period (default 4)")
+    ap.add_argument("--vehicle", default="remus100-paper",
+                    help="vehicle name (remus100-paper, remus100-prestero) or YAML path")
+    ap.add_argument("--gains", default=None, metavar="YAML",
+                    help="YAML file overriding the paper's gains")
+    ap.add_argument("--initial-yaw-deg", type=float, default=None,
+                    help="initial heading in degrees from north (default: "
+                         + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_INITIAL_YAW_DEG.items())
+                         + ")")
+    ap.add_argument("--csv", type=Path, default=None, metavar="PATH",
+                    help="write one row per control step")
+    ap.add_argument("--plots", type=Path, default=None, metavar="DIR",
+                    help="write PNG figures like the paper's Figs. 3-7")
+    ap.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    ap.add_argument("--reproduce", type=Path, default=None, metavar="DIR",
+                    help="run all paper cases, write figures and REPORT.md into DIR")
+    ap.add_argument("--mission", type=Path, default=None, metavar="PATH",
+                    help="fly a mission YAML file (or a shipped mission's name) instead of "
+                         "--reference; the JSON adds arrival times, tracking and "
+                         "cross-track errors, mission time")
+    return ap
+
+
+def _print_summary(s: dict) -> None:
+    keys = ["s1_0", "s1_reach_s", "s2_reach_s", "eu_settle_s", "ev_settle_s", "pos_settle_s",
+            "final_pos_error_m", "rms_pos_error_m", "max_abs_tau_u_N", "max_abs_tau_r_Nm"]
+    print(f"{s['scheme']} on {s['reference']} with disturbance {s['disturbance']} "
+          f"({s['vehicle']}, {s['rate_hz']:g} Hz): {s['message']}")
+    for k in keys:
+        v = s.get(k)
+        print(f"  {k:20s} {'-' if v is None else format(v, '.6g')}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.mission is not None:
+        from experiments.mission_run import cli_main
+        return cli_main(args)
+    if args.duration is None:
+        args.duration = 30.0
+    try:
+        case = Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
+                    duration_s=args.duration, rate_hz=args.rate_hz, substeps=args.substeps,
+                    vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
+                    gains=args.gains)
+        if args.reproduce is not None:
+            from experiments.reproduce import reproduce
+            out = reproduce(args.reproduce, case)
+            print(f"wrote {out['report']}")
+            return 0
+        result, summary = run_case(case)
+    except ParameterError as exc:
+        print(f"auv-experiment: error: {exc}", file=sys.stderr)
+        return 2
+    if args.csv is not None:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        write_csv(result, args.csv)
+    if args.plots is not None:
+        from autopilot.model.vehicle import load_vehicle
+        from experiments.plots import standard_figures
+        v = load_vehicle(case.vehicle)
+        standard_figures([(case.scheme.upper(), {**result.columns, **result.extra})],
+                         args.plots, f"{case.reference}_{case.disturbance}_{case.scheme}",
+                         case.label, v.tau_u_max_N, v.tau_r_max_Nm)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_summary(summary)
+    return 0 if summary["ok"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+

@@ -1,0 +1,336 @@
+"""Offline missions: `auv-experiment --mission missions/NAME.yaml --scheme S`.
+
+The mission is planned (:func:`autopilot.guidance.plan_mission`) from the start pose of the
+file (``start:``; without one: at rest at the origin heading north), flown with the same
+closed loop as the paper's cases (:func:`experiments.runner.simulate`: ZOH control
+at ``rate_hz``, RK4 plant), and the progress tracker of the autopilot
+(:class:`autopilot.mission.MissionProgress`) is run on the flown positions at every control
+step, as the SITL autopilot does to send MISSION_ITEM_REACHED.
+
+The default duration is the planned mission time (start to the final loiter) plus one lap of
+the final loiter. The summary is :func:`experiments.case.summarize` plus the mission
+metrics of :func:`mission_metrics`.
+
+``python -m experiments.mission_run --table`` flies every shipped mission with
+TSMC, FTSMC and NTSMC on both vehicles and prints the table of the README.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.control.controller import Controller
+from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains
+from autopilot.guidance.limits import GuidanceLimits, load_limits
+from autopilot.guidance.planner import MissionReference, StartState, plan_mission
+from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
+from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.validation import ParameterError
+from experiments import metrics
+from experiments.case import summarize
+from experiments.runner import RunResult, simulate, write_csv
+from sim.disturbances import DISTURBANCES, paper_disturbance
+from sim.plant import Plant
+
+# Tracking error statistics exclude the first seconds, in which the vehicle (at rest)
+# catches up with a reference that starts at the lowest planned speed.
+SETTLE_S = 10.0
+MISSIONS_DIR = Path(__file__).resolve().parents[1] / "missions"
+SHIPPED = ("survey", "square", "hairpin", "loiter", "line")
+
+
+@dataclass(frozen=True)
+class MissionCase:
+    """Settings of one offline mission run.
+
+    ``duration_s`` None: planned mission time plus one lap of the final loiter.
+    ``initial_yaw_deg`` overrides the start heading of the file; ``guidance`` is an
+    optional YAML file of :class:`GuidanceLimits` fields.
+    """
+
+    mission: str
+    scheme: str = "tsmc"
+    vehicle: str = "remus100-paper"
+    rate_hz: float = 200.0
+    substeps: int = 4
+    duration_s: float | None = None
+    disturbance: str = "none"
+    gains: str | None = None
+    initial_yaw_deg: float | None = None
+    guidance: str | None = None
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES)):
+            if getattr(self, name) not in allowed:
+                raise ParameterError(
+                    f"{name}: expected one of {list(allowed)}, got {getattr(self, name)!r}")
+        if not (isinstance(self.rate_hz, (int, float)) and math.isfinite(self.rate_hz)
+                and self.rate_hz > 0):
+            raise ParameterError(f"rate_hz: expected a finite value > 0, got {self.rate_hz!r}")
+        if self.duration_s is not None and not (math.isfinite(self.duration_s)
+                                                and self.duration_s > 0):
+            raise ParameterError(f"duration_s: expected a finite value > 0, got "
+                                 f"{self.duration_s!r}")
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ParameterError(f"substeps: expected an integer >= 1, got {self.substeps!r}")
+
+
+@dataclass(frozen=True)
+class _SummaryView:
+    """What :func:`experiments.case.summarize` reads of a case."""
+
+    scheme: str
+    reference: str
+    disturbance: str
+    rate_hz: float
+    duration_s: float
+    yaw0_deg: float
+
+
+@dataclass(frozen=True)
+class MissionRun:
+    """Everything one mission run produced."""
+
+    case: MissionCase
+    mission: Mission
+    vehicle: VehicleParams
+    limits: GuidanceLimits
+    reference: MissionReference
+    result: RunResult
+    summary: dict[str, Any]
+    planning_time_s: float
+
+
+def start_state(mission: Mission, initial_yaw_deg: float | None = None) -> StartState:
+    """The file's start pose (default: at rest at the origin heading north)."""
+    s = mission.start
+    north, east, yaw, speed = (s.north_m, s.east_m, s.yaw_rad, s.speed_m_s) if s else \
+        (0.0, 0.0, 0.0, 0.0)
+    if initial_yaw_deg is not None:
+        yaw = math.radians(initial_yaw_deg)
+    return StartState(north, east, yaw, speed)
+
+
+def resolve_mission_path(name_or_path: str) -> Path:
+    """A mission file path, or the name of a shipped mission (``square`` ...)."""
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    shipped = MISSIONS_DIR / f"{name_or_path}.yaml"
+    if shipped.is_file():
+        return shipped
+    raise ParameterError(f"{name_or_path}: no such mission file; shipped missions: "
+                         f"{list(SHIPPED)} in {MISSIONS_DIR}")
+
+
+def waypoint_circles(mission: Mission) -> list[tuple[float, float, float]]:
+    """(north, east, acceptance radius) of every waypoint, for the path plot."""
+    return [(w.north_m, w.east_m, w.acceptance_radius_m) for _, w in mission.waypoints]
+
+
+def mission_metrics(mission: Mission, ref: MissionReference, r: RunResult,
+                    loiter_acceptance_m: float = 2.0) -> dict[str, Any]:
+    """Mission metrics of a run.
+
+    - ``items``: per navigation item, the planned arrival, the flown arrival (progress
+      tracker on the flown positions at every control step), the closest approach (m;
+      to the circle for a loiter) and whether it was reached within its radius;
+    - ``tracking_*``: distance to the reference (RMS, max; all, and from t0 + 10 s);
+    - ``cross_track_*``: distance to the straight leg towards the waypoint the reference
+      is flying to (previous waypoint, loiter exit or start -> waypoint), over the legs'
+      planned windows (not during loiters);
+    - ``mission_time_s`` (planned, start to final loiter) and ``mission_time_flown_s``
+      (the flown arrival at, or completion of, the last navigation item).
+    """
+    t, x, y = r["t_s"], r["x_m"], r["y_m"]
+    pe = metrics.position_error(x, y, r["xd_m"], r["yd_m"])
+    late = t >= ref.t0 + SETTLE_S
+    progress = MissionProgress(mission, loiter_acceptance_m=loiter_acceptance_m)
+    for tk, xk, yk in zip(t.tolist(), x.tolist(), y.tolist(), strict=True):
+        progress.update(tk, xk, yk)
+    reached = progress.reached_times
+    completed = progress.completed_times
+    items = []
+    for seq, item in enumerate(mission.items):
+        if not isinstance(item, Waypoint | Loiter):
+            continue
+        d = np.hypot(x - item.north_m, y - item.east_m)
+        if isinstance(item, Loiter):
+            d = np.abs(d - item.radius_m)
+            radius = loiter_acceptance_m
+        else:
+            radius = item.acceptance_radius_m
+        plan = ref.items[seq]
+        items.append({
+            "seq": seq, "kind": item.kind, "north_m": item.north_m, "east_m": item.east_m,
+            "acceptance_radius_m": radius,
+            "planned_arrival_s": plan.arrival_s, "arrival_s": reached.get(seq),
+            "completed_s": completed.get(seq),
+            "closest_m": float(d.min()) if d.size else None,
+            "reached": seq in reached})
+    xt = np.full(len(t), np.nan)
+    for leg in ref.legs:
+        m = (t >= leg.t_start_s) & (t < leg.t_end_s)
+        if np.any(m):
+            xt[m] = leg.cross_track(x[m], y[m])
+    xt = xt[np.isfinite(xt)]
+    nav = [it for it in items if it["reached"]]
+    last = items[-1] if items else None
+    flown = None
+    if last is not None and last["reached"]:
+        flown = (last["completed_s"] if last["completed_s"] is not None
+                 else last["arrival_s"]) - ref.t0
+    return {
+        "items": items,
+        "all_reached": bool(items) and len(nav) == len(items),
+        "tracking_rms_m": _num(metrics.rms(pe)),
+        "tracking_max_m": _num(metrics.max_abs(pe)),
+        "tracking_rms_after_10s_m": _num(metrics.rms(pe[late])),
+        "tracking_max_after_10s_m": _num(metrics.max_abs(pe[late])),
+        "cross_track_rms_m": _num(metrics.rms(xt)),
+        "cross_track_max_m": _num(metrics.max_abs(xt)),
+        "mission_time_s": ref.mission_time_s,
+        "mission_time_flown_s": flown,
+        "final_loiter_start_s": ref.final_loiter_start_s,
+    }
+
+
+def _num(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def run_mission(case: MissionCase, progress: Callable[[float], None] | None = None
+                ) -> MissionRun:
+    """Plan and fly ``case``. Raises ParameterError (MissionError, GuidanceError)."""
+    vehicle = load_vehicle(case.vehicle)
+    path = resolve_mission_path(case.mission)
+    mission = load_mission(path, vehicle)
+    limits = load_limits(vehicle, case.guidance)
+    start = start_state(mission, case.initial_yaw_deg)
+    t_plan = time.perf_counter()
+    ref = plan_mission(mission, start, limits)
+    planning_time = time.perf_counter() - t_plan
+    cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
+    controller = Controller(cfg, vehicle, ref, case.rate_hz)
+    plant = Plant(vehicle, paper_disturbance(case.disturbance))
+    x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
+    duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
+    result = simulate(plant, controller, x0, duration, case.substeps, progress)
+    view = _SummaryView(case.scheme, f"mission:{mission.name or path.stem}", case.disturbance,
+                        case.rate_hz, duration, math.degrees(start.yaw_rad))
+    summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
+    summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
+                    "plan_iterations": ref.iterations})
+    summary.update(mission_metrics(mission, ref, result))
+    summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
+    return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
+
+
+def write_outputs(run: MissionRun, csv: Path | None, plots: Path | None) -> None:
+    """CSV (the runner's columns; xd, yd are the mission reference) and the five figures
+    (the path with waypoints, acceptance circles and reference)."""
+    if csv is not None:
+        csv.parent.mkdir(parents=True, exist_ok=True)
+        write_csv(run.result, csv)
+    if plots is not None:
+        from experiments.plots import standard_figures
+        name = run.summary["mission"]
+        standard_figures([(run.case.scheme.upper(), {**run.result.columns, **run.result.extra})],
+                         plots, f"mission_{name}_{run.case.scheme}",
+                         f"mission {name}/{run.case.scheme}", run.vehicle.tau_u_max_N,
+                         run.vehicle.tau_r_max_Nm, waypoints=waypoint_circles(run.mission))
+
+
+def print_summary(s: dict[str, Any]) -> None:
+    print(f"{s['scheme']} on mission {s['mission']} ({s['vehicle']}, {s['rate_hz']:g} Hz, "
+          f"{s['duration_s']:.1f} s): {s['message']}")
+    for it in s["items"]:
+        arr = "-" if it["arrival_s"] is None else f"{it['arrival_s']:.2f}"
+        plan = "-" if it["planned_arrival_s"] is None else f"{it['planned_arrival_s']:.2f}"
+        print(f"  item {it['seq']:3d} {it['kind']:8s} planned {plan:>8s} s  reached {arr:>8s} s"
+              f"  closest {it['closest_m']:.3f} m (radius {it['acceptance_radius_m']:g})")
+    for k in ("all_reached", "tracking_rms_after_10s_m", "tracking_max_after_10s_m",
+              "tracking_max_m", "cross_track_rms_m", "cross_track_max_m", "mission_time_s",
+              "mission_time_flown_s"):
+        v = s.get(k)
+        print(f"  {k:26s} {'-' if v is None else (v if isinstance(v, bool) else format(v, '.4g'))}")
+
+
+def cli_main(args: argparse.Namespace) -> int:
+    """The ``--mission`` branch of ``auv-experiment`` (exit 0: completed and every item
+    reached; 1: a law refused or an item was not reached; 2: bad input)."""
+    if args.reproduce is not None:
+        print("auv-experiment: error: --mission and --reproduce exclude each other",
+              file=sys.stderr)
+        return 2
+    try:
+        case = MissionCase(mission=str(args.mission), scheme=args.scheme, vehicle=args.vehicle,
+                           rate_hz=args.rate_hz, substeps=args.substeps,
+                           duration_s=args.duration, disturbance=args.disturbance,
+                           gains=args.gains, initial_yaw_deg=args.initial_yaw_deg)
+        run = run_mission(case)
+    except ParameterError as exc:
+        print(f"auv-experiment: error: {exc}", file=sys.stderr)
+        return 2
+    write_outputs(run, args.csv, args.plots)
+    if args.json:
+        print(json.dumps(run.summary))
+    else:
+        print_summary(run.summary)
+    return 0 if run.summary["mission_ok"] else 1
+
+
+def table(vehicles=("remus100-paper", "remus100-prestero"), missions=SHIPPED,
+          schemes=TERMINAL_SCHEMES) -> str:
+    """The mission x scheme table (markdown) for each vehicle."""
+    lines = []
+    for vehicle in vehicles:
+        lines += [f"\n{vehicle}:\n",
+                  "| mission | scheme | reached | law | tracking RMS / max after 10 s (m) | "
+                  "cross-track RMS / max (m) | mission time planned / flown (s) |",
+                  "|---|---|---|---|---|---|---|"]
+        for name in missions:
+            for scheme in schemes:
+                run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle))
+                s = run.summary
+                n_ok = sum(1 for it in s["items"] if it["reached"])
+                flown = s["mission_time_flown_s"]
+                lines.append(
+                    f"| {name} | {scheme} | {n_ok}/{len(s['items'])} | "
+                    f"{'ok' if s['ok'] else s['message']} | "
+                    f"{s['tracking_rms_after_10s_m']:.2g} / {s['tracking_max_after_10s_m']:.2g} | "
+                    f"{s['cross_track_rms_m']:.2f} / {s['cross_track_max_m']:.2f} | "
+                    f"{s['mission_time_s']:.1f} / "
+                    f"{'-' if flown is None else format(flown, '.1f')} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m experiments.mission_run",
+                                 description="The shipped missions x TSMC/FTSMC/NTSMC table.")
+    ap.add_argument("--table", action="store_true", help="fly every shipped mission")
+    ap.add_argument("--vehicle", action="append", default=None,
+                    help="vehicle(s) (default: remus100-paper and remus100-prestero)")
+    args = ap.parse_args(argv)
+    if not args.table:
+        ap.print_help()
+        return 0
+    t = time.perf_counter()
+    print(table(tuple(args.vehicle) if args.vehicle else
+                ("remus100-paper", "remus100-prestero")))
+    print(f"\n({time.perf_counter() - t:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
