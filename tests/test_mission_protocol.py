@@ -11,6 +11,7 @@ import pytest
 from lossy_relay import wire
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.link.statustext import encode
 from autopilot.mission.protocol import (
     UINT16_MAX,
     MissionItem,
@@ -19,7 +20,6 @@ from autopilot.mission.protocol import (
     item_from_legacy,
     parse_refusal_text,
     refusal_text,
-    statustext_messages,
 )
 from autopilot.mission.server import MissionServer, MissionServerSettings, ServerState, Transfer
 
@@ -631,13 +631,13 @@ def test_mission_current_and_item_reached_builders():
 
 # --------------------------------------------------------------------------- pieces
 def test_statustext_chunking_round_trips():
-    short = statustext_messages("mission item 3: x/latitude is invalid (NaN or inf)", 3, 9)
+    short = encode("mission item 3: x/latitude is invalid (NaN or inf)", 3, 9)
     assert len(short) == 1 and short[0].id == 0          # exactly 50 bytes: one message
     text = "y" * 120
-    parts = [wire(m, 1, 1) for m in statustext_messages(text, 3, 9)]
+    parts = [wire(m, 1, 1) for m in encode(text, 3, 9)]
     assert [(p.id, p.chunk_seq, len(p.text)) for p in parts] == [(9, 0, 50), (9, 1, 50),
                                                                   (9, 2, 20)]
-    parts = [wire(m, 1, 1) for m in statustext_messages("z" * 100, 3, 9)]
+    parts = [wire(m, 1, 1) for m in encode("z" * 100, 3, 9)]
     assert [len(p.text) for p in parts] == [50, 50, 0]  # empty chunk ends a 100-byte text
     assert parse_refusal_text(refusal_text(12, "why")) == (12, "why")
     assert parse_refusal_text("mission refused: x") is None

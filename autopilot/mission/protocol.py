@@ -36,8 +36,6 @@ _log = logging.getLogger(__name__)
 
 MISSION_TYPE_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 MISSION_TYPE_ALL = mavlink2.MAV_MISSION_TYPE_ALL
-STATUSTEXT_LEN = 50          # STATUSTEXT.text is char[50]
-_MAX_STATUSTEXT_CHARS = 200  # a refusal reason longer than this is cut (4 chunks)
 
 RESULT_WORDS = MappingProxyType({
     mavlink2.MAV_MISSION_ACCEPTED: "mission accepted",
@@ -115,27 +113,6 @@ def parse_refusal_text(text: str) -> tuple[int, str] | None:
     if m is None:
         return None
     return int(m.group(1)), m.group(2)
-
-
-def statustext_messages(text: str, severity: int, chunk_id: int) -> list:
-    """STATUSTEXT message(s) carrying ``text``, chunked as common.xml's STATUSTEXT says.
-
-    A text of at most 50 bytes goes in one message with ``id`` 0. A longer one is cut into
-    50-byte chunks sharing ``chunk_id`` (1..65535) with ``chunk_seq`` 0, 1, ...; the last
-    chunk is shorter than 50 bytes (an empty chunk ends a text whose length is a multiple
-    of 50), since a NUL in ``text`` marks the last chunk. Text is sent as ASCII ('?' for
-    anything else) and cut at 200 characters.
-    """
-    data = text[:_MAX_STATUSTEXT_CHARS].encode("ascii", errors="replace")
-    if len(data) <= STATUSTEXT_LEN:
-        return [mavlink2.MAVLink_statustext_message(severity, data, 0, 0)]
-    if not 1 <= chunk_id <= UINT16_MAX:
-        raise ValueError(f"chunk_id {chunk_id}: expected 1..65535")
-    chunks = [data[i:i + STATUSTEXT_LEN] for i in range(0, len(data), STATUSTEXT_LEN)]
-    if len(chunks[-1]) == STATUSTEXT_LEN:
-        chunks.append(b"")
-    return [mavlink2.MAVLink_statustext_message(severity, c, chunk_id, i)
-            for i, c in enumerate(chunks)]
 
 
 def check_int(name: str, value: object, lo: int, hi: int) -> int:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.link import statustext
 from autopilot.link.ids import VEHICLE_COMPID, VEHICLE_SYSID
 from autopilot.mission.item import UINT16_MAX
 from autopilot.mission.protocol import (
@@ -37,7 +38,6 @@ from autopilot.mission.protocol import (
     item_from_legacy,
     refusal_text,
     result_name,
-    statustext_messages,
 )
 
 _log = logging.getLogger(__name__)
@@ -268,7 +268,8 @@ class MissionServer:
                  settings: MissionServerSettings | None = None,
                  on_current: Callable[[int, bool], None] | None = None,
                  on_outcome: Callable[[TransferOutcome], None] | None = None,
-                 sysid: int = VEHICLE_SYSID, compid: int = VEHICLE_COMPID) -> None:
+                 sysid: int = VEHICLE_SYSID, compid: int = VEHICLE_COMPID,
+                 text_ids: statustext.TextIds | None = None) -> None:
         self._send = send
         self._validate = validate
         self._on_mission = on_mission
@@ -286,7 +287,8 @@ class MissionServer:
         self._upload: _Upload | None = None
         self._final_ack: _FinalAck | None = None
         self._downloads: OrderedDict[tuple[int, int], int] = OrderedDict()
-        self._text_id = 0
+        # the sender's ids of multi-chunk STATUSTEXTs (shared with the vehicle's own texts)
+        self._text_ids = text_ids if text_ids is not None else statustext.TextIds()
 
     # ----------------------------------------------------------------- read-only state
     @property
@@ -543,8 +545,7 @@ class MissionServer:
                                                         mission_type))
 
     def _statustext(self, text: str, severity: int) -> list:
-        self._text_id = self._text_id % UINT16_MAX + 1
-        return statustext_messages(text, severity, self._text_id)
+        return statustext.encode(text, severity, self._text_ids)
 
     # ----------------------------------------------------------------- download
     def _on_request_list(self, msg, partner, now: float) -> None:

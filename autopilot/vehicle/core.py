@@ -22,7 +22,7 @@ from autopilot.control.controller import Controller
 from autopilot.control.fallback import fallback_step
 from autopilot.control.laws import LawStatus
 from autopilot.geo import latlon_to_ned, ned_to_latlon
-from autopilot.link import hil, ids
+from autopilot.link import hil, ids, statustext
 from autopilot.mission import constants as mc
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle.modes import PX4_MODES, Mode
@@ -32,7 +32,6 @@ from autopilot.vehicle.settings import AutopilotSettings
 
 Send = Callable[[object], None]
 
-STATUS_MAX = 50
 STREAMABLE = {
     mav.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: None,      # None: the telemetry rate
@@ -134,7 +133,7 @@ class AutopilotCore:
         self._next_due = 0.0          # earliest next_t of any enabled stream
         self._next_hb_wall = 0.0
         self.last_status = ""
-        self._status_id = 0
+        self.text_ids = statustext.TextIds()   # shared with the mission server
         self._after_ack: list[int] = []
         self._pending: tuple | None = None    # activation to plan at the next state
         self._guided_target: tuple[float, float] | None = None
@@ -146,16 +145,12 @@ class AutopilotCore:
 
     # ------------------------------------------------------------------ helpers
     def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
-        """Send STATUSTEXT (split into 50-char chunks) and log it."""
+        """Send STATUSTEXT (chunked as the spec says, see :mod:`autopilot.link.statustext`)
+        and log it."""
         self.last_status = text
         self.log(text)
-        chunks = [text[i:i + STATUS_MAX] for i in range(0, len(text), STATUS_MAX)] or [""]
-        msg_id = 0
-        if len(chunks) > 1:   # multi-chunk texts share a non-zero id (STATUSTEXT.id)
-            self._status_id = self._status_id % 65535 + 1
-            msg_id = self._status_id
-        for i, chunk in enumerate(chunks[:20]):
-            self.send(self.mav.statustext_encode(severity, chunk.encode(), msg_id, i))
+        for msg in statustext.encode(text, severity, self.text_ids):
+            self.send(msg)
 
     @property
     def sim_ms(self) -> int:

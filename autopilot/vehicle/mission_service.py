@@ -140,7 +140,7 @@ class MissionPlanner:
         self.core = core
         settings = MissionServerSettings(max_items=core.settings.max_mission_items)
         self.server = MissionServer(core.send, self.validate, self.on_mission, settings=settings,
-                                    on_current=self.on_current)
+                                    on_current=self.on_current, text_ids=core.text_ids)
         core.mission_server = self.server
 
     def validate(self, items) -> Mission | None:

@@ -36,6 +36,7 @@ from importlib import resources
 from typing import Any
 
 from autopilot.link import ids
+from autopilot.link.statustext import Reassembler
 from autopilot.mission import constants as mc
 
 SCHEMA_FILES = types.MappingProxyType({
@@ -62,6 +63,7 @@ Q_WORLD_TO_NED = (SQRT_HALF, SQRT_HALF, 0.0, 0.0)
 """(x, y, z, w) rotation of the ``ned`` frame in ``world`` (ENU)."""
 Q_IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
+SEVERITY_WARNING = 4  # MAV_SEVERITY_WARNING: a text whose last chunk never came
 SEVERITY_TO_LEVEL = (5, 5, 5, 4, 3, 2, 2, 1)
 """foxglove.LogLevel for MAV_SEVERITY 0..7: EMERGENCY, ALERT, CRITICAL -> FATAL (5), ERROR ->
 ERROR (4), WARNING -> WARNING (3), NOTICE, INFO -> INFO (2), DEBUG -> DEBUG (1); other values
@@ -76,7 +78,6 @@ MISSION_TYPE_ALL = 255
 TYPEMASK_XY_IGNORE = 0b011
 TYPEMASK_Z_IGNORE = 0b100
 TYPEMASK_YAW_IGNORE = 1024
-STATUSTEXT_LEN = 50
 HDG_UNKNOWN = 65535
 
 WANTED = frozenset({
@@ -245,7 +246,7 @@ class FoxgloveDeriver:
         self._origin: tuple[float, float, float] | None = None  # lat deg, lon deg, alt m
         self._mission: dict[int, tuple[int, int, float, float, float, bool]] = {}
         self._mission_count: int | None = None
-        self._text_parts: dict[tuple[int, int, int], list[str]] = {}
+        self._texts = Reassembler()
 
     def wants(self, sysid: int, compid: int, msgname: str) -> bool:
         """Whether :meth:`feed` uses messages ``msgname`` from ``(sysid, compid)``."""
@@ -276,6 +277,8 @@ class FoxgloveDeriver:
             self._emit_pose(out)
         if self._path_dirty:
             out.append(self._path_message(t_ns))
+        for (sysid, compid), stale in self._texts.expire(math.inf):
+            self._log(out, t_ns, sysid, compid, SEVERITY_WARNING, stale)
         return out
 
     # vehicle pose ---------------------------------------------------------------------
@@ -413,14 +416,14 @@ class FoxgloveDeriver:
 
     # log -------------------------------------------------------------------------------
     def _on_statustext(self, sysid, compid, f, t_ns, out) -> None:
-        text = f["text"]
-        if f["id"]:  # multi-chunk text: collect until a chunk shorter than the field
-            key = (sysid, compid, f["id"])
-            parts = self._text_parts.setdefault(key, [])
-            parts.append(text)
-            if len(text) >= STATUSTEXT_LEN and len(parts) < 64:
-                return
-            text = "".join(self._text_parts.pop(key))
+        now = t_ns / 1e9
+        for (s_id, c_id), stale in self._texts.expire(now):   # a lost last chunk
+            self._log(out, t_ns, s_id, c_id, SEVERITY_WARNING, stale)
+        text = self._texts.feed((sysid, compid), f["text"], f["id"], f["chunk_seq"], now)
+        if text is not None:
+            self._log(out, t_ns, sysid, compid, f["severity"], text)
+
+    def _log(self, out, t_ns: int, sysid: int, compid: int, severity: int, text: str) -> None:
         name = self._names.get((sysid, compid), f"mavlink {sysid}/{compid}")
         out.append((TOPIC_LOG, "foxglove.Log", _dumps(
-            log_message(t_ns, f["severity"], text, name))))
+            log_message(t_ns, severity, text, name))))

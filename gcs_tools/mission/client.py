@@ -31,11 +31,11 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link.ids import GCS_COMPID, GCS_SYSID, VEHICLE_COMPID, VEHICLE_SYSID
+from autopilot.link.statustext import Reassembler
 from autopilot.mission.protocol import (
     MISSION_TYPE_ALL,
     MISSION_TYPE_MISSION,
     SET_CURRENT_REFUSED,
-    STATUSTEXT_LEN,
     UINT16_MAX,
     MissionItem,
     MissionRefused,
@@ -219,7 +219,7 @@ class MissionClient:
         self._resends = 0
         self._started = 0.0
         self._texts: list[str] = []
-        self._chunks: dict[int, list[str]] = {}
+        self._chunks = Reassembler()
         self._refusal: tuple[int | None, str] | None = None
 
     # ----------------------------------------------------------------- state
@@ -458,14 +458,10 @@ class MissionClient:
         return False
 
     def _on_statustext(self, msg, now: float) -> None:
-        text = msg.text
-        chunk_id = getattr(msg, "id", 0)
-        if chunk_id:
-            parts = self._chunks.setdefault(chunk_id, [])
-            parts.append(text)
-            if len(text) >= STATUSTEXT_LEN:
-                return              # more chunks follow
-            text = "".join(self._chunks.pop(chunk_id))
+        text = self._chunks.feed((msg.get_srcSystem(), msg.get_srcComponent()), msg.text,
+                                 getattr(msg, "id", 0), getattr(msg, "chunk_seq", 0), now)
+        if text is None:
+            return                  # more chunks follow
         self._texts.append(text)
         parsed = parse_refusal_text(text)
         if parsed is not None:

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
+from autopilot.link.statustext import Reassembler
 from autopilot.link.udp import MavUdp, is_lockstep_traffic
 
 
@@ -47,7 +48,7 @@ class VehicleLink:
         self.seen: list = []
         self.backlog: list = []
         self.last_status: str | None = None
-        self._chunks: dict[int, list[str]] = {}
+        self._chunks = Reassembler()
         self.heartbeat()
 
     # -- low level -------------------------------------------------------------------
@@ -58,20 +59,6 @@ class VehicleLink:
 
     def send(self, msg) -> None:
         self.link.send(msg)
-
-    def _statustext(self, m) -> str:
-        """Text of a STATUSTEXT, joined with the earlier chunks of the same id."""
-        text = m.text
-        msg_id = getattr(m, "id", 0)
-        if not msg_id:
-            return text
-        parts = self._chunks.setdefault(msg_id, [])
-        if getattr(m, "chunk_seq", 0) == 0:
-            parts.clear()
-        parts.append(text)
-        if len(text) < 50:       # the last chunk is the short one
-            self._chunks.pop(msg_id, None)
-        return "".join(parts)
 
     def heartbeat_if_due(self) -> None:
         """Send the 1 Hz heartbeat if a second has passed since the last one."""
@@ -84,7 +71,11 @@ class VehicleLink:
         msgs = self.link.recv(timeout)
         for m in msgs:
             if m.get_type() == "STATUSTEXT" and m.get_srcSystem() == self.target[0]:
-                self.last_status = self._statustext(m)
+                text = self._chunks.feed((m.get_srcSystem(), m.get_srcComponent()), m.text,
+                                         getattr(m, "id", 0), getattr(m, "chunk_seq", 0),
+                                         time.monotonic())
+                if text is not None:
+                    self.last_status = text
         self.seen.extend(msgs)
         self.backlog.extend(msgs)
         if len(self.seen) > 100_000:
