@@ -1,4 +1,5 @@
-"""Desired velocities (eqs. 9, 15-17) and the sliding-mode laws (pure functions)."""
+"""Desired velocities (eq. (9); derivatives eq. (15), eq. (16), eq. (17)) and the
+sliding-mode laws (pure functions)."""
 
 from autopilot.control.gains import (
     SCHEMES,

@@ -6,8 +6,8 @@ when within ``capture_m``) and holds a modest forward speed, so the vehicle keep
 forward and the sliding-mode law can take over again once its assumptions hold.
 
     r'_des = -wn^2 wrap(psi - psi_d) - 2 zeta wn r
-    tau_r  = r'_des / M3 - Nr r - a12 u v                  (inverts eq. 2, yaw)
-    tau_u  = k_u (u_d - u) / M1 - Xu u - a23 v r          (inverts eq. 2, surge)
+    tau_r  = r'_des / M3 - Nr r - a12 u v                  (inverts eq. (2), yaw)
+    tau_u  = k_u (u_d - u) / M1 - Xu u - a23 v r          (inverts eq. (2), surge)
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def fallback_step(g: FallbackGains, p: VehicleParams, ref: RefSample,
     else:
         psi_d = atan2(ref.yd1, ref.xd1) if hypot(ref.xd1, ref.yd1) > 1e-6 else psi
     e = _wrap(psi - psi_d)
-    r_dot = -g.wn_rad_s ** 2 * e - 2.0 * g.zeta * g.wn_rad_s * r
-    tau_r = r_dot / p.M3 - p.Nr_kg_m2_s * r - p.a12 * u * v
-    tau_u = g.k_u * (g.speed_m_s - u) / p.M1 - p.Xu_kg_s * u - p.a23 * v * r
+    r_dot = -g.wn_rad_s ** 2 * e - 2.0 * g.zeta * g.wn_rad_s * r   # not in the paper
+    tau_r = r_dot / p.M3 - p.Nr_kg_m2_s * r - p.a12 * u * v   # r' = r_dot in eq. (2)
+    tau_u = g.k_u * (g.speed_m_s - u) / p.M1 - p.Xu_kg_s * u - p.a23 * v * r   # u' in eq. (2)
     return tau_u, tau_r

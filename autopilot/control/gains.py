@@ -76,7 +76,8 @@ def _check_law(obj: object, positive: tuple[str, ...], ratios: tuple[tuple[str, 
 
 @dataclass(frozen=True)
 class TSMCGains:
-    """TSMC, eqs. (18)-(25): S1 = eu + beta1 eu~^(q1/p1), S2 = ev' + beta2 ev^(q2/p2)."""
+    """TSMC, eqs. (18)-(25): S1 = eu + beta1 eu~^(q1/p1), eq. (18), S2 = ev' + beta2
+    ev^(q2/p2), eq. (19); laws eq. (24), eq. (25)."""
 
     beta1: float = 1.5
     beta2: float = 1.0
@@ -94,7 +95,8 @@ class TSMCGains:
 
 @dataclass(frozen=True)
 class FTSMCGains:
-    """FTSMC, eqs. (33)-(36): TSMC surfaces plus ``alpha1 eu~`` and ``alpha2 ev``."""
+    """FTSMC, eqs. (33)-(36): TSMC surfaces plus ``alpha1 eu~`` and ``alpha2 ev``, eq. (33),
+    eq. (34); laws eq. (35), eq. (36)."""
 
     alpha1: float = 1.0
     alpha2: float = 1.0
@@ -115,7 +117,8 @@ class FTSMCGains:
 
 @dataclass(frozen=True)
 class NTSMCGains:
-    """NTSMC, eqs. (44)-(49): S1 = eu~ + c1 eu^(p1/q1), S2 = ev + c2 ev'^(p2/q2)."""
+    """NTSMC, eqs. (44)-(49): S1 = eu~ + c1 eu^(p1/q1), eq. (44), S2 = ev + c2 ev'^(p2/q2),
+    eq. (45); laws eq. (48), eq. (49)."""
 
     c1: float = 0.5
     c2: float = 0.3

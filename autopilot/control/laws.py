@@ -1,22 +1,36 @@
-"""Sliding surfaces and control laws: TSMC (18)-(25), FTSMC (33)-(36), NTSMC (44)-(49), SMC.
+"""Sliding surfaces and control laws: TSMC, FTSMC, NTSMC and the SMC baseline.
 
-Every law shares the desired velocities of eq. (9) and their derivatives (15)-(17) and
-imposes, through the nominal model of eq. (2), the reaching dynamics ``S' = -W sat(S)``
-with the boundary layer of eq. (59) (NTSMC: ``S' = -W rho(.) sat(S)``, eqs. 52-55).
+Equations of the paper (typos a26, a16, M6 read as a23, a13, M3, as in the errata):
+
+- TSMC: surfaces eq. (18), eq. (19); their derivatives eq. (20), eq. (21); reaching laws
+  eq. (22), eq. (23); controls eq. (24) (surge) and eq. (25) (yaw).
+- FTSMC: surfaces eq. (33), eq. (34); controls eq. (35), eq. (36); derivatives eq. (37),
+  eq. (38).
+- NTSMC: surfaces eq. (44), eq. (45); derivatives eq. (46), eq. (47); controls eq. (48),
+  eq. (49); reaching ``S' = -W rho(.) sat(S)``, eq. (52), with rho of eq. (53), eq. (54)
+  and the Lyapunov derivative eq. (55).
+- SMC: not in the paper; FTSMC's surfaces and laws without the terminal terms.
+
+Every law shares the desired velocities of eq. (9) and their derivatives eq. (15),
+eq. (16), eq. (17), and imposes through the nominal model of eq. (2) the reaching dynamics
+``S' = -W sat(S)``: eq. (22), eq. (23) with sign replaced by the boundary layer of eq. (59).
 Notation: ``sig(x, a) = sign(x) |x|**a``; ``eu~`` is the integral of ``eu``.
 
-Surge channel (relative degree one in tau_u)::
+Surge channel (relative degree one in tau_u), eq. (24), eq. (35), eq. (48)::
 
     tau_u = -Xu u - a23 v r + (ud' - [surge terms] - W1 sat(S1)) / M1
 
-Sway channel (relative degree two in tau_r; see ERRATA for the derivation)::
+Sway channel (relative degree two in tau_r; see ERRATA for the derivation). ``ev''`` is
+eq. (21) without its beta2 term, with ``vd'' = Gamma - ud r'`` of eq. (16); tau_r is
+eq. (25), eq. (36), eq. (49)::
 
     ev'' = M2 (Yv v' + a13 u' r) - Gamma + (M2 a13 u + ud) M3 (Nr r + a12 u v + tau_r)
     tau_r = -Nr r - a12 u v
             + (M2 (-Yv v' - a13 u' r) + Gamma - [sway terms] - W2 sat(S2)) / (M3 (M2 a13 u + ud))
 
-``u'`` in the sway channel is the model's surge acceleration with the tau_u just computed;
-``v'`` is always the model's ``M2 (Yv v + a13 u r)`` from the measured state.
+``u'`` in the sway channel is the model's surge acceleration, eq. (2), with the tau_u just
+computed; ``v'`` is always the model's ``M2 (Yv v + a13 u r)``, eq. (2), from the measured
+state.
 
 A law never returns NaN or inf. When its assumptions break (non-finite input,
 ``ud <= ud_min``, ``M2 a13 u + ud < divisor_min``, non-finite result) it returns zero
@@ -88,7 +102,8 @@ def sat(s: float, phi: float) -> float:
 
 
 class Kinematics(NamedTuple):
-    """Desired velocities (9) and the parts of (15)-(17) that do not depend on tau."""
+    """Desired velocities, eq. (9), and the parts of eq. (15), eq. (16) and eq. (17) that do
+    not depend on tau."""
 
     ud: float
     vd: float
@@ -101,9 +116,10 @@ class Kinematics(NamedTuple):
 
 
 def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State) -> Kinematics:
-    """Desired velocities ud, vd (eq. 9), their derivatives (eq. 15) and the errors.
+    """Desired velocities ud, vd, eq. (9), their derivatives, eq. (15), and the errors of
+    eq. (5) and eq. (6).
 
-    ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``.
+    ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``, eq. (2).
     """
     return Kinematics(*_kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)[:8])
 
@@ -113,58 +129,61 @@ def _kin(kx, ky, lx, ly, p, ref, x):
     xd, yd, xd1, yd1, xd2, yd2, _, _ = ref
     c = cos(psi)
     s = sin(psi)
-    xe1 = u * c - v * s - xd1
-    ye1 = u * s + v * c - yd1
-    thx = tanh(kx * (xp - xd) / lx)
-    thy = tanh(ky * (yp - yd) / ly)
-    chx = xd1 - lx * thx
-    chy = yd1 - ly * thy
-    ud = c * chx + s * chy
-    vd = c * chy - s * chx
-    sx = 1.0 - thx * thx
-    sy = 1.0 - thy * thy
-    Y1 = kx * xe1 * sx
-    Y2 = ky * ye1 * sy
-    ax = xd2 - Y1
-    ay = yd2 - Y2
-    ud1 = r * vd + c * ax + s * ay
-    vd1 = c * ay - s * ax - r * ud
-    v1 = p.M2 * (p.Yv_kg_s * v + p.a13 * u * r)
-    eu = u - ud
-    ev = v - vd
-    return (ud, vd, ud1, vd1, eu, ev, v1, v1 - vd1,
+    xe1 = u * c - v * s - xd1                 # xe' of eq. (4) (x' of eq. (1))
+    ye1 = u * s + v * c - yd1                 # ye' of eq. (4) (y' of eq. (1))
+    thx = tanh(kx * (xp - xd) / lx)           # xe = x - xd, eq. (3); tanh of eq. (9)
+    thy = tanh(ky * (yp - yd) / ly)           # ye = y - yd, eq. (3); tanh of eq. (9)
+    chx = xd1 - lx * thx                      # xd' + lx tanh(-kx xe / lx), eq. (9)
+    chy = yd1 - ly * thy                      # yd' + ly tanh(-ky ye / ly), eq. (9)
+    ud = c * chx + s * chy                    # ud, eq. (9)
+    vd = c * chy - s * chx                    # vd, eq. (9)
+    sx = 1.0 - thx * thx                      # sech^2 = 1 - tanh^2 of eq. (15), eq. (17)
+    sy = 1.0 - thy * thy                      # sech^2 of eq. (15), eq. (17)
+    Y1 = kx * xe1 * sx                        # Y1 of eq. (17)
+    Y2 = ky * ye1 * sy                        # Y2 of eq. (17)
+    ax = xd2 - Y1                             # xd'' - Y1 of eq. (15)
+    ay = yd2 - Y2                             # yd'' - Y2 of eq. (15)
+    ud1 = r * vd + c * ax + s * ay            # ud', eq. (15)
+    vd1 = c * ay - s * ax - r * ud            # vd', eq. (15)
+    v1 = p.M2 * (p.Yv_kg_s * v + p.a13 * u * r)   # v', eq. (2)
+    eu = u - ud                               # eu, eq. (5)
+    ev = v - vd                               # ev, eq. (5)
+    return (ud, vd, ud1, vd1, eu, ev, v1, v1 - vd1,   # ev' = v' - vd', eq. (6)
             c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2)
 
 
 def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2):
-    """Gamma of eq. (17) (reference jerk in its first two terms, see ERRATA)."""
+    """Gamma of eq. (17) (reference jerk in its first two terms, see ERRATA), the part of
+    ``vd'' = Gamma - ud r'``, eq. (16), that does not depend on tau_r."""
     _, _, _, u, v, r = x
     _, _, _, _, xd2, yd2, xd3, yd3 = ref
-    xdd = u1 * c - v1 * s - (u * s + v * c) * r
-    ydd = u1 * s + v1 * c + (u * c - v * s) * r
-    Y1d = kx * sx * (xdd - xd2 - 2.0 * (kx / lx) * thx * xe1 * xe1)
-    Y2d = ky * sy * (ydd - yd2 - 2.0 * (ky / ly) * thy * ye1 * ye1)
-    return (-xd3 * s + yd3 * c - xd2 * r * c - yd2 * r * s - ud1 * r
+    xdd = u1 * c - v1 * s - (u * s + v * c) * r   # x'': eq. (1) differentiated, u', v' of (2)
+    ydd = u1 * s + v1 * c + (u * c - v * s) * r   # y'': eq. (1) differentiated
+    Y1d = kx * sx * (xdd - xd2 - 2.0 * (kx / lx) * thx * xe1 * xe1)   # Y1' (Y1 of eq. (17))
+    Y2d = ky * sy * (ydd - yd2 - 2.0 * (ky / ly) * thy * ye1 * ye1)   # Y2' (Y2 of eq. (17))
+    return (-xd3 * s + yd3 * c - xd2 * r * c - yd2 * r * s - ud1 * r   # Gamma, eq. (17)
             + Y1 * r * c + Y2 * r * s + Y1d * s - Y2d * c)
 
 
 def surfaces(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
              eu_int: float) -> tuple[float, float]:
-    """Sliding variables (S1, S2) of ``cfg.scheme`` at one state: eqs. (18)-(19),
-    (33)-(34), (44)-(45), or the linear SMC surfaces."""
+    """Sliding variables (S1, S2) of ``cfg.scheme`` at one state: TSMC eq. (18), eq. (19);
+    FTSMC eq. (33), eq. (34); NTSMC eq. (44), eq. (45); or the linear SMC surfaces."""
     kk = _kin(cfg.kinematics.kx, cfg.kinematics.ky, cfg.kinematics.lx, cfg.kinematics.ly,
               p, ref, x)
     eu, ev, ev1 = kk[4], kk[5], kk[7]
     g = cfg.gains
     if isinstance(g, TSMCGains):
+        # S1 of eq. (18), S2 of eq. (19)
         return eu + g.beta1 * sig(eu_int, g.q1 / g.p1), ev1 + g.beta2 * sig(ev, g.q2 / g.p2)
     if isinstance(g, FTSMCGains):
-        return (eu + g.alpha1 * eu_int + g.beta1 * sig(eu_int, g.q1 / g.p1),
-                ev1 + g.alpha2 * ev + g.beta2 * sig(ev, g.q2 / g.p2))
+        return (eu + g.alpha1 * eu_int + g.beta1 * sig(eu_int, g.q1 / g.p1),   # eq. (33)
+                ev1 + g.alpha2 * ev + g.beta2 * sig(ev, g.q2 / g.p2))          # eq. (34)
     if isinstance(g, NTSMCGains):
+        # S1 of eq. (44), S2 of eq. (45)
         return eu_int + g.c1 * sig(eu, g.p1 / g.q1), ev + g.c2 * sig(ev1, g.p2 / g.q2)
     assert isinstance(g, SMCGains)
-    return eu + g.lambda1 * eu_int, ev1 + g.lambda2 * ev
+    return eu + g.lambda1 * eu_int, ev1 + g.lambda2 * ev    # linear; not in the paper
 
 
 LawFn = Callable[[RefSample, State, float, float], LawOutput]
@@ -195,9 +214,9 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     elif isinstance(g, NTSMCGains):
         scheme = 1
         c1, c2 = g.c1, g.c2
-        r1, r2 = g.p1 / g.q1, g.p2 / g.q2          # p/q in (1, 2)
-        k1, k2 = (g.q1 / g.p1) / c1, (g.q2 / g.p2) / c2
-        e1, e2 = 2.0 - r1, 2.0 - r2
+        r1, r2 = g.p1 / g.q1, g.p2 / g.q2          # p/q in (1, 2), eq. (44), eq. (45)
+        k1, k2 = (g.q1 / g.p1) / c1, (g.q2 / g.p2) / c2   # (q/p)/c of eq. (48), eq. (49)
+        e1, e2 = 2.0 - r1, 2.0 - r2                # 2 - p/q of eq. (48), eq. (49)
     else:
         scheme = 2
         lam1, lam2 = g.lambda1, g.lambda2
@@ -214,43 +233,52 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
             # TSMC/FTSMC: |x|**(gamma-1) is singular at 0; the base is floored (Guards).
             aeu = abs(eu_int)
             aev = abs(ev)
+            # S1: TSMC eq. (18), FTSMC eq. (33) (al1 = 0 for TSMC)
             s1 = eu + al1 * eu_int + b1 * copysign(aeu ** ga1, eu_int)
+            # S2: TSMC eq. (19), FTSMC eq. (34) (al2 = 0 for TSMC)
             s2 = ev1 + al2 * ev + b2 * copysign(aev ** ga2, ev)
+            # alpha1 eu + beta1 (q1/p1) eu |eu~|^(q1/p1 - 1): TSMC eq. (24), FTSMC eq. (35)
             surge = al1 * eu + b1 * ga1 * eu * (aeu if aeu > floor else floor) ** (ga1 - 1.0)
+            # alpha2 ev' + beta2 (q2/p2) ev' |ev|^(q2/p2 - 1): TSMC eq. (25), FTSMC eq. (36)
             sway = al2 * ev1 + b2 * ga2 * ev1 * (aev if aev > floor else floor) ** (ga2 - 1.0)
         elif scheme == 1:
-            s1 = eu_int + c1 * copysign(abs(eu) ** r1, eu)
-            s2 = ev + c2 * copysign(abs(ev1) ** r2, ev1)
-            surge = k1 * copysign(abs(eu) ** e1, eu)
-            sway = k2 * copysign(abs(ev1) ** e2, ev1)
+            s1 = eu_int + c1 * copysign(abs(eu) ** r1, eu)      # NTSMC S1, eq. (44)
+            s2 = ev + c2 * copysign(abs(ev1) ** r2, ev1)        # NTSMC S2, eq. (45)
+            surge = k1 * copysign(abs(eu) ** e1, eu)            # (q1/p1)/c1 term, eq. (48)
+            sway = k2 * copysign(abs(ev1) ** e2, ev1)           # (q2/p2)/c2 term, eq. (49)
         else:
-            s1 = eu + lam1 * eu_int
-            s2 = ev1 + lam2 * ev
-            surge = lam1 * eu
-            sway = lam2 * ev1
+            # SMC baseline (not in the paper): FTSMC without its terminal (beta) terms
+            s1 = eu + lam1 * eu_int                             # as eq. (33), beta1 = 0
+            s2 = ev1 + lam2 * ev                                # as eq. (34), beta2 = 0
+            surge = lam1 * eu                                   # as eq. (35), beta1 = 0
+            sway = lam2 * ev1                                   # as eq. (36), beta2 = 0
+        # sat(S) of eq. (59) in place of sign(S) in eq. (22), eq. (23)
         z1 = s1 / phi
         z2 = s2 / phi
-        sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)
-        sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)
+        sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)   # sat(S1), eq. (59)
+        sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)   # sat(S2), eq. (59)
+        # tau_u: TSMC eq. (24), FTSMC eq. (35), NTSMC eq. (48)
         tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
         if ud <= ud_min:
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.UD_NONPOSITIVE,
                              f"desired surge ud = {ud:.4g} m/s <= {ud_min:g} m/s "
                              "(the laws assume the vehicle moves forward)")
-        den = M2 * a13 * u + ud
+        den = M2 * a13 * u + ud    # the divisor of eq. (25), eq. (36), eq. (49) without M3
         if den < div_min:
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.DIVISOR_SMALL,
                              f"yaw-law divisor M2 a13 u + ud = {den:.4g} m/s < {div_min:g} m/s "
                              f"(u = {u:.4g} m/s, ud = {ud:.4g} m/s)")
-        u1 = M1 * (Xu * u + a23 * v * r + tau_u)
+        u1 = M1 * (Xu * u + a23 * v * r + tau_u)    # u' of eq. (2) with this tau_u
         gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy,
-                     Y1, Y2)
+                     Y1, Y2)                        # Gamma, eq. (17)
+        # tau_r: TSMC eq. (25), FTSMC eq. (36), NTSMC eq. (49)
         tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
                                          - W2 * sat2) / (M3 * den)
         if not isfinite(tau_u + tau_r):
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int,
                              LawStatus.NONFINITE_OUTPUT,
                              f"non-finite control (tau_u = {tau_u}, tau_r = {tau_r})")
+        # eu~ of eq. (18) advanced by forward Euler
         return LawOutput(tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu,
                          LawStatus.OK, "")
 

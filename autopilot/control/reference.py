@@ -9,7 +9,7 @@ class RefSample(NamedTuple):
     """Desired position (m) in NED and its first three time derivatives at one instant.
 
     ``xd1, xd2, xd3`` are velocity (m/s), acceleration (m/s^2) and jerk (m/s^3); the
-    yaw law's Gamma term (eq. 17) needs the jerk.
+    yaw law's Gamma term (eq. (17)) needs the jerk.
     """
 
     xd: float
