@@ -72,15 +72,27 @@ def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
             gcs.close()
     assert reached == list(range(len(items))), (reached, texts)
     assert item_msgs == list(range(len(items)))      # every MISSION_ITEM_REACHED, in order
-    # Tracking error against the reference over the flown window, at every control step.
+    # Tracking error against the reference at every control step the ground station got.
     keys = sorted(k for k in ref if k in truth)
     assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5
     err = np.array([math.hypot(truth[k][0] - ref[k][0], truth[k][1] - ref[k][1]) for k in keys])
     sitl_rms = float(np.sqrt(np.mean(err ** 2)))
-    window_s = (keys[-1] - keys[0]) / 1000.0
+    # The offline run's error at the same instants. A loaded machine makes the ground
+    # station lose datagrams unevenly (and maybe the first reference samples), so the sim
+    # time of the mission start is found where the two references coincide.
     run = run_mission(MissionCase("survey", scheme="tsmc"))
     r = run.result
-    mask = r["t_s"] <= window_s + 1e-9
-    off = np.hypot(r["x_m"][mask] - r["xd_m"][mask], r["y_m"][mask] - r["yd_m"][mask])
+    xd, yd = r["xd_m"], r["yd_m"]
+    head = keys[:50]
+
+    def mismatch(start_ms: int) -> float:
+        return max(math.hypot(ref[k][0] - xd[(k - start_ms) // 5],
+                              ref[k][1] - yd[(k - start_ms) // 5]) for k in head)
+
+    start_ms = min(range(keys[0] - 2000, keys[0] + 5, 5), key=mismatch)
+    assert mismatch(start_ms) < 1e-3          # float32 on the wire: the references coincide
+    idx = np.array([(k - start_ms) // 5 for k in keys])
+    idx = idx[idx < len(xd)]
+    off = np.hypot(r["x_m"][idx] - xd[idx], r["y_m"][idx] - yd[idx])
     offline_rms = float(np.sqrt(np.mean(off ** 2)))
     assert sitl_rms == pytest.approx(offline_rms, rel=0.10)
