@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "gcs_tools.mcaplog.cli",      # log, recover
     "gcs_tools.analysis.cli",     # analyze
     "gcs_tools.foxglove.cli",     # live (Foxglove WebSocket)
+    "gcs_tools.signing.cli",      # keygen
 )
 """Modules whose ``register(subparsers)`` adds subcommands, in help order."""
 
