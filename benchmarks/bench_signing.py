@@ -1,10 +1,11 @@
 """Benchmark: signing and verifying the lockstep loop's frames (autopilot.link.signing).
 
-Prints the median over repeats of the time per call, for the frames the lockstep loop
+Prints the median over repeats of the CPU time per call, for the frames the lockstep loop
 moves (HIL_ACTUATOR_CONTROLS, 81-byte payload; LOCAL_POSITION_NED + ATTITUDE, one datagram
-of two 28-byte payloads), and pymavlink's own signed encode and decode for comparison. The
-loop moves about 28,000 frames/s without signing (issue 12's target: lockstep speed with
-signing >= 0.8 of without), so each microsecond per frame costs about 3 % of it.
+of two 28-byte payloads), and pymavlink's own signed encode and decode for comparison, then
+the cost added to one lockstep step and the speed ratio it implies. Issue 12's target:
+lockstep speed with signing >= 0.8 of without; unsigned, a step takes about 70 us (14,300
+steps/s), and the two processes take turns, so their signing costs add up per step.
 
     python benchmarks/bench_signing.py
 """
@@ -17,16 +18,22 @@ import time
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec
-from autopilot.link.signing import Signer, SigningClock, Verifier, new_key
+from autopilot.link.signing import Signer, SigningClock, Verifier, new_key, strip_signature
+
+BASELINE_STEPS_PER_S = 14_300
+"""Unsigned lockstep speed, fastest placement (README, benchmarks/bench_sitl.py): two
+datagrams (about 28,600) per second."""
 
 
 def per_call_us(fn, n: int = 50000, repeats: int = 7) -> float:
+    """Median CPU time per call of this process (time.process_time, so that other load on
+    a shared machine inflates the figures less than wall time would)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(n):
             fn()
-        times.append((time.perf_counter() - t0) / n)
+        times.append((time.process_time() - t0) / n)
     return statistics.median(times) * 1e6
 
 
@@ -68,21 +75,26 @@ def main() -> None:
         ("verify HIL_ACTUATOR_CONTROLS (1 frame)", verify_hil),
         ("sign_datagram LPN+ATT (2 frames)", lambda: signer.sign_datagram(state)),
         ("filter LPN+ATT (2 frames)", filter_state),
-        ("strip_signature HIL (1 frame)", lambda: fastcodec_strip(signed_hil)),
+        ("strip_signature HIL (1 frame)", lambda: strip_signature(signed_hil)),
         ("[ref] fastcodec.encode_hil, unsigned",
          lambda: fastcodec.encode_hil(7, 1, 1, 123456789, [0.1] * 16, 0, 0)),
         ("[ref] pymavlink pack HIL, signed", lambda: msg.pack(tx)),
         ("[ref] pymavlink decode HIL, signed", pymavlink_decode),
     ]
     print("operation                                   us per call")
+    us = {}
     for name, fn in rows:
-        print(f"{name:42s}  {per_call_us(fn):10.2f}")
-    print(f"frames accepted in the run: {verifier.totals}")
-
-
-def fastcodec_strip(frame: bytes) -> bytes:
-    from autopilot.link.signing import strip_signature
-    return strip_signature(frame)
+        us[name] = per_call_us(fn)
+        print(f"{name:42s}  {us[name]:10.2f}")
+    # One lockstep step moves LPN+ATT (sim -> autopilot) and HIL (autopilot -> sim); the
+    # two processes run one after the other, so their signing costs add up per step.
+    added = (us["sign_datagram LPN+ATT (2 frames)"] + us["verify HIL_ACTUATOR_CONTROLS (1 frame)"]
+             + us["sign HIL_ACTUATOR_CONTROLS (1 frame)"] + us["filter LPN+ATT (2 frames)"])
+    step_us = 1e6 / BASELINE_STEPS_PER_S
+    print(f"added per lockstep step (sim + autopilot): {added:.2f} us; estimated lockstep "
+          f"speed with signing / without: {step_us / (step_us + added):.3f} at "
+          f"{BASELINE_STEPS_PER_S} steps/s unsigned ({step_us:.0f} us per step; an estimate "
+          "from these figures, not a measurement of the loop)")
 
 
 if __name__ == "__main__":

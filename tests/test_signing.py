@@ -179,11 +179,14 @@ def test_signer_refuses_what_it_cannot_sign():
     signer = Signer(KEY, SigningClock(WallClock()))
     unsigned = fastcodec.encode_hil(1, 1, 1, 5, [0.0] * 16, 0, 0)
     signed = signer.sign(unsigned)
-    v1 = mav.MAVLink(None, 1, 1)
-    v1.WIRE_PROTOCOL_VERSION = "1.0"
-    for bad in (signed, unsigned[:-1], unsigned + b"\0", b"\xfe\x09" + unsigned[2:], b""):
+    tx = pymavlink_sender(1, 1)
+    v1 = tx.heartbeat_encode(6, 8, 0, 0, 4).pack(tx, force_mavlink1=True)
+    for bad in (signed, unsigned[:-1], unsigned + b"\0", v1, b""):
         with pytest.raises(ValueError):
             signer.sign(bad)
+    for bad in (unsigned + b"\xfd", unsigned + unsigned[:-1], unsigned + signed, v1):
+        with pytest.raises(ValueError):
+            signer.sign_datagram(bad)
     for key in (b"\0" * 32, b"short", KEY + b"x"):
         with pytest.raises(ValueError):
             Signer(key, SigningClock(WallClock()))

@@ -339,12 +339,12 @@ class Signer:
     (system, component) this signer signs are strictly increasing on its link id.
     """
 
-    __slots__ = ("_key", "_link", "_clock_next")
+    __slots__ = ("_keyed", "_link", "_clock_next")
 
     def __init__(self, key: bytes, clock: SigningClock, link_id: int = 0) -> None:
         if not 0 <= link_id <= 255:
             raise ValueError("link_id is one byte (0..255)")
-        self._key = check_key(key)
+        self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
         self._link = link_id
         self._clock_next = clock.next
 
@@ -364,16 +364,22 @@ class Signer:
         body = (frame[:2] + b"\x01" + frame[3:-2]
                 + _CRC_LINK_TS.pack((frame[-2] | frame[-1] << 8) ^ _CRC_DELTA[frame[1]],
                                     self._link, ts & 0xFFFFFFFF, ts >> 32))
-        return body + hashlib.sha256(self._key + body).digest()[:_SIG_ONLY]
+        h = self._keyed.copy()
+        h.update(body)
+        return body + h.digest()[:_SIG_ONLY]
 
     def sign_datagram(self, data: bytes) -> bytes:
         """A datagram of whole unsigned MAVLink 2 frames with every frame signed."""
-        if len(data) >= 3 and frame_length(data) == len(data):   # one frame: common case
-            return self.sign(data)
-        frames, rest = split_frames(data)
-        if rest:
-            raise ValueError("datagram does not hold whole MAVLink frames")
-        return b"".join([self.sign(f) for f in frames])
+        n = len(data)
+        out = []
+        i = 0
+        while i < n:
+            end = i + data[i + 1] + _V2_OVERHEAD if i + 1 < n else n + 1
+            if end > n:
+                raise ValueError("datagram does not hold whole MAVLink 2 frames")
+            out.append(self.sign(data[i:end]))
+            i = end
+        return out[0] if len(out) == 1 else b"".join(out)
 
 
 class Verdict(enum.IntEnum):
@@ -412,8 +418,9 @@ class Verifier:
     """
 
     def __init__(self, key: bytes, clock: SigningClock) -> None:
-        self._key = check_key(key)
-        self._clock = clock
+        self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
+        self._now = clock.now
+        self._observe = clock.observe
         self._streams: dict[int, int] = {}       # sys << 16 | comp << 8 | link -> last ts
         self._pending: dict[tuple[int, int] | None, list[int]] = {}
         self._totals = [0] * len(Verdict)
@@ -433,17 +440,18 @@ class Verifier:
         if n != frame[1] + 25:
             return self._reject(frame, Verdict.MALFORMED)
         link, ts_low, ts_high, signature = _LINK_TS_SIG.unpack_from(frame, n - SIGNATURE_LEN)
-        if not hmac.compare_digest(hashlib.sha256(self._key + frame[:-_SIG_ONLY]).digest()[:6],
-                                   signature):
+        h = self._keyed.copy()
+        h.update(frame[:-_SIG_ONLY])
+        if not hmac.compare_digest(h.digest()[:_SIG_ONLY], signature):
             return self._reject(frame, Verdict.BAD_SIGNATURE)
         ts = ts_high << 32 | ts_low
         stream = frame[5] << 16 | frame[6] << 8 | link
         if ts <= self._streams.get(stream, -1):
             return self._reject(frame, Verdict.REPLAYED)
-        if ts + WINDOW_TICKS < self._clock.now():
+        if ts + WINDOW_TICKS < self._now():
             return self._reject(frame, Verdict.TOO_OLD)
         self._streams[stream] = ts
-        self._clock.observe(ts)
+        self._observe(ts)
         self._totals[0] += 1
         return Verdict.ACCEPTED
 
@@ -454,12 +462,22 @@ class Verifier:
     def filter(self, data: bytes) -> bytes:
         """The accepted frames of a datagram, concatenated in order (b"" if none);
         bytes after the last whole frame count as one malformed frame."""
-        if len(data) >= 3 and frame_length(data) == len(data):   # one frame: common case
-            return data if self.check(data) is Verdict.ACCEPTED else b""
-        frames, rest = split_frames(data)
-        if rest:
-            self._reject(data[len(data) - rest:], Verdict.MALFORMED)
-        return b"".join([f for f in frames if self.check(f) is Verdict.ACCEPTED])
+        check = self.check
+        n = len(data)
+        i = 0
+        kept = []
+        while i < n:
+            flen = frame_length(data, i)
+            if flen == 0 or i + flen > n:
+                self._reject(data[i:], Verdict.MALFORMED)
+                break
+            if flen == n:                            # one frame: the common case
+                return data if check(data) is Verdict.ACCEPTED else b""
+            frame = data[i:i + flen]
+            if check(frame) is Verdict.ACCEPTED:
+                kept.append(frame)
+            i += flen
+        return b"".join(kept)
 
     def _reject(self, frame: bytes, verdict: Verdict) -> Verdict:
         self._totals[verdict] += 1
