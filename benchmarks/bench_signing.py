@@ -1,0 +1,101 @@
+"""Benchmark: signing and verifying the lockstep loop's frames (autopilot.link.signing).
+
+Prints the median over repeats of the CPU time per call, for the frames the lockstep loop
+moves (HIL_ACTUATOR_CONTROLS, 81-byte payload; LOCAL_POSITION_NED + ATTITUDE, one datagram
+of two 28-byte payloads), and pymavlink's own signed encode and decode for comparison, then
+the cost added to one lockstep step and the speed ratio it implies. Issue 12's target:
+lockstep speed with signing >= 0.8 of without; unsigned, a step takes about 70 us (14,300
+steps/s), and the two processes take turns, so their signing costs add up per step.
+
+    python benchmarks/bench_signing.py
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.link import fastcodec
+from autopilot.link.signing import Signer, SigningClock, Verifier, new_key, strip_signature
+
+BASELINE_STEPS_PER_S = 14_300
+"""Unsigned lockstep speed, fastest placement (README, benchmarks/bench_sitl.py): two
+datagrams (about 28,600) per second."""
+
+
+def per_call_us(fn, n: int = 50000, repeats: int = 7) -> float:
+    """Median CPU time per call of this process (time.process_time, so that other load on
+    a shared machine inflates the figures less than wall time would)."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        for _ in range(n):
+            fn()
+        times.append((time.process_time() - t0) / n)
+    return statistics.median(times) * 1e6
+
+
+def main() -> None:
+    key = new_key()
+    clock = SigningClock(time.time)
+    signer = Signer(key, clock, link_id=1)
+    hil = fastcodec.encode_hil(7, 1, 1, 123456789, [0.1] * 16, 0, 0)
+    state = fastcodec.encode_state(9, 250, 191, 12345, 1.0, 2.0, 3.0, 0.4, 0.5, 0.6, 0.7)
+    signed_hil = signer.sign(hil)
+
+    def verify_hil():
+        # a fresh verifier per batch would hide the dict lookup; instead reset the stream
+        # so the same frame keeps being new (the cost measured is that of an accepted frame)
+        verifier._streams.clear()
+        verifier.check(signed_hil)
+
+    verifier = Verifier(key, SigningClock(time.time))
+    signed_state = signer.sign_datagram(state)
+
+    def filter_state():
+        verifier._streams.clear()
+        verifier.filter(signed_state)
+
+    tx = mav.MAVLink(None, 1, 1)
+    tx.signing.secret_key, tx.signing.sign_outgoing, tx.signing.link_id = key, True, 1
+    tx.signing.timestamp = clock.now()
+    msg = tx.hil_actuator_controls_encode(123456789, [0.1] * 16, 0, 0)
+    rx = mav.MAVLink(None, 250, 191)
+    rx.signing.secret_key = key
+    pm_signed = msg.pack(tx)
+
+    def pymavlink_decode():
+        rx.signing.stream_timestamps.clear()
+        rx.decode(bytearray(pm_signed))
+
+    rows = [
+        ("sign HIL_ACTUATOR_CONTROLS (1 frame)", lambda: signer.sign(hil)),
+        ("verify HIL_ACTUATOR_CONTROLS (1 frame)", verify_hil),
+        ("sign_datagram LPN+ATT (2 frames)", lambda: signer.sign_datagram(state)),
+        ("filter LPN+ATT (2 frames)", filter_state),
+        ("strip_signature HIL (1 frame)", lambda: strip_signature(signed_hil)),
+        ("[ref] fastcodec.encode_hil, unsigned",
+         lambda: fastcodec.encode_hil(7, 1, 1, 123456789, [0.1] * 16, 0, 0)),
+        ("[ref] pymavlink pack HIL, signed", lambda: msg.pack(tx)),
+        ("[ref] pymavlink decode HIL, signed", pymavlink_decode),
+    ]
+    print("operation                                   us per call")
+    us = {}
+    for name, fn in rows:
+        us[name] = per_call_us(fn)
+        print(f"{name:42s}  {us[name]:10.2f}")
+    # One lockstep step moves LPN+ATT (sim -> autopilot) and HIL (autopilot -> sim); the
+    # two processes run one after the other, so their signing costs add up per step.
+    added = (us["sign_datagram LPN+ATT (2 frames)"] + us["verify HIL_ACTUATOR_CONTROLS (1 frame)"]
+             + us["sign HIL_ACTUATOR_CONTROLS (1 frame)"] + us["filter LPN+ATT (2 frames)"])
+    step_us = 1e6 / BASELINE_STEPS_PER_S
+    print(f"added per lockstep step (sim + autopilot): {added:.2f} us; estimated lockstep "
+          f"speed with signing / without: {step_us / (step_us + added):.3f} at "
+          f"{BASELINE_STEPS_PER_S} steps/s unsigned ({step_us:.0f} us per step; an estimate "
+          "from these figures, not a measurement of the loop)")
+
+
+if __name__ == "__main__":
+    main()
