@@ -4,7 +4,7 @@ The log is generated once and cached (``out/bench/analyze_1h_<telemetry>.mcap``,
 git): ``auv-sim --lockstep --duration 3600``, ``auv-gcs log`` and ``auv-autopilot`` on a free
 loopback port, a ground station reading the parameters, uploading seven lawnmower survey
 loops (84 waypoints, 3555 s planned; the reference then loiters to the end of the hour),
-arming and starting. Then :func:`gcs_tools.analysis.analyze.analyze_file` is timed (best of
+arming and starting. Then :func:`gcs_tools.analysis.analyze_file` is timed (best of
 ``--repeat``) with its reading stage apart, and, with ``--compare-readers``, reading the
 same channels with mcap's own reader (``iter_messages(topics=...)``) for comparison.
 
@@ -138,21 +138,21 @@ def file_messages(path: Path) -> int:
 
 
 def bench(path: Path, repeat: int, compare: bool) -> None:
-    from gcs_tools.analysis import analyze
+    from gcs_tools.analysis import analyze_file, decode_filters, read_channels
 
     n_file = file_messages(path)
     size = path.stat().st_size
     t_read = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
-        channels, _ = analyze.read_channels(path, filters=analyze.decode_filters)
+        channels, _ = read_channels(path, filters=decode_filters)
         t_read = min(t_read, time.perf_counter() - t)
     n_read = sum(len(c.messages) for c in channels.values())
     best = float("inf")
     result = None
     for _ in range(repeat):
         t = time.perf_counter()
-        result = analyze.analyze_file(path)
+        result = analyze_file(path)
         best = min(best, time.perf_counter() - t)
     s = result.summary
     print(f"{path.name}: {size / 2**20:.1f} MiB, {n_file} messages, sim "

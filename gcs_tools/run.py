@@ -277,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nauv-run: error: {exc}", file=sys.stderr)
         return 1
     flown = time.monotonic() - t0
-    from gcs_tools.analysis.analyze import (
+    from gcs_tools.analysis import (
         AnalysisError,
         analyze_file,
         comparison_table,

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mav
 from autopilot.link import ids
 from autopilot.mission import Loiter, Mission, MissionProgress, SpeedChange, Waypoint
 from autopilot.model.vehicle import load_vehicle
-from gcs_tools.analysis.analyze import (
+from gcs_tools.analysis import (
     AnalysisError,
     analyze_file,
     arrivals_from_positions,

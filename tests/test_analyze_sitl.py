@@ -27,7 +27,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from experiments.mission_run import MissionCase, run_mission
-from gcs_tools.analysis.analyze import analyze_file
+from gcs_tools.analysis import analyze_file
 from gcs_tools.cli import main as gcs_main
 from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items

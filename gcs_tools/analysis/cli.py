@@ -1,5 +1,5 @@
 """The ``auv-gcs analyze`` subcommand (see :mod:`gcs_tools.cli`); the analysis itself is
-:mod:`gcs_tools.analysis.analyze`.
+:mod:`gcs_tools.analysis` (its stages: reader, alignment, arrivals, report, plots).
 
 Examples::
 
@@ -52,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_analyze(args: argparse.Namespace) -> int:
-    from gcs_tools.analysis.analyze import (
+    from gcs_tools.analysis import (
         AnalysisError,
         analyze_files,
         comparison_table,
