@@ -5,6 +5,7 @@ plant-side actuator saturation. The control is held constant over a call (zero-o
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from autopilot.model.dynamics import State, state_derivative
 from autopilot.model.vehicle import VehicleParams
@@ -16,11 +17,13 @@ class Plant:
     """The simulated vehicle: truth parameters, disturbance and actuator limits.
 
     ``vehicle.tau_u_max_N`` / ``tau_r_max_Nm`` (None = unlimited) clip the commands
-    symmetrically before they act.
+    symmetrically before they act. ``interface`` says what commands the plant takes:
+    'force' (tau_u, tau_r), against 'actuators' for ``sim.truth.ActuatorPlant``.
     """
 
     vehicle: VehicleParams
     disturbance: Disturbance = field(default_factory=NoDisturbance)
+    interface: ClassVar[str] = "force"
 
     def saturate(self, tau_u: float, tau_r: float) -> tuple[float, float]:
         """Commanded (N, N m) -> applied controls, clipped to the vehicle's limits."""

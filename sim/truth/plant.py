@@ -1,0 +1,186 @@
+"""The actuator-input truth plant: fixed-step RK4 of a REMUS 100 truth model.
+
+Same stepping contract as :class:`sim.plant.Plant` (``step(t, x, ..., dt, substeps)``,
+commands held over the call), but it takes the wire commands of a real REMUS autopilot:
+
+- ``shaft_cmd``: propeller shaft speed command as a fraction of its limit, in [-1, 1]
+  (below 0 only if the vehicle file allows reverse; clipped otherwise);
+- ``rudder_cmd``: rudder angle command as a fraction of its angle limit, in [-1, 1],
+  signed so that a positive value gives a positive yaw moment (towards starboard) at
+  forward speed, whatever the model's own sign convention (Prestero's N_uudr < 0, so there
+  +1 means delta_r = -limit).
+
+Commands outside [-1, 1] are clipped, a NaN command counts as 0. The state is
+``(x, y, psi, u, v, r, delta, omega)`` (see ``sim.truth.hydro``); the rudder angle and shaft
+speed are integrated with the rest (the rudder rate limit clips the derivative, so RK4 sees
+a continuous right-hand side).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from sim.truth.current import ConstantCurrent, Current
+from sim.truth.hydro import Derivative, make_derivative, rudder_yaw_moment_Nm
+from sim.truth.params import TruthVehicle
+
+TruthState = tuple[float, float, float, float, float, float, float, float]
+RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+
+
+@dataclass(frozen=True)
+class ActuatorPlant:
+    """A truth vehicle in a current, stepped with rudder and shaft-speed commands.
+
+    ``interface`` says what commands the plant takes ('actuators'); the force-input
+    :class:`sim.plant.Plant` says 'force', so a mismatched autopilot can be refused.
+    """
+
+    truth: TruthVehicle
+    current: Current = field(default_factory=ConstantCurrent)
+    interface: ClassVar[str] = "actuators"
+    rudder_sign: float = field(init=False, repr=False)
+    _f: Derivative = field(init=False, repr=False, compare=False)
+    _h_max: float = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_f", make_derivative(self.truth))
+        sign = 1.0 if rudder_yaw_moment_Nm(self.truth, 1.0, 1.0) > 0 else -1.0
+        object.__setattr__(self, "rudder_sign", sign)
+        # RK4 on the actuator lags is accurate and stable for h well below their time constant.
+        t_min = min(self.truth.rudder.time_constant_s, self.truth.propeller.time_constant_s)
+        object.__setattr__(self, "_h_max", 0.5 * t_min)
+
+    def commands(self, shaft_cmd: float, rudder_cmd: float) -> tuple[float, float]:
+        """Wire commands -> (rudder angle command, rad, model convention; shaft speed command,
+        rad/s), clipped to the limits; NaN counts as 0."""
+        if rudder_cmd > 1.0:
+            rudder_cmd = 1.0
+        elif rudder_cmd < -1.0:
+            rudder_cmd = -1.0
+        elif rudder_cmd != rudder_cmd:
+            rudder_cmd = 0.0
+        low = -1.0 if self.truth.propeller.reverse else 0.0
+        if shaft_cmd > 1.0:
+            shaft_cmd = 1.0
+        elif shaft_cmd < low:
+            shaft_cmd = low
+        elif shaft_cmd != shaft_cmd:
+            shaft_cmd = 0.0
+        return (self.rudder_sign * rudder_cmd * self.truth.rudder.limit_rad,
+                shaft_cmd * self.truth.propeller.max_rad_s)
+
+    def step(self, t: float, x: TruthState, shaft_cmd: float, rudder_cmd: float, dt: float,
+             substeps: int) -> TruthState:
+        """Advance the state from ``t`` to ``t + dt`` (s) by ``substeps`` RK4 steps.
+
+        The commands are clipped, then held; the current is evaluated at every RK4 stage.
+
+        Raises
+        ------
+        ValueError
+            The RK4 step dt / substeps is not positive or exceeds half the fastest actuator
+            time constant.
+        """
+        dlc, wc = self.commands(shaft_cmd, rudder_cmd)
+        h = dt / substeps
+        if not 0.0 < h <= self._h_max:
+            raise ValueError(f"RK4 step {h:g} s: expected 0 < dt/substeps <= {self._h_max:g} s "
+                             "(half the fastest actuator time constant)")
+        h2 = 0.5 * h
+        h6 = h / 6.0
+        f = self._f
+        cur = self.current
+        varying = cur.varying
+        vn, ve, an, ae = cur.at(t)
+        px, py, psi, u, v, r, dl, w = x
+        for i in range(substeps):
+            ti = t + i * h
+            if varying:
+                vn, ve, an, ae = cur.at(ti)
+            a0, a1, a2, a3, a4, a5, a6, a7 = f(psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
+            if varying:
+                vn, ve, an, ae = cur.at(ti + h2)
+            b0, b1, b2, b3, b4, b5, b6, b7 = f(
+                psi + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5, dl + h2 * a6, w + h2 * a7,
+                vn, ve, an, ae, dlc, wc)
+            c0, c1, c2, c3, c4, c5, c6, c7 = f(
+                psi + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5, dl + h2 * b6, w + h2 * b7,
+                vn, ve, an, ae, dlc, wc)
+            if varying:
+                vn, ve, an, ae = cur.at(ti + h)
+            d0, d1, d2, d3, d4, d5, d6, d7 = f(
+                psi + h * c2, u + h * c3, v + h * c4, r + h * c5, dl + h * c6, w + h * c7,
+                vn, ve, an, ae, dlc, wc)
+            px += h6 * (a0 + 2.0 * (b0 + c0) + d0)
+            py += h6 * (a1 + 2.0 * (b1 + c1) + d1)
+            psi += h6 * (a2 + 2.0 * (b2 + c2) + d2)
+            u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
+            v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
+            r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
+            dl += h6 * (a6 + 2.0 * (b6 + c6) + d6)
+            w += h6 * (a7 + 2.0 * (b7 + c7) + d7)
+        return (px, py, psi, u, v, r, dl, w)
+
+    def initial_state(self, x6: tuple[float, ...] = (0.0,) * 6, shaft_rpm: float = 0.0,
+                      rudder_deg: float = 0.0) -> TruthState:
+        """A full state from the six rigid-body components and the actuator positions
+        (``rudder_deg`` signed like the command, see :meth:`rudder_deg`)."""
+        x0, y0, psi0, u0, v0, r0 = (float(c) for c in x6)
+        delta = self.rudder_sign * math.radians(rudder_deg)
+        return (x0, y0, psi0, u0, v0, r0, delta, shaft_rpm * RAD_S_PER_RPM)
+
+    def rudder_deg(self, x: TruthState) -> float:
+        """Actual rudder angle (deg), signed like the command: positive turns to starboard."""
+        return math.degrees(self.rudder_sign * x[6])
+
+    def shaft_rpm(self, x: TruthState) -> float:
+        """Actual propeller shaft speed (rpm)."""
+        return x[7] / RAD_S_PER_RPM
+
+    def surge_acceleration(self, speed_m_s: float, shaft_rpm: float) -> float:
+        """u' (m/s^2) in straight flight through still water (v = r = 0, rudder centred)."""
+        return self._f(0.0, speed_m_s, 0.0, 0.0, 0.0, shaft_rpm * RAD_S_PER_RPM,
+                       0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[3]
+
+    def steady_speed_m_s(self, shaft_rpm: float) -> float:
+        """Straight-line steady speed (m/s) in still water at a held shaft speed (>= 0 rpm):
+        the root of thrust = drag, by bisection."""
+        lo, hi = 0.0, 1.0
+        while self.surge_acceleration(hi, shaft_rpm) > 0.0:
+            hi *= 2.0
+            if hi > 1e3:
+                raise ValueError(f"no steady speed below 1000 m/s at {shaft_rpm:g} rpm")
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if self.surge_acceleration(mid, shaft_rpm) > 0.0:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+    def trim_shaft_rpm(self, speed_m_s: float) -> float:
+        """Shaft speed (rpm) that holds ``speed_m_s`` (> 0) in straight flight, still water.
+
+        Raises
+        ------
+        ValueError
+            The speed is beyond what the shaft speed limit reaches.
+        """
+        top = self.truth.propeller.max_rpm
+        if self.surge_acceleration(speed_m_s, top) < 0.0:
+            raise ValueError(f"{speed_m_s:g} m/s is beyond the top speed "
+                             f"({self.steady_speed_m_s(top):.3f} m/s at {top:g} rpm)")
+        lo, hi = 0.0, top
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if self.surge_acceleration(speed_m_s, mid) < 0.0:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+
+__all__ = ["ActuatorPlant", "RAD_S_PER_RPM", "TruthState"]
