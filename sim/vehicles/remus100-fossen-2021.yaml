@@ -52,7 +52,7 @@ propeller:
   reverse: false           # a REMUS does not normally reverse (remus100.py allows braking)
   diameter_m: 0.14         # remus100.py D_prop: 5.5 in, Allen et al. 2000
   kt0: 0.4566              # remus100.py: wageningen(0, 1, 0.718, 3), 3 blades, BAR 0.718
-  kt_slope: -0.41737       # remus100.py: (KT_max - KT_0) / Ja_max = (0.1798 - 0.4566) / 0.6632
+  kt_slope: -0.4173703257  # remus100.py: (KT_max - KT_0) / Ja_max = (0.1798 - 0.4566) / 0.6632
   wake_fraction: 0.056     # remus100.py: V_a = 0.944 U, Allen et al. 2000
   thrust_deduction: 0.1    # remus100.py, t_prop
   rho_kg_m3: 1026.0        # remus100.py, rho

@@ -47,7 +47,7 @@ propeller:
   reverse: false           # a REMUS does not normally reverse
   diameter_m: 0.14         # 5.5 in propeller, Allen et al. 2000 (as in remus100.py, D_prop)
   kt0: 0.4566              # remus100.py: wageningen(0, 1, 0.718, 3), K_T at J = 0
-  kt_slope: -0.41737       # remus100.py: (KT_max - KT_0) / Ja_max = (0.1798 - 0.4566) / 0.6632
+  kt_slope: -0.4173703257  # remus100.py: (KT_max - KT_0) / Ja_max = (0.1798 - 0.4566) / 0.6632
   wake_fraction: 0.056     # Allen et al. 2000 (remus100.py: V_a = 0.944 U)
   thrust_deduction: 0.0    # Prestero's thrust term is the net propulsive force: no deduction
   rho_kg_m3: 1026.0        # sea water, as in remus100.py
