@@ -8,7 +8,9 @@
 # because Y_ur, N_ur, N_uv, X_vr and X_rr already contain the added-mass cross terms and the
 # fin/body lift. Sign convention as his: positive rudder gives a negative yaw moment
 # (N_uudr < 0); the plant's rudder command is flipped so that +1 still turns to starboard.
-# Hydrodynamics act on the velocity relative to the water.
+# Hydrodynamics act on the velocity relative to the water. His equations hold for forward
+# motion; they are used as written at any u_r (e.g. the rudder term u_r^2 delta keeps its
+# sign in reverse flow), which matters only for an unpowered vehicle drifting backwards.
 #
 # Check (tests/test_truth_prestero.py): with the rudder held every term scales with u^2, so
 # the steady turn radius u/r does not depend on speed: 6.03 m at 13.6 deg, 8.78 m at 4 deg.
