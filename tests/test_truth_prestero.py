@@ -112,7 +112,11 @@ def test_steady_speed_against_shaft_speed(plant, rpm):
 
 
 def test_thrust_datum(plant):
-    # Prestero's 3.86 N at 1500 rpm balances his drag near 1.54 m/s.
+    # Prestero's 3.86 N at 1500 rpm and 1.54 m/s; it balances his drag near 1.54 m/s.
+    prop = plant.truth.propeller
+    assert prop.thrust_N(1500.0 * 2 * math.pi / 60, 1.54) == pytest.approx(3.86, rel=1e-12)
+    assert prop.thrust_N(900.0 * 2 * math.pi / 60, 0.7) == pytest.approx(
+        prestero_thrust(900.0, 0.7), rel=1e-9)
     assert plant.steady_speed_m_s(1500.0) == pytest.approx(1.54, abs=0.005)
 
 
