@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from autopilot.model.actuators import ActuatorParams
 from autopilot.validation import (
     ParameterError,
     fail,
@@ -45,6 +46,10 @@ class VehicleParams:
         Symmetric actuator limits applied on the plant side; ``None`` means unlimited.
     speed_min_m_s, speed_max_m_s : float
         Forward speed range guidance may command (the laws need u_d > 0).
+    actuators : ActuatorParams or None
+        Rudder and propeller model for control allocation (the ``actuators:`` section of
+        the file); ``None``: a force-input vehicle, the laws' (tau_u, tau_r) go out as they
+        are.
     """
 
     name: str
@@ -60,6 +65,7 @@ class VehicleParams:
     tau_r_max_Nm: float | None = None
     speed_min_m_s: float = 0.2
     speed_max_m_s: float = 2.5
+    actuators: ActuatorParams | None = None
     description: str = ""
     source: str = ""
     M1: float = field(init=False, repr=False)
@@ -84,6 +90,8 @@ class VehicleParams:
             if getattr(self, name) is not None:
                 require_positive(self, name)
         require_positive(self, "speed_min_m_s", "speed_max_m_s")
+        if self.actuators is not None and not isinstance(self.actuators, ActuatorParams):
+            fail("actuators", "an actuators section (ActuatorParams) or none", self.actuators)
         if self.speed_min_m_s >= self.speed_max_m_s:
             fail("speed_min_m_s", "speed_min_m_s < speed_max_m_s", self.speed_min_m_s)
         m, iz = self.m_kg, self.Iz_kg_m2
@@ -129,4 +137,4 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     return load_dataclass(VehicleParams, path)
 
 
-__all__ = ["ParameterError", "VehicleParams", "load_vehicle", "vehicle_names"]
+__all__ = ["ActuatorParams", "ParameterError", "VehicleParams", "load_vehicle", "vehicle_names"]
