@@ -196,8 +196,10 @@ def test_reverse_disallowed_and_allowed():
     out = allocate(rev, -20.0, 0.0, u)
     assert out.shaft_cmd < 0 and out.surge_saturation == Saturation.NONE
     assert thrust(rev, out.shaft_speed_rps, u) == pytest.approx(-20.0, rel=1e-12)
+    # At rest there is no braking branch: a negative demand stops the shaft.
     prestero = actuators("remus100-prestero-2001")
-    assert allocate(prestero, -1.0, 0.0, 1.0).shaft_cmd == 0.0
+    out = allocate(prestero, -1.0, 0.0, 0.0)
+    assert (out.shaft_cmd, out.tau_u_N, out.surge_saturation) == (0.0, 0.0, Saturation.LOW)
 
 
 @pytest.mark.parametrize("name", NOMINAL)

@@ -3,8 +3,10 @@
 The coefficient tables below are copied from the primary sources (Prestero 2001 tables;
 Fossen's PythonVehicleSimulator remus100.py and gnc.py), not from the YAML files; every
 fitted number is recomputed here by its own route (the steady turn with scipy's root finder,
-Lamb's k-factors by numerical quadrature of the ellipsoid integrals) and compared with the
+Lamb's k-factors and the cross-flow integrals by numerical quadrature) and compared with the
 shipped file, which rounds to 6 significant digits (hence rtol = 2e-5 on the fitted values).
+The truth forms are the simulator's (sim/vehicles): the cross-flow drag integrated over the
+hull, Prestero's thrust datum on Fossen's K_T(J) line.
 """
 
 import math
@@ -24,7 +26,7 @@ RTOL = 2e-5       # 6-digit rounding in the YAML
 PRESTERO = dict(m=30.48, Iz=3.45, Xud=-0.93, Yvd=-35.5, Nrd=-4.88, Xuu=-1.62, Xvr=35.5,
                 Yvv=-1310.0, Yrr=0.632, Yuv=-28.6, Yur=5.22, Yuudr=9.64,
                 Nvv=-3.18, Nrr=-94.0, Nuv=-24.0, Nur=-2.00, Nuudr=-6.15,
-                dr_max_deg=13.6, thrust_N=3.86, thrust_rpm=1500.0)
+                dr_max_deg=13.6, thrust_N=3.86, thrust_rpm=1500.0, thrust_speed=1.54)
 
 # Fossen (2021) / PythonVehicleSimulator remus100.py and lib/gnc.py.
 FOSSEN = dict(rho=1026.0, L=1.6, d=0.19, Cd=0.42, T_surge=20.0, T_sway=20.0, T_yaw=1.0,
@@ -99,17 +101,27 @@ def test_prestero_actuators(prestero):
     assert act.rudder_max_deg == p["dr_max_deg"]
     assert act.rudder_N_delta_kg_rad == p["Nuudr"]
     assert act.reverse_allowed is False
-    # 3.86 N at 1500 rpm, quadratic in n, and no deduction/wake/advance term.
-    assert act.thrust_N(p["thrust_rpm"] / 60, U0) == pytest.approx(p["thrust_N"], rel=1e-12)
-    assert act.thrust_N(p["thrust_rpm"] / 60, 0.0) == pytest.approx(p["thrust_N"], rel=1e-12)
-    # Which balances X_uu u|u| at 1.54 m/s (shared note).
+    # Fossen's K_T(J) line, scaled to 3.86 N at 1500 rpm and 1.54 m/s, no thrust deduction.
+    f = FOSSEN
+    n_cal = p["thrust_rpm"] / 60
+    kt = f["KT0"] + (f["KTmax"] - f["KT0"]) / f["Ja_max"] * (1 - f["w"]) * p["thrust_speed"] / (
+        n_cal * f["D"])
+    scale = p["thrust_N"] / (f["rho"] * f["D"] ** 4 * n_cal ** 2 * kt)
+    assert (act.thrust_deduction, act.wake_fraction) == (0.0, f["w"])
+    for n_rps, u in ((25.0, 1.54), (25.0, 0.0), (12.0, 1.0), (25.4, 1.5)):
+        kt = f["KT0"] + (f["KTmax"] - f["KT0"]) / f["Ja_max"] * (1 - f["w"]) * u / (
+            n_rps * f["D"])
+        assert act.thrust_N(n_rps, u) == pytest.approx(
+            scale * f["rho"] * f["D"] ** 4 * n_rps ** 2 * kt, rel=RTOL)
+    # The datum balances X_uu u|u| at 1.54 m/s (shared note).
     assert math.sqrt(p["thrust_N"] / -p["Xuu"]) == pytest.approx(1.54, abs=0.005)
     # Rudder authority 0.37 / 1.46 / 3.29 N m at 0.5 / 1 / 1.5 m/s (shared note, 2 digits).
     for u, n_max in ((0.5, 0.37), (1.0, 1.46), (1.5, 3.29)):
         moment = act.rudder_moment_Nm(-act.rudder_max_rad, u)
         assert moment == pytest.approx(n_max, rel=0.015)
     # The file's speed range stays below the top speed at the shaft limit.
-    top = math.sqrt(act.thrust_N(act.shaft_speed_max_rps, 0.0) / -p["Xuu"])
+    top = brentq(lambda u: act.thrust_N(act.shaft_speed_max_rps, u) + p["Xuu"] * u * u,
+                 0.5, 3.0)
     assert prestero.speed_max_m_s < top
 
 
@@ -144,13 +156,19 @@ def fossen_damping(v, r, u):
     m, iz, xud, yvd, nrd = fossen_inertia()
     (x0, c0), (x1, c1) = f["hoerner"]
     cd2d = c0 + (0.5 - x0) * (c1 - c0) / (x1 - x0)      # Hoerner at B/2T = d/(2d)
-    x = np.linspace(-f["L"] / 2, f["L"] / 2, 21)        # 21 strips of width L/20
-    vx = v + x * r
-    q = -0.5 * f["rho"] * f["d"] * cd2d * (f["L"] / 20)
+    half = f["L"] / 2
+    kink = [-v / r] if r != 0 and abs(v / r) < half else None   # where v + x r changes sign
+
+    def strip(x, k):
+        s = v + x * r
+        return x ** k * s * abs(s)
+
+    i0 = quad(strip, -half, half, args=(0,), points=kink, epsabs=1e-14, epsrel=1e-13)[0]
+    i1 = quad(strip, -half, half, args=(1,), points=kink, epsabs=1e-14, epsrel=1e-13)[0]
+    q = -0.5 * f["rho"] * f["d"] * cd2d
     fade = math.exp(-3 * math.hypot(u, v))
-    y = -(m - yvd) / f["T_sway"] * fade * v + q * np.sum(vx * np.abs(vx))
-    n = -(iz - nrd) / f["T_yaw"] * r + q * np.sum(x * vx * np.abs(vx))
-    return y, n
+    return (-(m - yvd) / f["T_sway"] * fade * v + q * i0,
+            -(iz - nrd) / f["T_yaw"] * r + q * i1)
 
 
 def fossen_rudder_y(v, u, dr):
@@ -195,7 +213,7 @@ def test_fossen_fit_recomputed(fossen):
     np.testing.assert_allclose(
         [fossen.Xu_kg_s, fossen.Yv_kg_s, fossen.Nr_kg_m2_s],
         [fossen_surge_drag(U0) / U0, y / v, n / r], rtol=RTOL)
-    assert U0 / r == pytest.approx(20.652, abs=0.001)
+    assert U0 / r == pytest.approx(19.348, abs=0.001)
 
 
 def test_fossen_actuators(fossen):

@@ -44,7 +44,7 @@
 # rudder's sway force Y_uudr u^2 dr (5.15 N at the turn): eq. (2) has no sway input.
 name: remus100-prestero-2001
 description: REMUS 100 nominal for the laws, linear fit of Prestero 2001 at 1.5 m/s, rudder and propeller
-source: Prestero 2001 (coefficients, fit in the comments); Allen et al. 2000 (rpm limit); Fossen PythonVehicleSimulator (lags)
+source: Prestero 2001 (coefficients, fit in the comments); Allen et al. 2000 (rpm limit); Fossen PythonVehicleSimulator (lags, K_T(J) shape)
 m_kg: 30.48
 Iz_kg_m2: 3.45
 Xu_kg_s: -2.43
@@ -57,7 +57,7 @@ Nrdot_kg_m2: -4.88
 tau_u_max_N: null
 tau_r_max_Nm: null
 speed_min_m_s: 0.2
-# Top speed at 1525 rpm with the propeller below: sqrt(3.990 / 1.62) = 1.569 m/s. 1.55 keeps
+# Top speed at 1525 rpm with the propeller below: 1.568 m/s (T(n, u) = -X_uu u^2). 1.55 keeps
 # the default cruise (1.5 m/s) plannable with the planner's 0.05 m/s margin.
 speed_max_m_s: 1.55
 actuators:
@@ -72,15 +72,19 @@ actuators:
   # enhancements on REMUS AUVs", OCEANS 2000.
   shaft_speed_max_rpm: 1525.0
   reverse_allowed: false
-  # Prestero gives one thrust figure, 3.86 N at 1500 rpm (his X_prop: the self-propelled
-  # cruise, it balances X_uu u|u| at 1.54 m/s). Assumed quadratic in shaft speed,
-  # T = Kn n|n| with n in rev/s: Kn = 3.86 / (1500/60)^2 = 0.006176 N s^2. With drag ~ u^2 the
-  # advance ratio of a steady run is constant, so no advance-speed term (Ku = 0), and 3.86 N
-  # is net thrust (t = w = 0). Cruise at 1.5 m/s needs 1458 rpm (96 % of the limit): little
-  # surge authority above cruise, as on this REMUS.
-  thrust_Kn_N_s2: 0.006176
-  thrust_Ku_N_s2_m: 0.0
+  # Thrust map as in the simulator's truth: the linear K_T(J) line of Fossen's REMUS 100
+  # (remus100.py: D = 0.14 m, K_T0 = 0.4566, dK_T/dJ = (0.1798 - 0.4566)/0.6632 = -0.41737,
+  # wake fraction 0.056) scaled by s to Prestero's one thrust figure, 3.86 N at 1500 rpm and
+  # 1.54 m/s (his X_prop: the self-propelled cruise, it balances X_uu u|u| there), t = 0
+  # (his thrust is net). With n = 25 rev/s and u_a = 0.944 * 1.54 m/s:
+  #   s = 3.86 / (rho D^4 K_T0 n^2 + rho D^3 dK_T/dJ u_a n) = 3.86 / 69.774 = 0.0553212
+  #   Kn = s rho D^4 K_T0 = 0.0553212 * 1026 * 0.14^4 * 0.4566 = 0.00995604 N s^2
+  #   Ku = s rho D^3 dK_T/dJ = 0.0553212 * 1026 * 0.14^3 * -0.41737 = -0.0650046 N s^2/m
+  # Bollard thrust at 1500 rpm 6.22 N; at 1.5 m/s the range is -0.21 .. 4.09 N, and cruise
+  # needs 1458 rpm (96 % of the limit): little surge authority above cruise, as on this REMUS.
+  thrust_Kn_N_s2: 0.00995604
+  thrust_Ku_N_s2_m: -0.0650046
   thrust_deduction: 0.0
-  wake_fraction: 0.0
+  wake_fraction: 0.056
   # Shaft lag 1.0 s: Fossen's PythonVehicleSimulator (0.1 s there gave a spurious response).
   shaft_time_constant_s: 1.0
