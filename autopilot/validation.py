@@ -74,9 +74,10 @@ def _coerce(name: str, value: Any, hint: Any) -> Any:
         (inner,) = [a for a in args if a is not type(None)]
         return _coerce(name, value, inner)
     if dataclasses.is_dataclass(hint):
+        cls = typing.cast(type, hint)  # a field's type hint: the class, never an instance
         if not isinstance(value, Mapping):
-            fail(name, f"a mapping of {hint.__name__} fields", value)
-        return from_mapping(hint, value, prefix=f"{name}.")
+            fail(name, f"a mapping of {cls.__name__} fields", value)
+        return from_mapping(cls, value, prefix=f"{name}.")
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail(name, "a number", value)
@@ -106,7 +107,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
     on construction; its error is re-raised with the nested prefix.
     """
     hints = _field_types(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    fields = {f.name: f for f in dataclasses.fields(typing.cast(Any, cls)) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise ParameterError(

@@ -71,7 +71,8 @@ def mavproxy_upload(clock: list[str], timeout_s: float, logdir: Path) -> float |
     mavproxy = shutil.which("mavproxy.py")
     port = free_udp_port()
     with started(["sim.cli", "--udp", str(port), *clock, "--quiet"],
-                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--quiet"], logdir=logdir):
+                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--quiet"],
+                 logdir=logdir):
         p = subprocess.Popen([sys.executable, mavproxy, f"--master=udpout:127.0.0.1:{port}",
                               "--nowait", "--default-modules=wp,mode,arm,cmdlong,link"],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE,

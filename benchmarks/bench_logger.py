@@ -118,7 +118,8 @@ def run(args) -> int:
         cmd = [sys.executable, "-m", "gcs_tools.cli", "log", "--out", str(out), "--quiet"]
         if args.relay:
             relay_port = free_port()
-            relay = subprocess.Popen([sys.executable, str(Path(__file__).resolve().parents[1] / "tests" / "mcap_doubles.py"),
+            doubles = Path(__file__).resolve().parents[1] / "tests" / "mcap_doubles.py"
+            relay = subprocess.Popen([sys.executable, str(doubles),
                                       "relay", "--port", str(relay_port)])
             cmd += ["--udp", f"127.0.0.1:{relay_port}"]
             target = ("127.0.0.1", relay_port)

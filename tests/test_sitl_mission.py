@@ -55,7 +55,8 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
 def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet"])
-    ap = ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"])
+    ap = ("autopilot.vehicle.cli",
+          ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"])
     items = load_items("missions/survey.yaml")
     with processes(sim, ap, tmp_path=tmp_path):
         gcs = Gcs(port)

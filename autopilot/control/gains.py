@@ -155,7 +155,7 @@ class SMCGains:
 
 
 LawGains = TSMCGains | FTSMCGains | NTSMCGains | SMCGains
-_GAIN_CLASSES: dict[str, type] = {
+_GAIN_CLASSES: dict[str, type[LawGains]] = {
     "tsmc": TSMCGains,
     "ftsmc": FTSMCGains,
     "ntsmc": NTSMCGains,

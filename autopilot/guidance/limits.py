@@ -143,7 +143,8 @@ class GuidanceLimits:
         The cruise speed defaults to 1.5 m/s clipped into the vehicle's range. A range
         wider than the vehicle's is refused.
         """
-        base = {"speed_min_m_s": vehicle.speed_min_m_s, "speed_max_m_s": vehicle.speed_max_m_s}
+        base: dict[str, Any] = {"speed_min_m_s": vehicle.speed_min_m_s,
+                                "speed_max_m_s": vehicle.speed_max_m_s}
         base.update(overrides)
         if "cruise_speed_m_s" not in overrides:
             base["cruise_speed_m_s"] = min(max(1.5, base["speed_min_m_s"]),

@@ -51,6 +51,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -470,8 +471,8 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
             v_out = nxt.speed if nxt is not None else final_speed
             if nxt is not None:
                 uo_n, uo_e, l_out = _unit(nxt.n - nav.n, nxt.e - nav.e)
-                if nxt.kind == "loiter" and l_out < nxt.item.radius_m:
-                    l_out = max(l_out, nxt.item.radius_m)
+                if nxt.kind == "loiter" and l_out < cast(Loiter, nxt.item).radius_m:
+                    l_out = max(l_out, cast(Loiter, nxt.item).radius_m)
                 bn, be = ui_n + uo_n, ui_e + uo_e
                 if math.hypot(bn, be) < 1e-9 or l_out == 0.0:
                     # exact reversal: pass sideways, turning clockwise
@@ -492,7 +493,7 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
             prev_point, prev_boundary = (nav.n, nav.e), b
             pose, r_prev = target, r_here
         else:
-            loiter: Loiter = nav.item
+            loiter = cast(Loiter, nav.item)     # kind "loiter"
             R, d = loiter.radius_m, loiter.direction
             v_l = _loiter_speed(R, nav.speed, limits, f"item {nav.seq} (loiter)")
             segs, phi = _enter_circle(cache, pose, nav.n, nav.e, R, d, r_prev, nav.speed,
@@ -508,7 +509,7 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
                 final_entry = b
                 break
             sweep = TWO_PI * loiter.turns if loiter.turns is not None else \
-                v_l * loiter.time_s / R
+                v_l * cast(float, loiter.time_s) / R     # limited: turns or time_s
             arc = arc_from(entry, R, d, sweep)
             pieces.append(_Piece(arc, v_l, (idx, "loiter"), adjustable_cap=False))
             b = len(pieces)
@@ -521,6 +522,7 @@ def _geometry(navs: list[_Nav], start: Pose, v_start_cruise: float, run_in: floa
                 final_entry = b
     else:
         if not navs or navs[-1].kind == "waypoint":
+            assert final_wp is not None     # given whenever the last nav is a waypoint
             cn, ce = final_wp
             R = limits.end_loiter_radius_m
             d = 1 if limits.end_loiter_clockwise else -1

@@ -12,6 +12,7 @@ payload zero-truncated as the spec prescribes); anything else is left to pymavli
 from __future__ import annotations
 
 import struct
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -20,7 +21,10 @@ try:
 except ImportError:  # pragma: no cover - pymavlink's pure-Python CRC
     from pymavlink.generator.mavcrc import x25crc_slow
 
-    def _mcrf4xx(data: bytes, initial: int | None = None) -> int:
+    if TYPE_CHECKING:
+        from typing_extensions import Buffer
+
+    def _mcrf4xx(data: Buffer, initial: int | None = None) -> int:
         c = x25crc_slow()
         if initial is not None:
             c.crc = initial

@@ -136,7 +136,7 @@ def _items(entries: Any, origin: GeoOrigin | None, default_radius: float
             if kind == "speed":
                 if "speed_m_s" not in d:
                     raise MissionError("speed_m_s", "a value (missing; m/s, or 'default')")
-                new = [SpeedChange(_speed(d["speed_m_s"], i, kind))]
+                new: list[MissionItem] = [SpeedChange(_speed(d["speed_m_s"], i, kind))]
             elif kind == "waypoint":
                 north, east = _position(d, origin, i, kind)
                 radius = d.get("acceptance_radius_m", default_radius)

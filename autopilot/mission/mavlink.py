@@ -277,7 +277,7 @@ def mission_to_items(mission: Mission, origin: GeoOrigin | None = None,
     else:
         pos_frame = mc.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT if frame is None else frame
         if pos_frame not in mc.FLOWN_GLOBAL_FRAMES:
-            raise MissionError("frame", "a global frame with an origin", mc.frame_name(frame),
+            raise MissionError("frame", "a global frame with an origin", mc.frame_name(pos_frame),
                                result=mc.MAV_MISSION_UNSUPPORTED_FRAME)
     z_sign = 1.0 if pos_frame == mc.MAV_FRAME_LOCAL_NED else -1.0
     out: list[MissionItemInt] = []

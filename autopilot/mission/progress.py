@@ -86,14 +86,14 @@ def advance(mission: Mission, state: ProgressState, t_s: float, north_m: float,
     """
     events: list[ItemReached] = []
     items = mission.items
-    while state.current is not None:
-        item = items[state.current]
+    while (index := state.current) is not None:
+        item = items[index]
         if isinstance(item, Waypoint):
             if math.hypot(north_m - item.north_m, east_m - item.east_m) \
                     > item.acceptance_radius_m:
                 break
-            events.append(ItemReached(state.current, t_s))
-            state = replace(state, reached=state.reached + ((state.current, t_s),))
+            events.append(ItemReached(index, t_s))
+            state = replace(state, reached=state.reached + ((index, t_s),))
             state = _complete(state, len(items), t_s)
         elif isinstance(item, Loiter):
             dn, de = north_m - item.north_m, east_m - item.east_m
@@ -101,15 +101,16 @@ def advance(mission: Mission, state: ProgressState, t_s: float, north_m: float,
             if state.loiter_since_s is None:
                 if abs(math.hypot(dn, de) - item.radius_m) > loiter_acceptance_m:
                     break
-                events.append(ItemReached(state.current, t_s))
+                events.append(ItemReached(index, t_s))
                 state = replace(state, loiter_since_s=t_s, swept_rad=0.0,
                                 last_bearing_rad=bearing,
-                                reached=state.reached + ((state.current, t_s),))
+                                reached=state.reached + ((index, t_s),))
             else:
                 assert state.last_bearing_rad is not None
                 step = (bearing - state.last_bearing_rad + math.pi) % TWO_PI - math.pi
                 state = replace(state, swept_rad=state.swept_rad + item.direction * step,
                                 last_bearing_rad=bearing)
+            assert state.loiter_since_s is not None  # set on arrival just above or before
             done = (item.turns is not None and state.swept_rad >= TWO_PI * item.turns) or \
                 (item.time_s is not None and t_s - state.loiter_since_s >= item.time_s)
             if not done:

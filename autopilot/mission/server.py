@@ -446,9 +446,9 @@ class MissionServer:
             self._finish(Transfer.UPLOAD, partner, up.count, now, refusal)
             return
         item = item.replace(seq=msg.seq, mission_type=MISSION_TYPE_MISSION)
-        refusal = check_item(item)
-        if refusal is not None:
-            self._finish(Transfer.UPLOAD, partner, up.count, now, refusal)
+        problem = check_item(item)
+        if problem is not None:
+            self._finish(Transfer.UPLOAD, partner, up.count, now, problem)
             return
         up.items.append(item)
         up.last_progress = now
