@@ -10,7 +10,7 @@ analyze's times are from the mission start, so arrival times compare directly.
 
 Telemetry: by default the reference and the sliding variables are streamed at every control
 step with SET_MESSAGE_INTERVAL (POSITION_TARGET_LOCAL_NED, NAMED_VALUE_FLOAT at 200 Hz) and
-everything else at the default 10 Hz. ``AUV_SLOW_TESTS=1`` adds ``--telem-rate-hz 200``
+everything else at the default 10 Hz. The cases marked ``slow`` add ``--telem-rate-hz 200``
 (every stream at 200 Hz: the logger then drops bursts of datagrams in lockstep on a 2-CPU
 machine, which the analysis must survive) and the default 10 Hz (the reference is
 interpolated, S1/S2 sampled at 10 Hz).
@@ -18,7 +18,6 @@ interpolated, S1/S2 sampled at 10 Hz).
 
 from __future__ import annotations
 
-import os
 import signal
 import time
 from pathlib import Path
@@ -33,10 +32,12 @@ from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items
 from tests.sitl import Gcs, free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 SQUARE = Path(__file__).resolve().parents[1] / "missions" / "square.yaml"
 STEP_S = 0.005
-SLOW = os.environ.get("AUV_SLOW_TESTS") == "1"
-TELEMETRY = ["streams200"] + (["telem200", "telem10"] if SLOW else [])
+TELEMETRY = ["streams200", pytest.param("telem200", marks=pytest.mark.slow),
+             pytest.param("telem10", marks=pytest.mark.slow)]
 
 
 def _wait_raw(gcs: Gcs, needle: bytes, timeout_s: float) -> bool:

@@ -21,6 +21,8 @@ import pytest
 
 from gcs_tools.foxglove.live import SUBPROTOCOL
 
+pytestmark = pytest.mark.sitl
+
 
 async def _poses(url: str, n: int) -> list[dict]:
     import websockets

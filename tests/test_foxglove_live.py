@@ -28,6 +28,8 @@ from gcs_tools.foxglove.live import (
 )
 from tests.sitl import free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 
 def _route(rate_hz: float, wall_per_sim: float):
     """Feed a 5 s synthetic session (200 Hz sim state, 10 Hz telemetry) as if it arrived

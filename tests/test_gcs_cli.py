@@ -10,6 +10,8 @@ import pytest
 from gcs_tools.mission.files import MissionFileError, load_items
 from tests.sitl import free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 
 def gcs(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *args],

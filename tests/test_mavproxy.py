@@ -20,7 +20,8 @@ from autopilot.link import ids
 from tests.sitl import Gcs, free_udp_port, processes
 
 MAVPROXY = shutil.which("mavproxy.py")
-pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")
+pytestmark = [pytest.mark.sitl,
+              pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")]
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "square.waypoints"
 
 

@@ -28,6 +28,8 @@ from mavsdk.plugins.mission_raw import MissionRaw  # noqa: E402
 from mavsdk.plugins.param import Param, ParamError  # noqa: E402
 from mavsdk.plugins.telemetry import Telemetry  # noqa: E402
 
+pytestmark = pytest.mark.sitl
+
 PLAN = Path(__file__).resolve().parents[1] / "missions" / "square.plan"
 
 

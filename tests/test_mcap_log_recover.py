@@ -24,6 +24,8 @@ from mcap_doubles import (
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 from gcs_tools.mcaplog.recover import RecoveryError, default_output, recover
 
+pytestmark = pytest.mark.sitl
+
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
 MAX_LOSS_S = 1.0  # the requirement: a SIGKILL loses at most the last second

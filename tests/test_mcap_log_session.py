@@ -26,6 +26,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 
+pytestmark = pytest.mark.sitl
+
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
 FOXGLOVE_TOPICS = {"/tf": "foxglove.FrameTransform", "/vehicle/pose": "foxglove.PoseInFrame",

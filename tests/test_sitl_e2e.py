@@ -12,6 +12,8 @@ from autopilot.link import ids
 from experiments.case import Case, run_case
 from tests.sitl import Gcs, free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 
 def _collect_surfaces(gcs: Gcs, t_end_s: float, timeout: float = 60.0):
     s1, s2 = {}, {}

@@ -14,6 +14,8 @@ from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items
 from tests.sitl import Gcs, free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 
 def fly(gcs: Gcs, n_items: int, timeout: float):
     """Arm, start, and record until the mission completes: (reached seqs, start time,

@@ -14,6 +14,8 @@ from gcs_tools.mission.files import load_items
 from tests.lossy_relay import LossyBridge
 from tests.sitl import Gcs, free_udp_port, processes
 
+pytestmark = pytest.mark.sitl
+
 VEHICLE = (ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
 
 
