@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
-from pathlib import Path
 
 import jsonschema
 import numpy as np
@@ -12,7 +12,17 @@ import pytest
 
 from gcs_tools.foxglove import derived as fx
 
-SHARED = Path("/work/shared/foxglove-jsonschema")
+# sha256 of the vendored schemas in gcs_tools/foxglove/schemas/: Foxglove's own, unchanged,
+# from the foxglove-sdk repository's schemas/jsonschema/ at commit
+# ca8a1ced73b2737d03e2e3f282b57359a1a4cb72 (2026-08-17; see the README there). Updating a
+# schema from upstream means updating its hash here, deliberately.
+SCHEMA_SHA256 = {
+    "foxglove.FrameTransform": "2e69a6dede05bd8f860ac8492cb482c01ced5038281b7e8909648dab2f203c7a",
+    "foxglove.LocationFix": "95f0593820c44c7b573c0038ab17670b972a1843ce1e7267cae68fb622e801c2",
+    "foxglove.Log": "9602ec5df10d88c9da8b73b1979f9eeaa32802de744ba1f7887dfc3a09b4d932",
+    "foxglove.PoseInFrame": "608bb6dfe9fc59cd285b71756304b9ed27a412f9612031d88e81b9821d213d42",
+    "foxglove.PosesInFrame": "84cdef3a262e2d9749c945f85632e5008f4ecc0215a78d9cf3502ae1809a83eb",
+}
 VEHICLE = (1, 1)
 SIM = (250, 191)
 
@@ -36,10 +46,11 @@ def test_packaged_schemas_are_foxgloves(name):
     schema = json.loads(fx.load_schema(name))
     assert schema["title"] == name
     jsonschema.Draft202012Validator.check_schema(schema)
-    shared = SHARED / fx.SCHEMA_FILES[name]
-    if not shared.exists():
-        pytest.skip("shared copy of the Foxglove schemas not present")
-    assert fx.load_schema(name) == shared.read_bytes()
+    assert hashlib.sha256(fx.load_schema(name)).hexdigest() == SCHEMA_SHA256[name]
+
+
+def test_every_packaged_schema_is_pinned():
+    assert set(SCHEMA_SHA256) == set(fx.SCHEMA_FILES)
 
 
 def test_world_to_ned_rotation_maps_axes():
