@@ -3,7 +3,10 @@
 Unit: the router (channels, schemas, the per-channel rate limit, the lockstep fast skip)
 on a synthetic session; the binary messageData frame layout of the spec. End to end: sim,
 autopilot and `auv-gcs live` as processes, a WebSocket client that speaks the protocol as
-Foxglove does (serverInfo, advertise, subscribe, messageData, unsubscribe).
+Foxglove does (serverInfo, advertise, subscribe, messageData, unsubscribe). The
+subprotocol handshake: `auv-gcs live` alone, a UDP socket standing in for the sim's hub,
+and clients offering foxglove.sdk.v1 (the Foxglove SDK's name for the same protocol, which
+Lichtblick >= 1.22.1 offers), foxglove.websocket.v1, both, or neither.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import json
 import re
+import socket
 import struct
 import time
 
@@ -204,3 +208,113 @@ def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
     assert norths[-1] > norths[0]                   # the line reference moves it north
     # after unsubscribe nothing more for subscription 42 (at most what was in flight)
     assert len([f for f in got["after"] if struct.unpack_from("<I", f, 1)[0] == 42]) <= 3
+
+
+# --- the subprotocol handshake --------------------------------------------------------------
+
+SDK_V1 = "foxglove.sdk.v1"
+WS_V1 = "foxglove.websocket.v1"
+
+
+@pytest.fixture(scope="module")
+def live_alone(tmp_path_factory):
+    """`auv-gcs live` joined to a bare UDP socket (the hub's place): (ws port, hub socket,
+    live's UDP address)."""
+    pytest.importorskip("websockets")
+    hub = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    hub.bind(("127.0.0.1", 0))
+    hub.settimeout(10)
+    port = hub.getsockname()[1]
+    spec = ("gcs_tools.cli", ["live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
+                              "--quiet"])
+    try:
+        with processes(spec, tmp_path=tmp_path_factory.mktemp("live")) as (live,):
+            deadline = time.monotonic() + 10
+            while (found := re.search(r"ws://127\.0\.0\.1:(\d+)", live.output())) is None:
+                assert time.monotonic() < deadline and live.alive(), live.output()
+                time.sleep(0.1)
+            _, live_addr = hub.recvfrom(4096)          # its join heartbeat
+            yield int(found.group(1)), hub, live_addr
+            assert live.alive(), live.output()
+    finally:
+        hub.close()
+
+
+async def _handshake(ws_port: int, offered: list[str]) -> tuple[str | None, dict]:
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{ws_port}", subprotocols=offered) as ws:
+        return ws.subprotocol, json.loads(await asyncio.wait_for(ws.recv(), 5))
+
+
+@pytest.mark.parametrize("offered, chosen", [
+    ([SDK_V1], SDK_V1),
+    ([SDK_V1, WS_V1], WS_V1),
+    ([WS_V1, SDK_V1], WS_V1),
+    ([WS_V1], WS_V1),
+])
+def test_live_accepts_the_sdk_name_of_the_protocol(live_alone, offered, chosen):
+    ws_port, _hub, _addr = live_alone
+    subprotocol, first = asyncio.run(_handshake(ws_port, offered))
+    assert subprotocol == chosen
+    assert first["op"] == "serverInfo" and first["name"] == "auv-gcs live"
+    assert first["capabilities"] == [] and isinstance(first["sessionId"], str)
+
+
+def test_live_refuses_a_client_offering_neither_name(live_alone):
+    import websockets
+
+    ws_port, _hub, _addr = live_alone
+    with pytest.raises(websockets.exceptions.InvalidStatus) as info:
+        asyncio.run(_handshake(ws_port, ["foxglove.websocket.v2"]))
+    assert info.value.response.status_code == 400
+    with pytest.raises(websockets.exceptions.InvalidStatus):
+        asyncio.run(_handshake(ws_port, []))
+
+
+async def _sdk_session(ws_port: int, send_heartbeat) -> tuple[dict, list[bytes]]:
+    """Over foxglove.sdk.v1 only: serverInfo, the advertised HEARTBEAT channel, subscribe,
+    the latched message and the next one."""
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{ws_port}", subprotocols=[SDK_V1]) as ws:
+        assert json.loads(await asyncio.wait_for(ws.recv(), 5))["op"] == "serverInfo"
+        send_heartbeat(3)
+        channel = None
+        while channel is None:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 5))
+            assert msg["op"] == "advertise"
+            channel = next((c for c in msg["channels"]
+                            if c["topic"] == "/mavlink/1/1/HEARTBEAT"), None)
+        await ws.send(json.dumps({"op": "subscribe",
+                                  "subscriptions": [{"id": 7, "channelId": channel["id"]}]}))
+        frames = [await asyncio.wait_for(ws.recv(), 5)]        # the newest, at once
+        send_heartbeat(4)
+        while len(frames) < 2:
+            msg = await asyncio.wait_for(ws.recv(), 5)
+            if isinstance(msg, bytes):
+                frames.append(msg)
+        return channel, frames
+
+
+def test_sdk_subprotocol_client_subscribes_and_gets_message_data(live_alone):
+    from pymavlink.dialects.v20 import common as mav
+
+    ws_port, hub, live_addr = live_alone
+    vehicle = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+
+    def send_heartbeat(custom_mode: int) -> None:
+        hub.sendto(vehicle.heartbeat_encode(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC,
+                                            0, custom_mode, mav.MAV_STATE_STANDBY
+                                            ).pack(vehicle), live_addr)
+
+    channel, frames = asyncio.run(_sdk_session(ws_port, send_heartbeat))
+    assert (channel["encoding"], channel["schemaEncoding"]) == ("json", "jsonschema")
+    modes = []
+    for f in frames:
+        op, sub, _t_ns = struct.unpack_from("<BIQ", f)
+        assert (op, sub) == (0x01, 7)
+        body = json.loads(f[13:])
+        jsonschema.validate(body, json.loads(channel["schema"]))
+        modes.append(body["custom_mode"])
+    assert modes == [3, 4]

@@ -1,9 +1,14 @@
 """`auv-gcs live`: the MAVLink network, live, in Foxglove or Lichtblick.
 
 A WebSocket server on 127.0.0.1 speaking the Foxglove WebSocket protocol
-(``foxglove.websocket.v1``, https://github.com/foxglove/ws-protocol, docs/spec.md), the
-subprotocol both Foxglove and the open-source Lichtblick connect to ("Open connection",
-"Foxglove WebSocket", ``ws://127.0.0.1:8765``). It joins the sim's port like the logger
+(``foxglove.websocket.v1``, https://github.com/foxglove/ws-protocol, docs/spec.md) that
+Foxglove and the open-source Lichtblick connect to ("Open connection", "Foxglove
+WebSocket", ``ws://127.0.0.1:8765``). The same protocol under its newer name
+``foxglove.sdk.v1`` is accepted too: the Foxglove SDK's server (and foxglove_bridge 3)
+speaks only that name, and Lichtblick 1.22.1 and later offer it beside the old one. The
+SDK's v1 messages are the spec's (serverInfo, advertise, subscribe, messageData), so
+the name is the only difference; a client offering both gets ``foxglove.websocket.v1``,
+the spec this module implements. It joins the sim's port like the logger
 (a MAV_TYPE_LOG heartbeat, so it never counts as a ground station) and serves the same
 channels ``auv-gcs log`` writes: ``/mavlink/<sysid>/<compid>/<MSGNAME>`` (JSON, jsonschema)
 and the Foxglove topics of :mod:`gcs_tools.foxglove.derived` (``/tf``, ``/vehicle/pose``,
@@ -54,6 +59,8 @@ from gcs_tools.mcaplog.clock import SimClock
 from gcs_tools.mcaplog.logger import channel_traits, join_heartbeat
 
 SUBPROTOCOL = "foxglove.websocket.v1"
+SDK_SUBPROTOCOL = "foxglove.sdk.v1"      # the Foxglove SDK's name for the same v1 protocol
+SUBPROTOCOLS = (SUBPROTOCOL, SDK_SUBPROTOCOL)   # in order of preference
 OP_MESSAGE_DATA = 0x01
 _DATA_HEADER = struct.Struct("<BIQ")
 CLIENT_QUEUE = 1000          # frames queued per client before the oldest are dropped
@@ -338,7 +345,7 @@ async def _serve(settings: LiveSettings, stop: threading.Event, ready: Callable[
         loop.add_reader(udp.sock.fileno(), on_readable)
         try:
             async with websockets.serve(server.handle, settings.ws_host, settings.ws_port,
-                                        subprotocols=[SUBPROTOCOL],
+                                        subprotocols=list(SUBPROTOCOLS),
                                         compression=None) as ws_server:
                 ready(ws_server.sockets[0].getsockname()[1])
                 next_beat = 0.0
@@ -373,8 +380,8 @@ def run_live(settings: LiveSettings, stop: threading.Event | None = None,
     asyncio.run(_serve(settings, stop, ready, status if status_stream is not None else None))
 
 
-__all__ = ["SUBPROTOCOL", "Channel", "LiveRouter", "LiveServer", "LiveSettings",
-           "message_data", "run_live"]
+__all__ = ["SDK_SUBPROTOCOL", "SUBPROTOCOL", "SUBPROTOCOLS", "Channel", "LiveRouter",
+           "LiveServer", "LiveSettings", "message_data", "run_live"]
 
 if __name__ == "__main__":   # pragma: no cover - use `auv-gcs live`
     sys.exit("use: auv-gcs live")
