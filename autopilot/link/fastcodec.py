@@ -12,6 +12,7 @@ payload zero-truncated as the spec prescribes); anything else is left to pymavli
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mav
@@ -65,13 +66,13 @@ def encode_state(seq: int, sysid: int, compid: int, time_boot_ms: int, x: float,
                     seq + 1, sysid, compid))
 
 
-def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls, mode: int,
-               flags: int) -> bytes:
+def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls: Sequence[float],
+               mode: int, flags: int) -> bytes:
     """HIL_ACTUATOR_CONTROLS frame."""
     return frame(HIL.id, _HIL_STRUCT.pack(time_usec, flags, *controls, mode), seq, sysid, compid)
 
 
-def iter_frames(data: bytes):
+def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
     """Yield ``(msgid, sysid, compid, padded_payload)`` for every MAVLink 2 frame in
     ``data`` whose message is one of the three above and whose CRC is good.
 
@@ -104,7 +105,8 @@ def iter_frames(data: bytes):
         i = end + 2
 
 
-def decode_state(data: bytes, sysid: int):
+def decode_state(data: bytes, sysid: int
+                 ) -> tuple[int, float, float, float, float, float, float] | None:
     """(time_boot_ms, x, y, vx, vy, yaw, yawspeed) from a datagram holding exactly
     LOCAL_POSITION_NED + ATTITUDE of the same time from ``sysid``; else None."""
     try:
@@ -122,7 +124,7 @@ def decode_state(data: bytes, sysid: int):
     return t1, x, y, vx, vy, yaw, yawspeed
 
 
-def decode_hil(data: bytes):
+def decode_hil(data: bytes) -> tuple[int, int, tuple[float, ...], int, int] | None:
     """(sysid, time_usec, controls tuple, mode, flags) of a datagram holding exactly one
     HIL_ACTUATOR_CONTROLS frame; else None."""
     try:
