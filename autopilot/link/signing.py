@@ -305,7 +305,7 @@ def frame_length(data: bytes, start: int = 0) -> int:
 def split_frames(data: bytes) -> tuple[list[bytes], int]:
     """The whole frames of a datagram, in order, and the number of bytes left over (a
     truncated frame or bytes that do not start a frame; parsing stops there)."""
-    frames = []
+    frames: list[bytes] = []
     i, n = 0, len(data)
     while i < n:
         flen = frame_length(data, i)

@@ -14,6 +14,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from autopilot.model.actuators import ActuatorParams
 from autopilot.validation import (
@@ -106,7 +107,7 @@ class VehicleParams:
         for key, value in derived.items():
             object.__setattr__(self, key, value)
 
-    def replace(self, **changes: object) -> VehicleParams:
+    def replace(self, **changes: Any) -> VehicleParams:
         """Return a copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from math import cos, exp, pi, sin, sqrt
 
-from sim.truth.params import FossenHydro, PresteroHydro, TruthVehicle
+from sim.truth.params import TruthVehicle
 
 Derivative = Callable[..., tuple[float, float, float, float, float, float, float, float]]
 """``f(psi, u, v, r, delta, omega, v_n, v_e, a_n, a_e, delta_c, omega_c) -> x'`` (8 floats).
@@ -74,15 +74,19 @@ def rudder_yaw_moment_Nm(truth: TruthVehicle, u_r_m_s: float, delta_rad: float) 
     Prestero: N_uudr u_r^2 delta. Fossen: x_r Y_r with Y_r = -1/2 rho u_r^2 A_r CL delta.
     """
     if truth.model == "prestero-2001":
+        assert truth.prestero is not None     # TruthVehicle checks the model's section
         return truth.prestero.N_uudr_kg * u_r_m_s * u_r_m_s * delta_rad
     h = truth.fossen
+    assert h is not None
     return -h.rudder_x_m * 0.5 * h.rho_kg_m3 * u_r_m_s * u_r_m_s * h.rudder_area_m2 \
         * h.rudder_cl_delta * delta_rad
 
 
 def _prestero(truth: TruthVehicle) -> Derivative:
     """Prestero (2001) horizontal-plane equations (see :class:`PresteroHydro`)."""
-    h: PresteroHydro = truth.prestero
+    h = truth.prestero
+    # TruthVehicle checks on construction that the model's sections are there
+    assert h is not None and truth.rudder is not None and truth.propeller is not None
     m = h.m_kg
     iu = 1.0 / (m - h.X_udot_kg)
     # Sway-yaw mass matrix [[m - Y_vdot, -Y_rdot], [-N_vdot, Iz - N_rdot]] and its inverse.
@@ -131,7 +135,8 @@ def _fossen(truth: TruthVehicle) -> Derivative:
     M = diag(m + A11, m + A22, Iz + A66); the added-mass Coriolis terms of these three
     degrees of freedom are zero in his code (the Munk moment is removed there).
     """
-    h: FossenHydro = truth.fossen
+    h = truth.fossen
+    assert h is not None and truth.rudder is not None and truth.propeller is not None
     m = h.m_kg
     m11, m22, m66 = m + h.A11_kg, m + h.A22_kg, h.Iz_kg_m2 + h.A66_kg_m2
     im11, im22, im66 = 1.0 / m11, 1.0 / m22, 1.0 / m66

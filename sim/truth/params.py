@@ -141,7 +141,8 @@ class PropellerParams:
         unit_adv = (1.0 - self.thrust_deduction) * rho * d**3 * self.kt_slope \
             * (1.0 - self.wake_fraction)
         scale = self.thrust_scale
-        if all(given):
+        if (self.calibration_thrust_N is not None and self.calibration_rpm is not None
+                and self.calibration_speed_m_s is not None):
             require_positive(self, *cal)
             n = self.calibration_rpm / 60.0
             unit = unit_quad * n * n + unit_adv * self.calibration_speed_m_s * n

@@ -24,7 +24,7 @@ from typing import ClassVar
 
 from sim.truth.current import ConstantCurrent, Current
 from sim.truth.hydro import Derivative, make_derivative, rudder_yaw_moment_Nm
-from sim.truth.params import TruthVehicle
+from sim.truth.params import PropellerParams, RudderParams, TruthVehicle
 
 TruthState = tuple[float, float, float, float, float, float, float, float]
 RAD_S_PER_RPM = 2.0 * math.pi / 60.0
@@ -44,9 +44,15 @@ class ActuatorPlant:
     rudder_sign: float = field(init=False, repr=False)
     _f: Derivative = field(init=False, repr=False, compare=False)
     _h_max: float = field(init=False, repr=False, compare=False)
+    _rudder: RudderParams = field(init=False, repr=False, compare=False)
+    _prop: PropellerParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_f", make_derivative(self.truth))
+        # TruthVehicle checks on construction that both actuators are there
+        assert self.truth.rudder is not None and self.truth.propeller is not None
+        object.__setattr__(self, "_rudder", self.truth.rudder)
+        object.__setattr__(self, "_prop", self.truth.propeller)
         sign = 1.0 if rudder_yaw_moment_Nm(self.truth, 1.0, 1.0) > 0 else -1.0
         object.__setattr__(self, "rudder_sign", sign)
         # RK4 on the actuator lags is accurate and stable for h well below their time constant.
@@ -62,15 +68,15 @@ class ActuatorPlant:
             rudder_cmd = -1.0
         elif rudder_cmd != rudder_cmd:
             rudder_cmd = 0.0
-        low = -1.0 if self.truth.propeller.reverse else 0.0
+        low = -1.0 if self._prop.reverse else 0.0
         if shaft_cmd > 1.0:
             shaft_cmd = 1.0
         elif shaft_cmd < low:
             shaft_cmd = low
         elif shaft_cmd != shaft_cmd:
             shaft_cmd = 0.0
-        return (self.rudder_sign * rudder_cmd * self.truth.rudder.limit_rad,
-                shaft_cmd * self.truth.propeller.max_rad_s)
+        return (self.rudder_sign * rudder_cmd * self._rudder.limit_rad,
+                shaft_cmd * self._prop.max_rad_s)
 
     def step(self, t: float, x: TruthState, shaft_cmd: float, rudder_cmd: float, dt: float,
              substeps: int) -> TruthState:
@@ -169,7 +175,7 @@ class ActuatorPlant:
         ValueError
             The speed is beyond what the shaft speed limit reaches.
         """
-        top = self.truth.propeller.max_rpm
+        top = self._prop.max_rpm
         if self.surge_acceleration(speed_m_s, top) < 0.0:
             raise ValueError(f"{speed_m_s:g} m/s is beyond the top speed "
                              f"({self.steady_speed_m_s(top):.3f} m/s at {top:g} rpm)")

@@ -116,7 +116,7 @@ class SensorModel:
         """The measurement emitted at sim time ``t`` (s) of the truth ``x`` (first six
         state components; further components are ignored)."""
         if self._exact:
-            return tuple(x[:6])
+            return (x[0], x[1], x[2], x[3], x[4], x[5])
         sp, sv, sh, sr = self._sig
         bx, by, bh, bu, bv, br = self._bias
         if self._period is None or t >= self._next_fix - _EPS_S:
