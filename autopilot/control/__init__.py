@@ -14,7 +14,7 @@ from autopilot.control.gains import (
     load_gains,
 )
 from autopilot.control.laws import LawOutput, LawStatus, law_step, surfaces
-from autopilot.control.reference import RefSample
+from autopilot.control.reference import Reference, RefSample
 
 __all__ = [
     "SCHEMES",
@@ -27,6 +27,7 @@ __all__ = [
     "LawStatus",
     "NTSMCGains",
     "RefSample",
+    "Reference",
     "SMCGains",
     "TSMCGains",
     "default_config",

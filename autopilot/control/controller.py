@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from autopilot.control.gains import ControllerConfig
 from autopilot.control.laws import LawOutput, make_law
-from autopilot.control.reference import RefSample
-from autopilot.guidance.analytic import Reference
+from autopilot.control.reference import Reference, RefSample
 from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.validation import ParameterError

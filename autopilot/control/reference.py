@@ -1,8 +1,13 @@
-"""The reference sample the laws consume: desired position and three derivatives."""
+"""What the laws consume: the reference sample, and the protocol of anything that gives one.
+
+:class:`Reference` lives here, beside the sample, so that control depends on no guidance
+module: the paper's analytic references and the mission planner's references
+(:mod:`autopilot.guidance`) implement it.
+"""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 
 class RefSample(NamedTuple):
@@ -20,3 +25,9 @@ class RefSample(NamedTuple):
     yd2: float
     xd3: float
     yd3: float
+
+
+class Reference(Protocol):
+    """Anything that gives the desired position and its derivatives at time ``t`` (s)."""
+
+    def sample(self, t: float) -> RefSample: ...

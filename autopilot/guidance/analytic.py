@@ -8,18 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import cos, sin
-from typing import Protocol
 
-from autopilot.control.reference import RefSample
+from autopilot.control.reference import Reference, RefSample
 from autopilot.validation import ParameterError, require_finite, require_positive
 
+# Reference (the protocol these implement) is defined in autopilot.control.reference.
 REFERENCES = ("line", "circle")
-
-
-class Reference(Protocol):
-    """Anything that gives the desired position and its derivatives at time ``t`` (s)."""
-
-    def sample(self, t: float) -> RefSample: ...
 
 
 @dataclass(frozen=True)
@@ -69,3 +63,6 @@ def paper_reference(name: str) -> LineReference | CircleReference:
     if name == "circle":
         return CircleReference()
     raise ParameterError(f"reference: expected one of {list(REFERENCES)}, got {name!r}")
+
+
+__all__ = ["REFERENCES", "CircleReference", "LineReference", "Reference", "paper_reference"]

@@ -10,8 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from math import atan2, degrees, hypot
 
-from autopilot.control.reference import RefSample
-from autopilot.guidance.analytic import Reference
+from autopilot.control.reference import Reference, RefSample
 
 
 @dataclass
