@@ -29,23 +29,10 @@ from autopilot.vehicle.modes import PX4_MODES, Mode
 from autopilot.vehicle.navigation import Navigation
 from autopilot.vehicle.parameters import ParamTable, build_specs
 from autopilot.vehicle.settings import AutopilotSettings
+from autopilot.vehicle.telemetry import TelemetrySchedule
 
 Send = Callable[[object], None]
 
-STREAMABLE = {
-    mav.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
-    mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: None,      # None: the telemetry rate
-    mav.MAVLINK_MSG_ID_ATTITUDE: None,
-    mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: None,
-    mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: None,
-    mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: None,
-    mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: None,
-    mav.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
-    mav.MAVLINK_MSG_ID_HOME_POSITION: 1.0,
-    mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 1.0,
-}
-REQUESTABLE = set(STREAMABLE) | {mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                 mav.MAVLINK_MSG_ID_HEARTBEAT}
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -127,14 +114,9 @@ class AutopilotCore:
         # ground stations
         self.gcs_last_wall: float | None = None
         self.gcs_failsafe_active = False
-        # telemetry
-        self._custom_interval: dict[int, float] = {}
-        self._next_t: dict[int, float] = {}
-        self._next_due = 0.0          # earliest next_t of any enabled stream
-        self._next_hb_wall = 0.0
+        self.telemetry = TelemetrySchedule(settings.telem_rate_hz)
         self.last_status = ""
         self.text_ids = statustext.TextIds()   # shared with the mission server
-        self._after_ack: list[int] = []
         self._pending: tuple | None = None    # activation to plan at the next state
         self._guided_target: tuple[float, float] | None = None
         self.mission_server = None
@@ -193,8 +175,7 @@ class AutopilotCore:
 
     def tick(self, wall: float) -> None:
         """Wall-clock duties: heartbeat, failsafes, protocol timeouts."""
-        if wall >= self._next_hb_wall:
-            self._next_hb_wall = wall + 1.0
+        if self.telemetry.heartbeat_due(wall):
             self.send_heartbeat()
         if (self.last_state_wall is not None and not self.state_failsafe
                 and wall - self.last_state_wall > self.settings.state_timeout_s):
@@ -442,8 +423,7 @@ class AutopilotCore:
 
     def _flush_after_ack(self) -> None:
         # A requested message follows its COMMAND_ACK, as the command protocol expects.
-        pending, self._after_ack = self._after_ack, []
-        for msgid in pending:
+        for msgid in self.telemetry.take_requested():
             self._emit(msgid)
 
     def command(self, cmd: int, p, msg, frame: int | None) -> int:
@@ -484,11 +464,11 @@ class AutopilotCore:
             self.send_heartbeat()
             return mav.MAV_RESULT_ACCEPTED
         if cmd == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
-            return self.set_message_interval(int(p[0]), p[1])
+            return self.telemetry.set_message_interval(int(p[0]), p[1])
         if cmd == mav.MAV_CMD_REQUEST_MESSAGE:
-            return self.request_message(int(p[0]))
+            return self.telemetry.request(int(p[0]))
         if cmd == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:   # deprecated; older GCSs
-            return self.request_message(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+            return self.telemetry.request(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
         if cmd == mav.MAV_CMD_DO_REPOSITION:
             return self._reposition(p, frame)
         if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
@@ -547,48 +527,9 @@ class AutopilotCore:
             self.set_mode(mode)
 
     # ------------------------------------------------------------------ telemetry
-    def set_message_interval(self, msgid: int, interval_us: float) -> int:
-        if msgid not in STREAMABLE:
-            return mav.MAV_RESULT_UNSUPPORTED if msgid not in REQUESTABLE else \
-                mav.MAV_RESULT_DENIED
-        if not math.isfinite(interval_us):
-            return mav.MAV_RESULT_DENIED
-        if interval_us == 0:
-            self._custom_interval.pop(msgid, None)
-        elif interval_us < 0:
-            self._custom_interval[msgid] = -1.0
-        else:
-            self._custom_interval[msgid] = interval_us / 1e6
-        self._next_t.pop(msgid, None)
-        self._next_due = 0.0
-        return mav.MAV_RESULT_ACCEPTED
-
-    def interval_s(self, msgid: int) -> float:
-        """Current interval (s of sim time) of a stream; <= 0 means off."""
-        if msgid in self._custom_interval:
-            return self._custom_interval[msgid]
-        default = STREAMABLE[msgid]
-        return default if default is not None else 1.0 / self.settings.telem_rate_hz
-
-    def request_message(self, msgid: int) -> int:
-        if msgid not in REQUESTABLE:
-            return mav.MAV_RESULT_UNSUPPORTED
-        self._after_ack.append(msgid)
-        return mav.MAV_RESULT_ACCEPTED
-
     def _telemetry(self, t: float) -> None:
-        if t + 1e-9 < self._next_due:
-            return                    # nothing due: the common case at 200 Hz
-        for msgid in STREAMABLE:
-            iv = self.interval_s(msgid)
-            if iv <= 0:
-                continue
-            nxt = self._next_t.get(msgid, 0.0)
-            if t + 1e-9 >= nxt:
-                self._next_t[msgid] = t + iv if t - nxt > iv else nxt + iv
-                self._emit(msgid)
-        self._next_due = min(self._next_t.get(m, 0.0) for m in STREAMABLE
-                             if self.interval_s(m) > 0) if self._next_t else 0.0
+        for msgid in self.telemetry.due(t):
+            self._emit(msgid)
 
     def _base_mode(self) -> int:
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -736,8 +677,6 @@ class AutopilotCore:
                 self.controller.eu_int = eu_int     # same law, new gains: keep its state
         if new.scheme != old.scheme:
             self.statustext(f"law {new.scheme}")
-        if new.telem_rate_hz != old.telem_rate_hz:
-            self._next_t.clear()
-            self._next_due = 0.0
+        self.telemetry.set_rate(new.telem_rate_hz)
         if self.planner is not None and new.guidance is not old.guidance:
             self.planner.limits = new.guidance
