@@ -249,7 +249,7 @@ def test_law_failure_switches_to_fallback_and_never_nan():
     # Vehicle 4 m north of the line's start facing north: the reference is behind, ud < 0.
     for _ in range(50):
         h.state(x=5.0, y=0.0, yaw=0.0)
-    assert h.core.fallback and any("fallback" in t for t in h.texts())
+    assert h.core.supervisor.in_fallback and any("fallback" in t for t in h.texts())
     hil = h.of_type("HIL_ACTUATOR_CONTROLS")[-1]
     assert all(math.isfinite(c) for c in hil.controls)
     # Non-finite states are rejected, not flown.
@@ -262,3 +262,26 @@ def test_law_failure_switches_to_fallback_and_never_nan():
             value = getattr(m, name)
             values = value if isinstance(value, list) else [value]
             assert all(math.isfinite(v) for v in values if isinstance(v, float)), (m, name)
+
+
+def test_law_resumes_after_recover_s_and_says_so():
+    """The supervisor's events become STATUSTEXT: fallback with the time and the status, then
+    'law resumed' once the law has been OK for recover_s (0.5 s here) on the reference."""
+    h = Harness(recover_s=0.5)
+    h.state()
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    for _ in range(20):
+        h.state(x=5.0, y=0.0, yaw=0.0)
+    fallback = [t for t in h.texts() if "fallback law" in t]
+    assert fallback == ["tsmc at t=0.01s: UD_NONPOSITIVE, fallback law"]
+    heading = math.atan2(0.25, 0.5)               # the line's direction
+    ok_from = h.t_ms / 1000                       # the first state on the reference
+    for _ in range(200):
+        r = h.core.nav.sample(h.t_ms / 1000)
+        h.state(x=r.xd, y=r.yd, yaw=heading, vx=r.xd1, vy=r.yd1)
+        if not h.core.supervisor.in_fallback:
+            break
+    assert not h.core.supervisor.in_fallback
+    assert h.t_ms / 1000 - 0.005 == pytest.approx(ok_from + 0.5)  # the step that resumed
+    assert h.texts()[-1] == "tsmc: assumptions hold again, law resumed"

@@ -19,8 +19,13 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.control.controller import Controller
-from autopilot.control.fallback import fallback_step
-from autopilot.control.laws import LawStatus
+from autopilot.control.supervisor import (
+    FallbackEntered,
+    LawResumed,
+    LawSupervisor,
+    SupervisorEvent,
+    SupervisorSettings,
+)
 from autopilot.geo import latlon_to_ned, ned_to_latlon
 from autopilot.link import hil, ids, statustext
 from autopilot.mission import constants as mc
@@ -100,8 +105,8 @@ class AutopilotCore:
         # The same runtime wrapper the offline runner drives: law, reference, eu~.
         self.controller: Controller | None = None
         self.last_law_t: float | None = None
-        self.fallback = False
-        self.ok_since: float | None = None
+        # What flies when the law's assumptions fail: the fallback law, then the law again.
+        self.supervisor = LawSupervisor(self._supervisor_settings(settings), vehicle)
         self.out = StepOutput()
         # state
         self.t: float | None = None
@@ -262,33 +267,33 @@ class AutopilotCore:
         if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
             return out.tau_u, out.tau_r      # hold between control instants
         self.last_law_t = t
-        res, ref = ctl.update(t, x)
+        step = self.supervisor.step(ctl, t, x)
+        res, ref = step.law, step.ref
         out.t, out.xd, out.yd, out.vxd, out.vyd = t, ref.xd, ref.yd, ref.xd1, ref.yd1
         out.axd, out.ayd = ref.xd2, ref.yd2
         out.s1, out.s2 = res.s1, res.s2
-        if res.status is LawStatus.OK:
-            if self.fallback:
-                if self.ok_since is None:
-                    self.ok_since = t
-                if t - self.ok_since >= self.settings.recover_s:
-                    self.fallback = False
-                    ctl.reset()
-                    self.statustext(f"{self.settings.scheme}: assumptions hold again, law resumed",
-                                    mav.MAV_SEVERITY_NOTICE)
-            if not self.fallback:
-                out.tau_u, out.tau_r = res.tau_u, res.tau_r
-        else:
-            self.ok_since = None
-            if not self.fallback:
-                self.fallback = True
-                self.statustext(f"{self.settings.scheme} at t={t:.2f}s: {res.status.name}, "
-                                f"fallback law", mav.MAV_SEVERITY_WARNING)
-                self.log(f"  reason: {res.reason}")
-        if self.fallback:
-            out.tau_u, out.tau_r = fallback_step(self.settings.fallback, self.vehicle, ref, x)
+        out.tau_u, out.tau_r = step.tau_u, step.tau_r
+        if step.event is not None:
+            self._law_event(step.event)
         for seq in self.nav.progress(t, x[0], x[1]):
             self._item_reached(seq)
         return out.tau_u, out.tau_r
+
+    def _law_event(self, event: SupervisorEvent) -> None:
+        """Tell the ground station what the supervisor did."""
+        scheme = self.settings.scheme
+        if isinstance(event, FallbackEntered):
+            self.statustext(f"{scheme} at t={event.t_s:.2f}s: {event.status.name}, "
+                            f"fallback law", mav.MAV_SEVERITY_WARNING)
+            self.log(f"  reason: {event.reason}")
+        elif isinstance(event, LawResumed):
+            self.statustext(f"{scheme}: assumptions hold again, law resumed",
+                            mav.MAV_SEVERITY_NOTICE)
+
+    @staticmethod
+    def _supervisor_settings(settings: AutopilotSettings) -> SupervisorSettings:
+        # The vehicle never stops flying: policy fallback.
+        return SupervisorSettings("fallback", settings.recover_s, settings.fallback)
 
     def _item_reached(self, seq: int) -> None:
         self.reached.append(seq)
@@ -400,8 +405,7 @@ class AutopilotCore:
         self.controller = (Controller(self.settings.law, self.vehicle, self.nav,
                                       self.settings.rate_hz) if self.nav is not None else None)
         self.last_law_t = None
-        self.fallback = False
-        self.ok_since = None
+        self.supervisor.restart()
         if self.nav is not None and mode is Mode.AUTO:
             self.mission_current = self.nav.current_seq
         self._sync_executor()
@@ -678,5 +682,6 @@ class AutopilotCore:
         if new.scheme != old.scheme:
             self.statustext(f"law {new.scheme}")
         self.telemetry.set_rate(new.telem_rate_hz)
+        self.supervisor.configure(self._supervisor_settings(new))
         if self.planner is not None and new.guidance is not old.guidance:
             self.planner.limits = new.guidance
