@@ -10,11 +10,12 @@ from typing import Any
 
 from autopilot.control.controller import Controller
 from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError
 from experiments import metrics
-from experiments.runner import RunResult, simulate
+from experiments.runner import RunResult, event_dict, simulate
 from sim.disturbances import DISTURBANCES, paper_disturbance
 from sim.plant import Plant
 
@@ -26,10 +27,18 @@ DEFAULT_INITIAL_YAW_DEG = {"line": 0.0, "circle": 90.0}
 POS_SETTLE_TOL_M = 0.05
 VEL_SETTLE_TOL_M_S = 0.01
 
+# The keys summarize() adds about the law supervisor (see :func:`supervision_summary`).
+SUPERVISION_KEYS = ("on_law_failure", "law_failure", "law_events", "fallback_time_s")
+
 
 @dataclass(frozen=True)
 class Case:
-    """Settings of one offline run (defaults: the paper's line case with TSMC)."""
+    """Settings of one offline run (defaults: the paper's line case with TSMC).
+
+    ``on_law_failure``: what happens when the law's assumptions fail, ``"fallback"`` (the
+    vehicle's behaviour, the default) or ``"stop"`` (the laws as published; the paper
+    reproduction), see :mod:`autopilot.control.supervisor`.
+    """
 
     scheme: str = "tsmc"
     reference: str = "line"
@@ -40,9 +49,11 @@ class Case:
     vehicle: str = "remus100-paper"
     initial_yaw_deg: float | None = None
     gains: str | None = None
+    on_law_failure: str = "fallback"
 
     def __post_init__(self) -> None:
-        checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES))
+        checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES),
+                  ("on_law_failure", POLICIES))
         for name, allowed in checks:
             if getattr(self, name) not in allowed:
                 raise ParameterError(
@@ -82,7 +93,8 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
              ) -> tuple[RunResult, dict[str, Any]]:
     """Run ``case`` and return the time series and its summary (see :func:`summarize`)."""
     plant, controller, x0, vehicle = build(case)
-    result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress)
+    result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
+                      SupervisorSettings(case.on_law_failure))
     return result, summarize(case, result, vehicle)
 
 
@@ -127,7 +139,22 @@ def summarize(case: Case, r: RunResult, vehicle: VehicleParams) -> dict[str, Any
     if r.fail_time_s is not None:
         out["fail_time_s"] = r.fail_time_s
         out["fail_status"] = r.status.name
+    out.update(supervision_summary(r))
     return out
+
+
+def supervision_summary(r: RunResult) -> dict[str, Any]:
+    """What the law supervisor did in run ``r`` (the keys of :data:`SUPERVISION_KEYS`).
+
+    - ``on_law_failure``: the policy, "fallback" or "stop";
+    - ``law_failure``: None (the law's assumptions held), "stopped" or "fallback";
+    - ``law_events``: each event, ``{"event": "fallback" | "stopped", "t_s", "status",
+      "reason"}`` or ``{"event": "resumed", "t_s", "fallback_s"}``;
+    - ``fallback_time_s``: the time (s) the fallback law flew.
+    """
+    return {"on_law_failure": r.on_law_failure, "law_failure": r.law_failure,
+            "law_events": [event_dict(e) for e in r.events],
+            "fallback_time_s": r.fallback_time_s}
 
 
 def case_dict(case: Case) -> dict[str, Any]:

@@ -6,6 +6,11 @@ Examples::
     auv-experiment --scheme ntsmc --disturbance pulse --plots out/ --csv out/run.csv
     auv-experiment --reproduce out/paper
     auv-experiment --mission missions/square.yaml --scheme ntsmc --json
+    auv-experiment --reference circle --initial-yaw-deg 0 --on-law-failure stop
+
+Exit status: 0 the run was clean (and, with --mission, every item was reached); 1 the law
+reported a failure of its assumptions (the run stopped or fell back to the fallback law; the
+JSON's ``law_failure`` says which) or, with --mission, an item was not reached; 2 bad input.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ import sys
 from pathlib import Path
 
 from autopilot.control.gains import SCHEMES
+from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES
 from autopilot.validation import ParameterError
 from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
@@ -28,7 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="auv-experiment",
         description="Fly the REMUS model with a sliding-mode law in one process: the paper's "
                     "references and disturbances, metrics, CSV and plots; --reproduce runs "
-                    "every case of the paper and writes REPORT.md.")
+                    "every case of the paper and writes REPORT.md.",
+        epilog="exit status: 0 clean run (with --mission: and every item reached); 1 the law "
+               "reported a failure of its assumptions, the run stopped or fell back (the "
+               "JSON's law_failure says which), or with --mission an item was not reached; "
+               "2 bad input.")
     ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
     ap.add_argument("--reference", choices=REFERENCES, default="line",
                     help="the paper's analytic reference")
@@ -56,6 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     ap.add_argument("--reproduce", type=Path, default=None, metavar="DIR",
                     help="run all paper cases, write figures and REPORT.md into DIR")
+    ap.add_argument("--on-law-failure", choices=POLICIES, default=None,
+                    help="when the law's assumptions fail: 'fallback' flies the vehicle's "
+                         "fallback law until the law has been OK for "
+                         f"{SupervisorSettings().recover_s:g} s (the vehicle's behaviour; "
+                         "default) or 'stop' ends the run (the laws as published; "
+                         "--reproduce always stops)")
     ap.add_argument("--mission", type=Path, default=None, metavar="PATH",
                     help="fly a mission YAML file (or a shipped mission's name) instead of "
                          "--reference; the JSON adds arrival times, tracking and "
@@ -80,11 +96,15 @@ def main(argv: list[str] | None = None) -> int:
         return cli_main(args)
     if args.duration is None:
         args.duration = 30.0
+    if args.reproduce is not None and args.on_law_failure == "fallback":
+        print("auv-experiment: error: --reproduce flies the laws as published "
+              "(--on-law-failure stop)", file=sys.stderr)
+        return 2
     try:
         case = Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
                     duration_s=args.duration, rate_hz=args.rate_hz, substeps=args.substeps,
                     vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
-                    gains=args.gains)
+                    gains=args.gains, on_law_failure=args.on_law_failure or "fallback")
         if args.reproduce is not None:
             from experiments.reproduce import reproduce
             out = reproduce(args.reproduce, case)

@@ -31,6 +31,7 @@ import numpy as np
 
 from autopilot.control.controller import Controller
 from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains
+from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.limits import GuidanceLimits, load_limits
 from autopilot.guidance.planner import MissionReference, StartState, plan_mission
 from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
@@ -55,7 +56,8 @@ class MissionCase:
 
     ``duration_s`` None: planned mission time plus one lap of the final loiter.
     ``initial_yaw_deg`` overrides the start heading of the file; ``guidance`` is an
-    optional YAML file of :class:`GuidanceLimits` fields.
+    optional YAML file of :class:`GuidanceLimits` fields. ``on_law_failure``: "fallback"
+    (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
     """
 
     mission: str
@@ -68,9 +70,11 @@ class MissionCase:
     gains: str | None = None
     initial_yaw_deg: float | None = None
     guidance: str | None = None
+    on_law_failure: str = "fallback"
 
     def __post_init__(self) -> None:
-        for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES)):
+        for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES),
+                              ("on_law_failure", POLICIES)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(
                     f"{name}: expected one of {list(allowed)}, got {getattr(self, name)!r}")
@@ -225,7 +229,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     plant = Plant(vehicle, paper_disturbance(case.disturbance))
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
     duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
-    result = simulate(plant, controller, x0, duration, case.substeps, progress)
+    result = simulate(plant, controller, x0, duration, case.substeps, progress,
+                      SupervisorSettings(case.on_law_failure))
     view = _SummaryView(case.scheme, f"mission:{mission.name or path.stem}", case.disturbance,
                         case.rate_hz, duration, math.degrees(start.yaw_rad))
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
@@ -267,8 +272,9 @@ def print_summary(s: dict[str, Any]) -> None:
 
 
 def cli_main(args: argparse.Namespace) -> int:
-    """The ``--mission`` branch of ``auv-experiment`` (exit 0: completed and every item
-    reached; 1: a law refused or an item was not reached; 2: bad input)."""
+    """The ``--mission`` branch of ``auv-experiment`` (exit 0: the law's assumptions held and
+    every item was reached; 1: the law reported a failure (stopped or fell back) or an item
+    was not reached; 2: bad input)."""
     if args.reproduce is not None:
         print("auv-experiment: error: --mission and --reproduce exclude each other",
               file=sys.stderr)
@@ -277,7 +283,8 @@ def cli_main(args: argparse.Namespace) -> int:
         case = MissionCase(mission=str(args.mission), scheme=args.scheme, vehicle=args.vehicle,
                            rate_hz=args.rate_hz, substeps=args.substeps,
                            duration_s=args.duration, disturbance=args.disturbance,
-                           gains=args.gains, initial_yaw_deg=args.initial_yaw_deg)
+                           gains=args.gains, initial_yaw_deg=args.initial_yaw_deg,
+                           on_law_failure=args.on_law_failure or "fallback")
         run = run_mission(case)
     except ParameterError as exc:
         print(f"auv-experiment: error: {exc}", file=sys.stderr)

@@ -3,6 +3,9 @@
 24 paper cases (TSMC, FTSMC, NTSMC x line, circle x none, constant, sinusoidal, pulse), each
 figure overlaying the three schemes as the paper does, plus the SMC baseline (8 runs, in
 the report only) and the circle started as printed (psi(0) = 0), which the laws refuse.
+Every run uses the supervisor's policy ``stop``: the paper's laws as published end at the
+first failure of their assumptions (e.g. SMC on the pulse). ``results.json`` keeps its
+published format (one object per run, without the supervisor's keys).
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from typing import Any
 from autopilot.control.gains import TERMINAL_SCHEMES, load_gains
 from autopilot.control.theory import ftsm_settling_time, reaching_time, tsm_settling_time
 from autopilot.model.vehicle import load_vehicle
-from experiments.case import Case, run_case
+from experiments.case import SUPERVISION_KEYS, Case, run_case
 from experiments.plots import standard_figures
 from experiments.progressbar import ProgressBar
 from experiments.runner import RunResult
@@ -85,6 +88,8 @@ def reproduce(out_dir: Path, base: Case, show_progress: bool = True) -> dict[str
     """Run every case, write figures, ``results.json`` and ``REPORT.md`` under ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     fig_dir = out_dir / "figures"
+    # The laws as published: a run stops at the first failure of the law's assumptions.
+    base = replace(base, on_law_failure="stop")
     groups = [(ref, dist) for ref in ("line", "circle") for dist in DISTURBANCES]
     jobs: list[tuple[str, Case]] = []
     for ref, dist in groups:
@@ -104,6 +109,8 @@ def reproduce(out_dir: Path, base: Case, show_progress: bool = True) -> dict[str
         if bar:
             bar.update(i, case.label + ("" if kind == "paper" else f" ({kind})"))
         result, summary = run_case(case)
+        for key in SUPERVISION_KEYS:      # results.json keeps its published format
+            del summary[key]
         summary.update(predictions(case, result, summary))
         rows.append((kind, summary))
         if kind == "paper":
@@ -139,6 +146,9 @@ def render_report(base: Case, rows, figures, out_dir: Path) -> str:
         f"`auv-experiment --reproduce {out_dir}`.",
         f"Vehicle `{base.vehicle}`, controller {base.rate_hz:g} Hz with zero-order hold, plant "
         f"RK4 with {base.substeps} substeps per control period, {base.duration_s:g} s per run.",
+        "The laws fly as published: a run stops at the first failure of a law's assumptions "
+        "(policy `stop`; the vehicle, and offline runs by default, switch to the fallback "
+        "law instead).",
         "",
         "## Headline: line reference, no disturbance (paper section 5)",
         "",

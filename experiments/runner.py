@@ -4,6 +4,12 @@ the plant integrated by fixed-step RK4 at a finer step.
 This is the loop the SITL reproduces across two processes: at step k the controller reads
 the state at ``t_k = k / rate``, its command is held over ``[t_k, t_k+1)`` while the plant
 takes ``substeps`` RK4 steps.
+
+The law runs under the vehicle's supervisor (:class:`autopilot.control.supervisor.LawSupervisor`):
+with policy ``"fallback"`` (the default, what the vehicle does) a failure of the law's
+assumptions hands the vehicle to the fallback law until the law has been OK for
+``recover_s``; with policy ``"stop"`` (the paper's laws as published) the run ends at the
+first failure.
 """
 
 from __future__ import annotations
@@ -15,6 +21,15 @@ import numpy as np
 
 from autopilot.control.controller import Controller
 from autopilot.control.laws import LawStatus
+from autopilot.control.supervisor import (
+    FallbackEntered,
+    LawResumed,
+    LawStopped,
+    LawSupervisor,
+    Source,
+    SupervisorEvent,
+    SupervisorSettings,
+)
 from autopilot.model.dynamics import State
 from sim.plant import Plant
 
@@ -28,9 +43,12 @@ CSV_COLUMNS = (
 class RunResult:
     """Time series of one run, one row per control step (named arrays, CSV column names).
 
-    ``tau_u_N`` / ``tau_r_Nm`` are the law's commands; the plant applies them saturated
-    to the vehicle's limits. ``ok`` is False when a law reported an assumption failure;
-    ``message`` then says when and why, and the series stop at that step.
+    ``tau_u_N`` / ``tau_r_Nm`` are the commands flown (the law's, or the fallback law's
+    while it flies; ``extra["fallback"]`` is 1 at those steps); the plant applies them
+    saturated to the vehicle's limits. ``ok`` is False when the law reported an assumption
+    failure; ``message`` then says when and why and what followed, ``status`` and
+    ``fail_time_s`` are those of the first failure, ``events`` lists what the supervisor did
+    (policy ``on_law_failure``). With policy stop the series end before the failing step.
     """
 
     columns: dict[str, np.ndarray]
@@ -40,6 +58,9 @@ class RunResult:
     status: LawStatus = LawStatus.OK
     fail_time_s: float | None = None
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    on_law_failure: str = "fallback"
+    events: tuple[SupervisorEvent, ...] = ()
+    fallback_time_s: float = 0.0
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -48,9 +69,39 @@ class RunResult:
     def n(self) -> int:
         return len(self.columns["t_s"])
 
+    @property
+    def law_failure(self) -> str | None:
+        """None (the law's assumptions held throughout), "stopped" or "fallback"."""
+        if self.ok:
+            return None
+        return "stopped" if any(isinstance(e, LawStopped) for e in self.events) else "fallback"
+
+
+def event_dict(event: SupervisorEvent) -> dict[str, object]:
+    """One supervisor event as JSON: kind, time (s), and status and reason of a failure or
+    the fallback's duration (s) of a resume."""
+    if isinstance(event, LawResumed):
+        return {"event": event.kind, "t_s": event.t_s, "fallback_s": event.fallback_s}
+    return {"event": event.kind, "t_s": event.t_s, "status": event.status.name,
+            "reason": event.reason}
+
+
+def _failure_message(events: list[SupervisorEvent], fallback_time_s: float) -> str:
+    first = events[0]
+    assert isinstance(first, FallbackEntered | LawStopped)
+    text = f"t = {first.t_s:.3f} s: {first.status.name}: {first.reason}"
+    if isinstance(first, LawStopped):
+        return text
+    entries = sum(isinstance(e, FallbackEntered) for e in events)
+    end = "law flying at the end" if isinstance(events[-1], LawResumed) else \
+        "fallback flying at the end"
+    return (f"{text}; fallback law {entries} time{'s' if entries > 1 else ''}, "
+            f"{fallback_time_s:.3f} s in all, {end}")
+
 
 def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
-             substeps: int = 4, progress: Callable[[float], None] | None = None) -> RunResult:
+             substeps: int = 4, progress: Callable[[float], None] | None = None,
+             supervision: SupervisorSettings | None = None) -> RunResult:
     """Run the closed loop for ``duration_s`` seconds from state ``x0``.
 
     Parameters
@@ -65,39 +116,54 @@ def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
         RK4 steps per control period (default 4: 1.25 ms at 200 Hz).
     progress : callable, optional
         Called with the fraction done, about every 2 % of the run.
+    supervision : SupervisorSettings, optional
+        What to do when the law's assumptions fail (default: the vehicle's, policy
+        fallback with recover_s 1 s and the default fallback gains).
     """
     if substeps < 1:
         raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    settings = supervision if supervision is not None else SupervisorSettings()
+    supervisor = LawSupervisor(settings, controller.vehicle)
     dt = controller.dt
     n_steps = int(round(duration_s / dt))
     rows = np.empty((n_steps, len(CSV_COLUMNS)))
-    extra = np.empty((n_steps, 3))      # eu, ev, eu~
+    extra = np.empty((n_steps, 4))      # eu, ev, eu~, fallback flying
     x = tuple(float(a) for a in x0)
-    ok, message, status, fail_t = True, "completed", LawStatus.OK, None
+    events: list[SupervisorEvent] = []
     every = max(1, n_steps // 50)
+    fallback = Source.FALLBACK
     k = 0
     for k in range(n_steps):
         t = k * dt
         eu_int = controller.eu_int
-        out, ref = controller.update(t, x)
-        if out.status is not LawStatus.OK:
-            ok, status, fail_t = False, out.status, t
-            message = f"t = {t:.3f} s: {out.status.name}: {out.reason}"
-            break
+        step = supervisor.step(controller, t, x)
+        if step.event is not None:
+            events.append(step.event)
+            if supervisor.stopped:
+                break
+        out, ref = step.law, step.ref
         rows[k] = (t, x[0], x[1], x[2], x[3], x[4], x[5], ref.xd, ref.yd, out.ud, out.vd,
-                   out.s1, out.s2, out.tau_u, out.tau_r)
-        extra[k] = (out.eu, out.ev, eu_int)
-        x = plant.step(t, x, out.tau_u, out.tau_r, dt, substeps)
+                   out.s1, out.s2, step.tau_u, step.tau_r)
+        extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0)
+        x = plant.step(t, x, step.tau_u, step.tau_r, dt, substeps)
         if progress is not None and k % every == 0:
             progress(k / n_steps)
     else:
         k = n_steps
     if progress is not None:
         progress(1.0)
+    fallback_time_s = float(np.count_nonzero(extra[:k, 3])) * dt
+    ok, message, status, fail_t = True, "completed", LawStatus.OK, None
+    if events:
+        first = events[0]
+        assert isinstance(first, FallbackEntered | LawStopped)
+        ok, status, fail_t = False, first.status, first.t_s
+        message = _failure_message(events, fallback_time_s)
     cols = {name: rows[:k, i].copy() for i, name in enumerate(CSV_COLUMNS)}
     ext = {"eu_m_s": extra[:k, 0].copy(), "ev_m_s": extra[:k, 1].copy(),
-           "eu_int_m": extra[:k, 2].copy()}
-    return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext)
+           "eu_int_m": extra[:k, 2].copy(), "fallback": extra[:k, 3].copy()}
+    return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
+                     settings.policy, tuple(events), fallback_time_s)
 
 
 def write_csv(result: RunResult, path) -> None:

@@ -51,10 +51,38 @@ def test_disturbance_rejection(scheme, disturbance):
     assert s["max_pos_error_last_10s_m"] < 0.05
 
 
-def test_circle_as_printed_reports_failure():
-    _, s = run_case(Case(scheme="tsmc", reference="circle", initial_yaw_deg=0.0, duration_s=5))
-    assert not s["ok"]
+def test_circle_as_printed_stops_with_policy_stop():
+    """The laws as published: the run ends at the first failure (ud(0) < 0), no rows."""
+    r, s = run_case(Case(scheme="tsmc", reference="circle", initial_yaw_deg=0.0, duration_s=5,
+                         on_law_failure="stop"))
+    assert not s["ok"] and r.n == 0
     assert s["fail_time_s"] == 0.0 and "UD_NONPOSITIVE" in s["message"]
+    assert s["on_law_failure"] == "stop" and s["law_failure"] == "stopped"
+    assert [e["event"] for e in s["law_events"]] == ["stopped"]
+    assert s["law_events"][0]["status"] == "UD_NONPOSITIVE" and s["fallback_time_s"] == 0.0
+
+
+def test_circle_as_printed_falls_back_like_the_vehicle():
+    """The default policy: the fallback law turns the vehicle until the law's assumptions
+    hold for recover_s, then the law flies again and tracks the circle."""
+    r, s = run_case(Case(scheme="tsmc", reference="circle", initial_yaw_deg=0.0,
+                         duration_s=20))
+    assert s["on_law_failure"] == "fallback" and not s["ok"] and s["law_failure"] == "fallback"
+    assert r.n == 4000                          # the whole run is flown
+    assert s["fail_time_s"] == 0.0 and s["fail_status"] == "UD_NONPOSITIVE"
+    events = s["law_events"]
+    assert [e["event"] for e in events] == ["fallback", "resumed"]
+    assert events[0]["t_s"] == 0.0 and events[0]["status"] == "UD_NONPOSITIVE"
+    t_resume = events[1]["t_s"]
+    # the fallback flew every step before the resume and none after
+    fb = r.extra["fallback"]
+    assert fb[r["t_s"] < t_resume - 1e-9].all() and not fb[r["t_s"] >= t_resume - 1e-9].any()
+    assert s["fallback_time_s"] == pytest.approx(t_resume, abs=1e-9)
+    assert events[1]["fallback_s"] == pytest.approx(t_resume)
+    # the law was OK for 1 s before it resumed: ud > 0 on that window
+    window = (r["t_s"] >= t_resume - 1.0 - 1e-9) & (r["t_s"] < t_resume)
+    assert np.all(r["ud_m_s"][window] > 0)
+    assert s["final_pos_error_m"] < 0.05
 
 
 def test_cli_json_csv_plots(tmp_path, capsys):
@@ -89,8 +117,31 @@ def test_cli_bad_vehicle_exits_2(tmp_path):
     assert proc.stdout == ""
 
 
-def test_cli_failed_run_exits_1(capsys):
-    rc = main(["--reference", "circle", "--initial-yaw-deg", "0", "--duration", "2", "--json"])
+@pytest.mark.parametrize("policy", ["fallback", "stop", None])
+def test_cli_failed_run_exits_1(capsys, policy):
+    args = ["--reference", "circle", "--initial-yaw-deg", "0", "--duration", "2", "--json"]
+    rc = main(args + (["--on-law-failure", policy] if policy else []))
     assert rc == 1
     out = json.loads(capsys.readouterr().out)
     assert out["ok"] is False and "t = 0.000 s" in out["message"]
+    assert out["on_law_failure"] == (policy or "fallback")
+    assert out["law_failure"] == ("stopped" if policy == "stop" else "fallback")
+
+
+def test_cli_clean_run_says_so(capsys):
+    assert main(["--duration", "2", "--json", "--on-law-failure", "stop"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ok"] and out["law_failure"] is None and out["law_events"] == []
+
+
+def test_cli_reproduce_refuses_fallback(tmp_path, capsys):
+    assert main(["--reproduce", str(tmp_path), "--on-law-failure", "fallback"]) == 2
+    assert "--on-law-failure stop" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+def test_offline_supervisor_defaults_are_the_vehicles():
+    from autopilot.control.supervisor import SupervisorSettings
+    from autopilot.vehicle.settings import AutopilotSettings
+    v, off = AutopilotSettings(), SupervisorSettings()
+    assert (off.policy, off.recover_s, off.fallback) == ("fallback", v.recover_s, v.fallback)

@@ -53,9 +53,12 @@ def test_cli_mission_json_csv_plots(tmp_path, capsys):
     for key in ("items", "all_reached", "tracking_rms_m", "tracking_max_m",
                 "tracking_rms_after_10s_m", "tracking_max_after_10s_m", "cross_track_rms_m",
                 "cross_track_max_m", "mission_time_s", "mission_time_flown_s", "ok",
-                "s1_reach_s", "rms_pos_error_m", "mission"):
+                "s1_reach_s", "rms_pos_error_m", "mission", "law_events", "fallback_time_s"):
         assert key in out
     assert out["mission"] == "line" and out["all_reached"]
+    # the default policy is the vehicle's, and nothing failed
+    assert out["on_law_failure"] == "fallback" and out["law_failure"] is None
+    assert out["law_events"] == [] and out["fallback_time_s"] == 0.0
     assert [it["seq"] for it in out["items"]] == [1, 2, 3]
     # the paper's line: waypoints 10 s apart at 0.559 m/s, cross-track error ~0
     t = [it["arrival_s"] for it in out["items"]]
@@ -79,3 +82,11 @@ def test_cli_mission_errors(tmp_path, capsys):
     # the paper's cases keep their 30 s default
     assert main(["--scheme", "tsmc", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["duration_s"] == 30.0
+
+
+def test_mission_case_policy_is_validated_and_passed():
+    from autopilot.validation import ParameterError
+    with pytest.raises(ParameterError, match="on_law_failure"):
+        MissionCase("line", on_law_failure="ignore")
+    run = run_mission(MissionCase("line", scheme="tsmc", duration_s=2.0, on_law_failure="stop"))
+    assert run.summary["on_law_failure"] == "stop" and run.summary["law_failure"] is None

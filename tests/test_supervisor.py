@@ -63,7 +63,7 @@ def test_ok_law_flies_itself():
     sup, law, steps = run([OK] * 6)
     assert all(s.source is Source.LAW and (s.tau_u, s.tau_r) == (10.0, 1.0) for s in steps)
     assert all(s.event is None for s in steps) and not sup.in_fallback
-    assert sup.fallback_time_s == 0.0 and law.resets == 0
+    assert law.resets == 0
 
 
 def test_failure_enters_fallback_with_time_status_and_reason():
@@ -74,7 +74,7 @@ def test_failure_enters_fallback_with_time_status_and_reason():
         assert s.source is Source.FALLBACK
         assert (s.tau_u, s.tau_r) == FALLBACK_TAU
     assert FALLBACK_TAU != (0.0, 0.0)           # the fallback steers (it is not a stop)
-    assert sup.in_fallback and sup.fallback_time_s == pytest.approx(0.5)
+    assert sup.in_fallback
 
 
 def test_resume_after_recover_s_of_ok_resets_the_integral():
@@ -84,7 +84,6 @@ def test_resume_after_recover_s_of_ok_resets_the_integral():
     assert sources == [Source.LAW] + [Source.FALLBACK] * 5 + [Source.LAW] * 2
     assert steps[6].event == LawResumed(1.5, 1.25)
     assert law.resets == 1 and not sup.in_fallback
-    assert sup.fallback_time_s == pytest.approx(5 * 0.25)
     assert [type(s.event) for s in steps if s.event] == [FallbackEntered, LawResumed]
 
 
@@ -110,7 +109,7 @@ def test_policy_stop_ends_at_the_first_failure():
     assert all(s.source is Source.STOPPED and (s.tau_u, s.tau_r) == (0.0, 0.0)
                for s in steps[2:])
     assert all(s.event is None for s in steps[3:])
-    assert sup.stopped and not sup.in_fallback and sup.fallback_time_s == 0.0
+    assert sup.stopped and not sup.in_fallback
     sup.restart()                               # a new plan flies again
     assert not sup.stopped
 

@@ -127,7 +127,6 @@ class LawSupervisor:
     def __init__(self, settings: SupervisorSettings, vehicle: VehicleParams) -> None:
         self.settings = settings
         self.vehicle = vehicle
-        self.fallback_time_s = 0.0          # total time flown by the fallback
         self._in_fallback = False
         self._stopped = False
         self._ok_since: float | None = None
@@ -148,7 +147,7 @@ class LawSupervisor:
         self.settings = settings
 
     def restart(self) -> None:
-        """A new plan: the law flies from the next step (``fallback_time_s`` is kept)."""
+        """A new plan: the law flies from the next step."""
         self._in_fallback = False
         self._stopped = False
         self._ok_since = None
@@ -181,7 +180,6 @@ class LawSupervisor:
                 self._entered_t = t
                 event = FallbackEntered(t, out.status, out.reason)
         tau_u, tau_r = fallback_step(self.settings.fallback, self.vehicle, ref, x)
-        self.fallback_time_s += law.dt
         return SupervisedStep(tau_u, tau_r, Source.FALLBACK, out, ref, event)
 
 
