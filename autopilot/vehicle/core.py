@@ -26,11 +26,11 @@ from autopilot.control.supervisor import (
     SupervisorEvent,
     SupervisorSettings,
 )
-from autopilot.geo import latlon_to_ned, ned_to_latlon
+from autopilot.geo import ned_to_latlon
 from autopilot.link import hil, ids, statustext
-from autopilot.mission import constants as mc
 from autopilot.model.vehicle import VehicleParams
-from autopilot.vehicle.modes import PX4_MODES, Mode
+from autopilot.vehicle import commands
+from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.navigation import Navigation
 from autopilot.vehicle.parameters import ParamTable, build_specs
 from autopilot.vehicle.settings import AutopilotSettings
@@ -417,12 +417,12 @@ class AutopilotCore:
 
     def _on_command_long(self, msg, wall: float) -> None:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=None))
+        self._ack(msg, msg.command, commands.execute(self, msg.command, p, frame=None))
         self._flush_after_ack()
 
     def _on_command_int(self, msg, wall: float) -> None:
-        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
-        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=msg.frame))
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        self._ack(msg, msg.command, commands.execute(self, msg.command, p, frame=msg.frame))
         self._flush_after_ack()
 
     def _flush_after_ack(self) -> None:
@@ -430,75 +430,35 @@ class AutopilotCore:
         for msgid in self.telemetry.take_requested():
             self._emit(msgid)
 
-    def command(self, cmd: int, p, msg, frame: int | None) -> int:
-        """Execute one MAV_CMD; returns the MAV_RESULT for COMMAND_ACK."""
-        if cmd == mav.MAV_CMD_COMPONENT_ARM_DISARM:
-            if p[0] not in (0.0, 1.0):
+    def start_mission(self, first_item: int | None) -> int:
+        """MISSION_START: enter AUTO from ``first_item`` (None: the current item); returns
+        the MAV_RESULT. Needs a mission (or the analytic reference) and an armed vehicle."""
+        if self.analytic is None and self.mission is None:
+            return mav.MAV_RESULT_DENIED
+        if first_item is not None and self.analytic is None:
+            if not 0 <= first_item < len(self.mission_items):
                 return mav.MAV_RESULT_DENIED
-            return self.arm(p[0] == 1.0)
-        if cmd == mav.MAV_CMD_DO_SET_MODE:
-            if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return mav.MAV_RESULT_DENIED
-            if math.isfinite(p[2]) and p[2] != 0:
-                # A custom sub mode means PX4's (main, sub) encoding, e.g. MAVSDK's start
-                # mission (4, 4) for a generic autopilot; read as ours, 4 would be GUIDED.
-                mode = PX4_MODES.get((p[1], p[2]))
-                if mode is None:
-                    self.statustext(f"DO_SET_MODE refused: PX4 mode ({p[1]:g}, {p[2]:g}) is"
-                                    " not one of this vehicle's (without a sub mode: 3 AUTO,"
-                                    " 4 GUIDED, 7 LOITER, 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
-                    return mav.MAV_RESULT_DENIED
-                return self.set_mode(mode)
-            mode = Mode.from_custom(p[1])
-            return mav.MAV_RESULT_DENIED if mode is None else self.set_mode(mode)
-        if cmd == mav.MAV_CMD_MISSION_START:
-            if self.analytic is None and self.mission is None:
-                return mav.MAV_RESULT_DENIED
-            first = int(p[0]) if math.isfinite(p[0]) and p[0] >= 1 else None
-            if first is not None and self.analytic is None:
-                if not 0 <= first < len(self.mission_items):
-                    return mav.MAV_RESULT_DENIED
-                self.mission_current = first
-                self.reached = [r for r in self.reached if r < first]
-            if not self.armed:
-                return mav.MAV_RESULT_DENIED
-            self.mode = Mode.AUTO
-            self._activate(Mode.AUTO, first_item=first)
-            self.statustext("mission started")
-            self.send_heartbeat()
-            return mav.MAV_RESULT_ACCEPTED
-        if cmd == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
-            return self.telemetry.set_message_interval(int(p[0]), p[1])
-        if cmd == mav.MAV_CMD_REQUEST_MESSAGE:
-            return self.telemetry.request(int(p[0]))
-        if cmd == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:   # deprecated; older GCSs
-            return self.telemetry.request(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
-        if cmd == mav.MAV_CMD_DO_REPOSITION:
-            return self._reposition(p, frame)
-        if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
-            if self.mission_server is None:
-                return mav.MAV_RESULT_UNSUPPORTED
-            return self.mission_server.do_set_mission_current(p[0], p[1])
-        return mav.MAV_RESULT_UNSUPPORTED
+            self.mission_current = first_item
+            self.reached = [r for r in self.reached if r < first_item]
+        if not self.armed:
+            return mav.MAV_RESULT_DENIED
+        self.mode = Mode.AUTO
+        self._activate(Mode.AUTO, first_item=first_item)
+        self.statustext("mission started")
+        self.send_heartbeat()
+        return mav.MAV_RESULT_ACCEPTED
 
-    def _reposition(self, p, frame: int | None) -> int:
-        if self.planner is None:
+    def set_mission_current(self, seq: float, reset: float) -> int:
+        """DO_SET_MISSION_CURRENT (param1 ``seq``, param2 ``reset``): the mission server's
+        answer, or MAV_RESULT_UNSUPPORTED without a mission service."""
+        if self.mission_server is None:
             return mav.MAV_RESULT_UNSUPPORTED
-        lat, lon = p[4], p[5]       # COMMAND_LONG: degrees
-        if frame is not None:
-            # COMMAND_INT: x, y are degE7 in every global frame; the *_INT frames are
-            # deprecated synonyms (common.xml). MAVSDK's goto_location sends MAV_FRAME_GLOBAL.
-            if frame not in mc.FLOWN_GLOBAL_FRAMES:
-                return mav.MAV_RESULT_UNSUPPORTED
-            lat, lon = lat / 1e7, lon / 1e7
-        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
-            return mav.MAV_RESULT_DENIED
-        north, east = latlon_to_ned(lat, lon, self.settings.origin_lat_deg,
-                                    self.settings.origin_lon_deg)
-        change_mode = int(p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
-        if self.mode is not Mode.GUIDED and not change_mode:
-            return mav.MAV_RESULT_DENIED
-        return self.goto(north, east)
+        return self.mission_server.do_set_mission_current(seq, reset)
+
+    @property
+    def can_navigate(self) -> bool:
+        """Whether LOITER, GUIDED and go-to can be planned (a mission service is there)."""
+        return self.planner is not None
 
     def goto(self, north: float, east: float) -> int:
         """Enter GUIDED towards (north, east) in metres."""

@@ -39,10 +39,11 @@ class Mode(IntEnum):
     LOITER = 7
 
     @classmethod
-    def from_custom(cls, number: int) -> Mode | None:
+    def from_custom(cls, number: float) -> Mode | None:
+        """The mode of a custom_mode number (None for no mode, NaN or inf)."""
         try:
             return cls(int(number))
-        except ValueError:
+        except (ValueError, OverflowError):
             return None
 
     @classmethod
