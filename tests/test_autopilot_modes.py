@@ -14,7 +14,7 @@ from autopilot.link import ids
 from autopilot.link.hil import decode_controls
 from autopilot.model import load_vehicle
 from autopilot.vehicle.core import AutopilotCore
-from autopilot.vehicle.mission_service import MissionPlanner
+from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.settings import AutopilotSettings
 from sim.plant import Plant
@@ -27,11 +27,10 @@ DT = 0.005
 class Loop:
     def __init__(self, vehicle="remus100-paper"):
         v = load_vehicle(vehicle)
-        planner = MissionPlanner.default(v)
+        missions = MissionService.default(v)
         self.sent = []
-        self.core = AutopilotCore(AutopilotSettings(guidance=planner.limits), v,
-                                  self.sent.append, planner=planner)
-        planner.attach(self.core)
+        self.core = AutopilotCore(AutopilotSettings(guidance=missions.limits), v,
+                                  self.sent.append, missions=missions)
         self.core.send_hil = self._hil
         self.plant = Plant(v)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

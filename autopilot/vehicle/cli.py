@@ -20,6 +20,7 @@ from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
 
 
@@ -58,27 +59,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def build_core(args, send, log) -> AutopilotCore:
-    """Settings, nominal model and planner from the command line; raises ParameterError."""
+    """Settings, nominal model and mission service from the command line; raises
+    ParameterError."""
     vehicle = load_vehicle(args.vehicle)
     laws = {s: load_gains(s, args.gains) for s in SCHEMES}
-    planner = None
-    try:
-        from autopilot.vehicle.mission_service import MissionPlanner
-        planner = MissionPlanner.default(vehicle)
-    except ImportError:
-        planner = None
+    missions = MissionService.default(vehicle)
     settings = AutopilotSettings(
         scheme=args.scheme, laws=laws, rate_hz=args.rate_hz, telem_rate_hz=args.telem_rate_hz,
         state_timeout_s=args.state_timeout, gcs_failsafe=args.gcs_failsafe,
         gcs_timeout_s=args.gcs_timeout, origin_lat_deg=args.origin[0],
-        origin_lon_deg=args.origin[1],
-        guidance=planner.limits if planner is not None else None)
+        origin_lon_deg=args.origin[1], guidance=missions.limits)
     analytic = paper_reference(args.reference) if args.reference else None
-    core = AutopilotCore(settings, vehicle, send, planner=planner, analytic=analytic,
+    return AutopilotCore(settings, vehicle, send, missions=missions, analytic=analytic,
                          autostart=args.autostart, log=log)
-    if planner is not None:
-        planner.attach(core)
-    return core
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.control.controller import Controller
+from autopilot.control.reference import Reference
 from autopilot.control.supervisor import (
     FallbackEntered,
     LawResumed,
@@ -28,8 +29,10 @@ from autopilot.control.supervisor import (
 )
 from autopilot.geo import ned_to_latlon
 from autopilot.link import hil, ids, statustext
+from autopilot.mission.model import GeoOrigin
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle import commands
+from autopilot.vehicle.mission_service import MissionService, VehicleHooks
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.navigation import Navigation
 from autopilot.vehicle.parameters import ParamTable, build_specs
@@ -77,9 +80,10 @@ class AutopilotCore:
         Nominal model used by the laws.
     send : callable
         Called with each outgoing pymavlink message object.
-    planner : object, optional
-        Builds :class:`Navigation` objects for missions, loiter and go-to (see
-        :mod:`autopilot.vehicle.mission_service`); None limits the vehicle to analytic references.
+    missions : MissionService, optional
+        The mission service (:mod:`autopilot.vehicle.mission_service`): the mission, the
+        mission protocol, and the plans of AUTO, LOITER and GUIDED; the core attaches it.
+        None limits the vehicle to analytic references.
     analytic : Reference, optional
         With ``--reference line|circle``: AUTO flies this reference instead of a mission.
     autostart : bool
@@ -87,17 +91,18 @@ class AutopilotCore:
     """
 
     def __init__(self, settings: AutopilotSettings, vehicle: VehicleParams, send: Send,
-                 planner=None, analytic=None, autostart: bool = False,
+                 missions: MissionService | None = None, analytic: Reference | None = None,
+                 autostart: bool = False,
                  log: Callable[[str], None] | None = None) -> None:
         self.settings = settings
         self.vehicle = vehicle
         self.send = send
-        self.planner = planner
+        self.missions = missions
         self.analytic = analytic
         self.autostart = autostart
         self.log = log or (lambda text: None)
         self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
-        guidance_params = planner.param_fields() if planner is not None else {}
+        guidance_params = missions.param_fields() if missions is not None else {}
         self.params = ParamTable(build_specs(settings, guidance_params))
         self.mode = Mode.STANDBY
         self.armed = False
@@ -124,11 +129,11 @@ class AutopilotCore:
         self.text_ids = statustext.TextIds()   # shared with the mission server
         self._pending: tuple | None = None    # activation to plan at the next state
         self._guided_target: tuple[float, float] | None = None
-        self.mission_server = None
-        self.mission = None          # the accepted mission object (planner's type)
-        self.mission_items: list = []
-        self.mission_current = 0
-        self.reached: list[int] = []
+        if missions is not None:
+            missions.attach(send, VehicleHooks(
+                activate_auto=self._mission_changed, standby_after_clear=self._mission_cleared,
+                statustext=self.statustext, state=lambda: self.x, origin=self._origin),
+                self.text_ids, settings.max_mission_items)
 
     # ------------------------------------------------------------------ helpers
     def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
@@ -175,8 +180,8 @@ class AutopilotCore:
         handler = getattr(self, f"_on_{mtype.lower()}", None)
         if handler is not None and self._for_me(msg):
             handler(msg, wall)
-        elif self.mission_server is not None and mtype.startswith("MISSION_"):
-            self.mission_server.handle(msg, wall)
+        elif self.missions is not None and mtype.startswith("MISSION_"):
+            self.missions.handle(msg, wall)
 
     def tick(self, wall: float) -> None:
         """Wall-clock duties: heartbeat, failsafes, protocol timeouts."""
@@ -199,8 +204,8 @@ class AutopilotCore:
                 self.set_mode(Mode.LOITER)
             elif action == "standby":
                 self.set_mode(Mode.STANDBY)
-        if self.mission_server is not None:
-            self.mission_server.tick(wall)
+        if self.missions is not None:
+            self.missions.tick(wall)
 
     # ------------------------------------------------------------------ state & control
     def on_state(self, time_boot_ms: int, px: float, py: float, vx: float, vy: float,
@@ -296,26 +301,40 @@ class AutopilotCore:
         return SupervisorSettings("fallback", settings.recover_s, settings.fallback)
 
     def _item_reached(self, seq: int) -> None:
-        self.reached.append(seq)
+        if self.missions is not None:
+            self.missions.item_reached(seq)
         self.send(self.mav.mission_item_reached_encode(seq))
         self.statustext(f"waypoint {seq} reached")
-        if self.nav is not None:
-            self.mission_current = self.nav.current_seq
+        if self.nav is not None and self.missions is not None:
+            self.missions.executor_at(self.nav.current_seq)
         self._sync_executor()
         self.send_mission_current()
         if self.nav is not None and self.nav.finished:
             self.statustext("mission complete, loitering at its end")
 
     def _sync_executor(self) -> None:
-        if self.planner is not None and hasattr(self.planner, "executor_moved"):
+        if self.missions is not None:
             finished = self.nav is not None and self.nav.finished and self.mode is Mode.AUTO
             active = self.armed and self.mode is Mode.AUTO and self.nav is not None
-            self.planner.executor_moved(self.mission_current, finished, active)
+            self.missions.executor_moved(finished, active)
 
-    def set_mode_standby_after_clear(self) -> None:
-        """The mission flown in AUTO was cleared: stop (STANDBY), say so."""
-        self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
-        self.set_mode(Mode.STANDBY)
+    # ------------------------------------------------------------------ mission service hooks
+    def _mission_changed(self, first_item: int) -> None:
+        """The mission or its current item changed: flying AUTO, plan again from it."""
+        if self.armed and self.mode is Mode.AUTO:
+            self._activate(Mode.AUTO, first_item=first_item)
+
+    def _mission_cleared(self) -> None:
+        """The mission was cleared: flying it in AUTO, stop (STANDBY) and say so."""
+        if self.mode is Mode.AUTO and self.analytic is None:
+            self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
+            self.set_mode(Mode.STANDBY)
+
+    def _origin(self) -> GeoOrigin:
+        return GeoOrigin(self.settings.origin_lat_deg, self.settings.origin_lon_deg)
+
+    def _has_mission(self) -> bool:
+        return self.missions is not None and self.missions.has_mission
 
     # ------------------------------------------------------------------ modes
     def arm(self, on: bool) -> int:
@@ -339,10 +358,10 @@ class AutopilotCore:
 
     def set_mode(self, mode: Mode) -> int:
         """Switch mode; returns a MAV_RESULT."""
-        if mode is Mode.AUTO and self.analytic is None and self.mission is None:
+        if mode is Mode.AUTO and self.analytic is None and not self._has_mission():
             self.statustext("AUTO refused: no mission", mav.MAV_SEVERITY_WARNING)
             return mav.MAV_RESULT_DENIED
-        if mode in (Mode.LOITER, Mode.GUIDED) and self.planner is None:
+        if mode in (Mode.LOITER, Mode.GUIDED) and self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
         if mode in (Mode.LOITER, Mode.GUIDED) and self.x is None:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -385,16 +404,17 @@ class AutopilotCore:
         try:
             if mode is Mode.AUTO and self.analytic is not None:
                 self.nav = Navigation(self.analytic, t0=t, label="analytic")
+            elif self.missions is None:
+                self.nav = None
             elif mode is Mode.AUTO:
-                start = self.mission_current if first_item is None else first_item
-                self.nav = self.planner.mission(self.mission, t, x, start, self.reached)
+                self.nav = self.missions.plan_auto(t, x, first_item)
             elif mode is Mode.LOITER:
-                self.nav = self.planner.loiter(t, x)
+                self.nav = self.missions.plan_loiter(t, x)
             elif mode is Mode.GUIDED:
                 # The last GUIDED target survives a re-plan (state failsafe recovery).
                 target = target or self._guided_target or (x[0], x[1])
                 self._guided_target = target
-                self.nav = self.planner.goto(t, x, target)
+                self.nav = self.missions.plan_goto(t, x, target)
             else:
                 self.nav = None
         except ValueError as exc:  # planning refused (ParameterError/MissionError)
@@ -406,8 +426,8 @@ class AutopilotCore:
                                       self.settings.rate_hz) if self.nav is not None else None)
         self.last_law_t = None
         self.supervisor.restart()
-        if self.nav is not None and mode is Mode.AUTO:
-            self.mission_current = self.nav.current_seq
+        if self.nav is not None and mode is Mode.AUTO and self.missions is not None:
+            self.missions.executor_at(self.nav.current_seq)
         self._sync_executor()
 
     # ------------------------------------------------------------------ commands
@@ -433,13 +453,12 @@ class AutopilotCore:
     def start_mission(self, first_item: int | None) -> int:
         """MISSION_START: enter AUTO from ``first_item`` (None: the current item); returns
         the MAV_RESULT. Needs a mission (or the analytic reference) and an armed vehicle."""
-        if self.analytic is None and self.mission is None:
+        if self.analytic is None and not self._has_mission():
             return mav.MAV_RESULT_DENIED
         if first_item is not None and self.analytic is None:
-            if not 0 <= first_item < len(self.mission_items):
+            assert self.missions is not None        # _has_mission()
+            if not self.missions.start_from(first_item):
                 return mav.MAV_RESULT_DENIED
-            self.mission_current = first_item
-            self.reached = [r for r in self.reached if r < first_item]
         if not self.armed:
             return mav.MAV_RESULT_DENIED
         self.mode = Mode.AUTO
@@ -451,18 +470,18 @@ class AutopilotCore:
     def set_mission_current(self, seq: float, reset: float) -> int:
         """DO_SET_MISSION_CURRENT (param1 ``seq``, param2 ``reset``): the mission server's
         answer, or MAV_RESULT_UNSUPPORTED without a mission service."""
-        if self.mission_server is None:
+        if self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
-        return self.mission_server.do_set_mission_current(seq, reset)
+        return self.missions.do_set_mission_current(seq, reset)
 
     @property
     def can_navigate(self) -> bool:
         """Whether LOITER, GUIDED and go-to can be planned (a mission service is there)."""
-        return self.planner is not None
+        return self.missions is not None
 
     def goto(self, north: float, east: float) -> int:
         """Enter GUIDED towards (north, east) in metres."""
-        if self.planner is None:
+        if self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
         if self.x is None:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -516,12 +535,11 @@ class AutopilotCore:
                                             self._base_mode(), int(self.mode), status))
 
     def send_mission_current(self) -> None:
-        if self.mission_server is not None:
-            self.send(self.mission_server.mission_current_msg())
+        """MISSION_CURRENT: the mission service's, or "no mission" without one."""
+        if self.missions is not None:
+            self.send(self.missions.mission_current_msg())
             return
-        total = len(self.mission_items)
-        state = mav.MISSION_STATE_NO_MISSION if total == 0 else mav.MISSION_STATE_NOT_STARTED
-        self.send(self.mav.mission_current_encode(self.mission_current, total or 0xFFFF, state,
+        self.send(self.mav.mission_current_encode(0, 0xFFFF, mav.MISSION_STATE_NO_MISSION,
                                                   1 if self.mode is Mode.AUTO else 0))
 
     def _emit(self, msgid: int) -> None:
@@ -643,5 +661,5 @@ class AutopilotCore:
             self.statustext(f"law {new.scheme}")
         self.telemetry.set_rate(new.telem_rate_hz)
         self.supervisor.configure(self._supervisor_settings(new))
-        if self.planner is not None and new.guidance is not old.guidance:
-            self.planner.limits = new.guidance
+        if self.missions is not None and new.guidance is not old.guidance:
+            self.missions.set_limits(new.guidance)

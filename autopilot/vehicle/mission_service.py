@@ -1,15 +1,22 @@
-"""Missions in the vehicle: the mission microservice wired to the model and the planner.
+"""Missions in the vehicle: the mission state, the mission microservice and the planning.
 
-:class:`MissionPlanner` is what :class:`autopilot.vehicle.core.AutopilotCore` calls to plan AUTO
-(the uploaded mission from an item), LOITER (a circle through the vehicle's position) and
-GUIDED (go to a point, then loiter); it also owns the vehicle side of the mission protocol
-(:class:`autopilot.mission.server.MissionServer`), validating every upload with the
-mission model (:func:`autopilot.mission.mission_from_items`) and a trial plan, so that a
-mission the vehicle could not fly is refused at upload with the reason.
+:class:`MissionService` owns everything about the mission: the accepted mission and its
+items, the executor's current item and the items reached, and the vehicle side of the
+mission protocol (:class:`autopilot.mission.server.MissionServer`), which validates every
+upload with the mission model (:func:`autopilot.mission.mission_from_items`) and a trial
+plan, so that a mission the vehicle could not fly is refused at upload with the reason.
+It plans what AUTO (the mission from an item), LOITER (a circle through the vehicle's
+position) and GUIDED (go to a point, then loiter) fly.
+
+The vehicle (:class:`autopilot.vehicle.core.AutopilotCore`) uses it through its methods
+only; what the service needs from the vehicle comes through :class:`VehicleHooks`, which
+the vehicle gives to :meth:`MissionService.attach`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from math import atan2, degrees
 
 from pymavlink.dialects.v20 import common as mav
@@ -23,11 +30,13 @@ from autopilot.guidance.planner import (
     plan_loiter,
     plan_mission,
 )
+from autopilot.link.statustext import TextIds
 from autopilot.mission import GeoOrigin, Mission, MissionError, mission_from_items
 from autopilot.mission.model import Loiter, Waypoint
 from autopilot.mission.progress import advance, start_progress
 from autopilot.mission.protocol import MissionRefused
-from autopilot.mission.server import MissionServer, MissionServerSettings
+from autopilot.mission.server import MissionItem, MissionServer, MissionServerSettings
+from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle.navigation import Navigation
 
@@ -41,7 +50,7 @@ GUIDANCE_PARAMS = {
 }
 
 
-def _start(x) -> StartState:
+def _start(x: State) -> StartState:
     return StartState(x[0], x[1], x[2], max(0.0, x[3]))
 
 
@@ -98,61 +107,187 @@ class MissionNavigation(Navigation):
         return degrees(atan2(ty - y, tx - x)) % 360.0
 
 
-class MissionPlanner:
-    """Plans what AUTO, LOITER and GUIDED fly, and serves the mission protocol."""
+@dataclass(frozen=True)
+class VehicleHooks:
+    """What the mission service needs from the vehicle.
+
+    activate_auto(k)
+        The mission or its current item changed: if the vehicle is armed in AUTO, plan
+        AUTO again from item ``k`` (nothing otherwise).
+    standby_after_clear()
+        The mission was cleared: if the vehicle flies it in AUTO, stop (STANDBY), saying so.
+    statustext(text, severity)
+        Send a STATUSTEXT (MAV_SEVERITY).
+    state()
+        The vehicle's last state (x, y, psi, u, v, r), None before the first one.
+    origin()
+        The geodetic origin of the local frame.
+    """
+
+    activate_auto: Callable[[int], None]
+    standby_after_clear: Callable[[], None]
+    statustext: Callable[[str, int], None]
+    state: Callable[[], State | None]
+    origin: Callable[[], GeoOrigin]
+
+
+class MissionService:
+    """The vehicle's mission: its state, the mission protocol, and planning.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Nominal model (mission validation: speeds the vehicle can fly).
+    limits : GuidanceLimits
+        Guidance limits of the plans (changed at run time with :meth:`set_limits`).
+    """
 
     def __init__(self, vehicle: VehicleParams, limits: GuidanceLimits) -> None:
         self.vehicle = vehicle
         self.limits = limits
-        self.core = None
-        self.server: MissionServer | None = None
+        self._hooks: VehicleHooks | None = None
+        self._server: MissionServer | None = None
+        self._mission: Mission | None = None
+        self._items: tuple[MissionItem, ...] = ()
+        self._current = 0               # the executor's current item
+        self._reached: list[int] = []
 
     @classmethod
-    def default(cls, vehicle: VehicleParams) -> MissionPlanner:
+    def default(cls, vehicle: VehicleParams) -> MissionService:
         return cls(vehicle, GuidanceLimits.for_vehicle(vehicle))
 
     @staticmethod
     def param_fields() -> dict[str, str]:
+        """Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field)."""
         return dict(GUIDANCE_PARAMS)
 
+    def attach(self, send: Callable[[object], None], hooks: VehicleHooks, text_ids: TextIds,
+               max_items: int) -> None:
+        """Connect to the vehicle: its sender, its hooks, its STATUSTEXT ids, and the
+        largest mission it accepts. Creates the MissionServer."""
+        self._hooks = hooks
+        self._server = MissionServer(send, self.validate, self._on_mission,
+                                     settings=MissionServerSettings(max_items=max_items),
+                                     on_current=self._on_current, text_ids=text_ids)
+
     @property
-    def origin(self) -> GeoOrigin:
-        s = self.core.settings
-        return GeoOrigin(s.origin_lat_deg, s.origin_lon_deg)
+    def server(self) -> MissionServer:
+        if self._server is None:
+            raise RuntimeError("MissionService: attach() it to the vehicle first")
+        return self._server
 
-    # -- planning (called by the core) ------------------------------------------------
-    def mission(self, mission: Mission, t: float, x, first_item: int, reached) -> Navigation:
-        ref = plan_mission(mission, _start(x), self.limits, t0=t, first_item=first_item)
-        return MissionNavigation(ref, mission, first_item, "mission")
+    @property
+    def hooks(self) -> VehicleHooks:
+        if self._hooks is None:
+            raise RuntimeError("MissionService: attach() it to the vehicle first")
+        return self._hooks
 
-    def loiter(self, t: float, x) -> Navigation:
+    # -- the mission state (read-only for the vehicle) -------------------------------------
+    @property
+    def mission(self) -> Mission | None:
+        """The accepted mission, None when there is none."""
+        return self._mission
+
+    @property
+    def has_mission(self) -> bool:
+        return self._mission is not None
+
+    @property
+    def item_count(self) -> int:
+        return len(self._items)
+
+    @property
+    def current(self) -> int:
+        """The executor's current item."""
+        return self._current
+
+    @property
+    def reached(self) -> tuple[int, ...]:
+        """The items reached (MISSION_ITEM_REACHED sent), in order."""
+        return tuple(self._reached)
+
+    # -- the executor (called by the vehicle) ----------------------------------------------
+    def start_from(self, seq: int) -> bool:
+        """MISSION_START from item ``seq``: make it current and forget the items reached
+        from it on; False (nothing changes) when there is no such item."""
+        if not 0 <= seq < len(self._items):
+            return False
+        self._current = seq
+        self._reached = [r for r in self._reached if r < seq]
+        return True
+
+    def executor_at(self, seq: int) -> None:
+        """The executor's current item is now ``seq`` (a new plan, or the next item)."""
+        self._current = seq
+
+    def item_reached(self, seq: int) -> None:
+        """The vehicle reached item ``seq``."""
+        self._reached.append(seq)
+
+    def executor_moved(self, finished: bool, active: bool) -> None:
+        """Tell the server where the executor is (for MISSION_CURRENT): the current item,
+        and whether the mission is finished or active (flown in AUTO)."""
+        if self._server is None or not self._items:
+            return
+        seq = self._current
+        if 0 <= seq < len(self._items) and self._server.current_seq != seq:
+            self._server.set_current(seq)
+        state = (mav.MISSION_STATE_COMPLETE if finished else
+                 mav.MISSION_STATE_ACTIVE if active else mav.MISSION_STATE_NOT_STARTED)
+        self._server.set_mission_state(state, 1 if active or finished else 0)
+
+    # -- planning (called by the vehicle) ---------------------------------------------------
+    def plan_auto(self, t: float, x: State, first_item: int | None = None) -> Navigation:
+        """AUTO: the mission from ``first_item`` (None: the current item), from state ``x``
+        at sim time ``t`` (s). Raises GuidanceError/MissionError (ValueError)."""
+        if self._mission is None:
+            raise ValueError("no mission")
+        start = self._current if first_item is None else first_item
+        ref = plan_mission(self._mission, _start(x), self.limits, t0=t, first_item=start)
+        return MissionNavigation(ref, self._mission, start, "mission")
+
+    def plan_loiter(self, t: float, x: State) -> Navigation:
+        """LOITER: a circle through the vehicle's position, tangent to its heading."""
         ref = plan_loiter(_start(x), self.limits, t0=t)
         circle = ref.final_loiter
         return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
 
-    def goto(self, t: float, x, target: tuple[float, float]) -> Navigation:
+    def plan_goto(self, t: float, x: State, target: tuple[float, float]) -> Navigation:
+        """GUIDED: go to ``target`` (north, east in m), then loiter about it."""
         ref = plan_goto(target, _start(x), self.limits, t0=t)
         return MissionNavigation(ref, None, 0, "goto", target=target)
 
-    # -- mission protocol ------------------------------------------------------------------
-    def attach(self, core) -> None:
-        """Create the vehicle's MissionServer and hook it to ``core``."""
-        self.core = core
-        settings = MissionServerSettings(max_items=core.settings.max_mission_items)
-        self.server = MissionServer(core.send, self.validate, self.on_mission, settings=settings,
-                                    on_current=self.on_current, text_ids=core.text_ids)
-        core.mission_server = self.server
+    def set_limits(self, limits: GuidanceLimits) -> None:
+        """New guidance limits, used from the next plan."""
+        self.limits = limits
 
-    def validate(self, items) -> Mission | None:
+    # -- the mission protocol ---------------------------------------------------------------
+    def handle(self, msg, wall: float) -> bool:
+        """A MISSION_* message from a ground station; True if the server took it."""
+        return self.server.handle(msg, wall)
+
+    def tick(self, wall: float) -> None:
+        """Protocol timeouts (wall clock)."""
+        self.server.tick(wall)
+
+    def mission_current_msg(self):
+        """MISSION_CURRENT as the server builds it."""
+        return self.server.mission_current_msg()
+
+    def do_set_mission_current(self, seq: float, reset: float) -> int:
+        """MAV_CMD_DO_SET_MISSION_CURRENT (param1 ``seq``, param2 ``reset``): MAV_RESULT."""
+        return self.server.do_set_mission_current(seq, reset)
+
+    def validate(self, items: tuple[MissionItem, ...]) -> Mission | None:
         """Mission model + trial plan of an upload; raises MissionRefused with the reason."""
         if not items:
             return None
+        hooks = self.hooks
         try:
-            mission = mission_from_items(items, self.origin, self.vehicle)
+            mission = mission_from_items(items, hooks.origin(), self.vehicle)
         except MissionError as exc:
             raise MissionRefused(exc.result, exc.index, str(exc)) from None
-        x = self.core.x if self.core is not None and self.core.x is not None else (
-            0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        x = hooks.state() or (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         try:
             plan_mission(mission, _start(x), self.limits)
         except GuidanceError as exc:
@@ -160,38 +295,25 @@ class MissionPlanner:
                                  f"cannot be flown from here: {exc}") from None
         return mission
 
-    def on_mission(self, items, mission: Mission | None) -> None:
-        core = self.core
-        core.mission = mission
-        core.mission_items = list(items)
-        core.mission_current = 0
-        core.reached = []
+    def _on_mission(self, items: tuple[MissionItem, ...], accepted: object) -> None:
+        mission = accepted if isinstance(accepted, Mission) else None
+        self._mission = mission
+        self._items = tuple(items)
+        self._current = 0
+        self._reached = []
+        hooks = self.hooks
         if mission is None:
-            core.statustext("mission cleared")
-            if core.mode.name == "AUTO" and core.analytic is None:
-                core.set_mode_standby_after_clear()
+            hooks.statustext("mission cleared", mav.MAV_SEVERITY_INFO)
+            hooks.standby_after_clear()
             return
-        core.statustext(f"mission accepted: {len(items)} items")
-        if core.armed and core.mode.name == "AUTO":
-            core._activate(core.mode, first_item=0)
+        hooks.statustext(f"mission accepted: {len(items)} items", mav.MAV_SEVERITY_INFO)
+        hooks.activate_auto(0)
 
-    def on_current(self, seq: int, reset: bool) -> None:
-        core = self.core
-        core.mission_current = seq
-        core.reached = [r for r in core.reached if r < seq]
-        if core.armed and core.mode.name == "AUTO" and core.mission is not None:
-            core._activate(core.mode, first_item=seq)
-
-    def executor_moved(self, seq: int | None, finished: bool, active: bool) -> None:
-        """Tell the server where the executor is (for MISSION_CURRENT)."""
-        if self.server is None or not self.core.mission_items:
-            return
-        if seq is not None and 0 <= seq < len(self.core.mission_items):
-            if self.server.current_seq != seq:
-                self.server.set_current(seq)
-        state = (mav.MISSION_STATE_COMPLETE if finished else
-                 mav.MISSION_STATE_ACTIVE if active else mav.MISSION_STATE_NOT_STARTED)
-        self.server.set_mission_state(state, 1 if active or finished else 0)
+    def _on_current(self, seq: int, reset: bool) -> None:
+        self._current = seq
+        self._reached = [r for r in self._reached if r < seq]
+        if self._mission is not None:
+            self.hooks.activate_auto(seq)
 
 
-__all__ = ["GUIDANCE_PARAMS", "MissionNavigation", "MissionPlanner"]
+__all__ = ["GUIDANCE_PARAMS", "MissionNavigation", "MissionService", "VehicleHooks"]
