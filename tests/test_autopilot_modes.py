@@ -30,8 +30,7 @@ class Loop:
         missions = MissionService.default(v)
         self.sent = []
         self.core = AutopilotCore(AutopilotSettings(guidance=missions.limits), v,
-                                  self.sent.append, missions=missions)
-        self.core.send_hil = self._hil
+                                  self.sent.append, missions=missions, send_hil=self._hil)
         self.plant = Plant(v)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.k = 0

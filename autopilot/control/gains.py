@@ -205,7 +205,8 @@ def load_gains(scheme: str, path: Path | None = None) -> ControllerConfig:
             raise ParameterError(
                 f"field '{unknown[0]}': unknown section; expected one of {sorted(allowed)}"
             )
-        gains = from_mapping(_GAIN_CLASSES[scheme], data.get(scheme) or {}, prefix=f"{scheme}.")
+        gains: LawGains = from_mapping(_GAIN_CLASSES[scheme], data.get(scheme) or {},
+                                       prefix=f"{scheme}.")
         kin = from_mapping(KinematicGains, data.get("kinematics") or {}, prefix="kinematics.")
         guards = from_mapping(Guards, data.get("guards") or {}, prefix="guards.")
         eu_int0 = data.get("eu_int0", base.eu_int0)

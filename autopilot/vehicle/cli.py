@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from autopilot.control.gains import SCHEMES, load_gains
@@ -19,7 +20,7 @@ from autopilot.link import fastcodec, ids
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
-from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.core import AutopilotCore, HilSender
 from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
 
@@ -58,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def build_core(args, send, log) -> AutopilotCore:
+def build_core(args, send, log, send_hil: HilSender | None = None) -> AutopilotCore:
     """Settings, nominal model and mission service from the command line; raises
     ParameterError."""
     vehicle = load_vehicle(args.vehicle)
@@ -71,7 +72,7 @@ def build_core(args, send, log) -> AutopilotCore:
         origin_lon_deg=args.origin[1], guidance=missions.limits)
     analytic = paper_reference(args.reference) if args.reference else None
     return AutopilotCore(settings, vehicle, send, missions=missions, analytic=analytic,
-                         autostart=args.autostart, log=log)
+                         autostart=args.autostart, log=log, send_hil=send_hil)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,19 +90,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
     out = FrameBatcher(link)
+    mav = link.mav
+
+    def send_hil(time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
+        # Alone and at once (not batched): the sim's lockstep waits for it.
+        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                             time_usec, controls, mode, flags))
+        mav.seq = (mav.seq + 1) % 256
     try:
-        core = build_core(args, out.add, log)
+        core = build_core(args, out.add, log, send_hil)
     except ParameterError as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         link.close()
         return 2
-    mav = link.mav
-
-    def send_hil(time_usec, controls, mode, flags):
-        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
-                                             time_usec, controls, mode, flags))
-        mav.seq = (mav.seq + 1) % 256
-    core.send_hil = send_hil
     if args.cpu is not None:
         try:
             os.sched_setaffinity(0, {args.cpu})
@@ -130,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
                     # the next one follows our command within microseconds; poll for it.
                     spin = spin_s if now - last_state < LOCKSTEP_GAP_S else 0.0
                     last_state = now
-                    core.on_state(*state, now)
+                    t_ms, px, py, vx, vy, yaw, yawspeed = state
+                    core.on_state(t_ms, px, py, vx, vy, yaw, yawspeed, now)
                     if args.timing:
                         stamps.append(now)
                 else:

@@ -13,7 +13,7 @@ at 1 Hz of wall time so link supervision works whatever the sim's speed.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mav
@@ -30,6 +30,7 @@ from autopilot.control.supervisor import (
 from autopilot.geo import ned_to_latlon
 from autopilot.link import hil, ids, statustext
 from autopilot.mission.model import GeoOrigin
+from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle import commands
 from autopilot.vehicle.mission_service import MissionService, VehicleHooks
@@ -40,6 +41,8 @@ from autopilot.vehicle.settings import AutopilotSettings
 from autopilot.vehicle.telemetry import TelemetrySchedule
 
 Send = Callable[[object], None]
+HilSender = Callable[[int, Sequence[float], int, int], None]
+"""Sends one HIL_ACTUATOR_CONTROLS: (time_usec, controls, mode, flags)."""
 
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -88,15 +91,21 @@ class AutopilotCore:
         With ``--reference line|circle``: AUTO flies this reference instead of a mission.
     autostart : bool
         Arm and enter AUTO at the first state received.
+    log : callable, optional
+        Called with each event line (the STATUSTEXTs and their details).
+    send_hil : callable, optional
+        Sends HIL_ACTUATOR_CONTROLS, the lockstep fast path (the process shell gives a
+        direct encoder; the message is the same). Default: encode with pymavlink, ``send``.
     """
 
     def __init__(self, settings: AutopilotSettings, vehicle: VehicleParams, send: Send,
                  missions: MissionService | None = None, analytic: Reference | None = None,
-                 autostart: bool = False,
-                 log: Callable[[str], None] | None = None) -> None:
+                 autostart: bool = False, log: Callable[[str], None] | None = None,
+                 send_hil: HilSender | None = None) -> None:
         self.settings = settings
         self.vehicle = vehicle
         self.send = send
+        self._send_hil: HilSender = send_hil if send_hil is not None else self._encode_hil
         self.missions = missions
         self.analytic = analytic
         self.autostart = autostart
@@ -115,7 +124,7 @@ class AutopilotCore:
         self.out = StepOutput()
         # state
         self.t: float | None = None
-        self.x: tuple[float, ...] | None = None
+        self.x: State | None = None
         self._lp = None
         self.last_state_wall: float | None = None
         self.state_failsafe = False
@@ -255,20 +264,19 @@ class AutopilotCore:
     def send_command(self, t: float, tau_u: float, tau_r: float) -> None:
         """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``."""
         self._last_cmd, self._last_cmd_t = (tau_u, tau_r), t
-        self.send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
-                      self._base_mode(), hil.FLAG_LOCKSTEP)
+        self._send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
+                       self._base_mode(), hil.FLAG_LOCKSTEP)
 
-    def send_hil(self, time_usec: int, controls: list[float], mode: int, flags: int) -> None:
-        """Send one HIL_ACTUATOR_CONTROLS (the process shell replaces this with a fast
-        encoder; the message is the same)."""
-        self.send(self.mav.hil_actuator_controls_encode(time_usec, controls, mode, flags))
+    def _encode_hil(self, time_usec: int, controls: Sequence[float], mode: int,
+                    flags: int) -> None:
+        self.send(self.mav.hil_actuator_controls_encode(time_usec, list(controls), mode, flags))
 
-    def _control(self, t: float, x) -> tuple[float, float]:
+    def _control(self, t: float, x: State) -> tuple[float, float]:
         out = self.out
-        if not self.armed or self.mode is Mode.STANDBY or self.nav is None:
+        ctl = self.controller
+        if not self.armed or self.mode is Mode.STANDBY or self.nav is None or ctl is None:
             out.tau_u = out.tau_r = 0.0
             return 0.0, 0.0
-        ctl = self.controller
         if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
             return out.tau_u, out.tau_r      # hold between control instants
         self.last_law_t = t
@@ -652,7 +660,7 @@ class AutopilotCore:
         """Take new settings at once: recompile the law, keep the integral and the plan."""
         old = self.settings
         self.settings = new
-        if self.controller is not None:
+        if self.controller is not None and self.nav is not None:
             eu_int = self.controller.eu_int
             self.controller = Controller(new.law, self.vehicle, self.nav, new.rate_hz)
             if new.scheme == old.scheme:

@@ -27,6 +27,7 @@ ours, PX4's main mode 4 would be GUIDED.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from enum import IntEnum
 
 
@@ -53,6 +54,7 @@ class Mode(IntEnum):
         return cls.__members__.get(key)
 
 
-PX4_MODES = {(4, 4): Mode.AUTO, (4, 3): Mode.LOITER}
+# Keys are compared with DO_SET_MODE's float params 2 and 3 (4.0 == 4).
+PX4_MODES: Mapping[tuple[float, float], Mode] = {(4, 4): Mode.AUTO, (4, 3): Mode.LOITER}
 """PX4 (main mode, sub mode) pairs of DO_SET_MODE taken as these modes: AUTO.MISSION and
 AUTO.LOITER (px4_custom_mode.h: main mode AUTO = 4; sub modes LOITER = 3, MISSION = 4)."""

@@ -17,6 +17,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from autopilot.control.gains import SCHEMES
 from autopilot.validation import ParameterError
@@ -43,7 +44,9 @@ def _law_param(scheme: str, field: str, integer: bool) -> ParamSpec:
 
     def set_(s: AutopilotSettings, value: float) -> AutopilotSettings:
         cfg = s.laws[scheme]
-        gains = dataclasses.replace(cfg.gains, **{field: int(value) if integer else value})
+        # the field is one of this scheme's gains (build_specs lists them from the class)
+        law_gains: Any = cfg.gains
+        gains = dataclasses.replace(law_gains, **{field: int(value) if integer else value})
         return s.replace(laws={**s.laws, scheme: dataclasses.replace(cfg, gains=gains)})
     return ParamSpec(f"{scheme.upper()}_{field.upper()}", get, set_, integer,
                      f"{scheme.upper()} gain {field}")
