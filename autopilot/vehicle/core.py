@@ -1,4 +1,4 @@
-"""The vehicle: state intake, modes, control, commands, parameters and telemetry.
+"""The vehicle: state intake, modes and arming, the control step and failsafes.
 
 :class:`AutopilotCore` is sans-IO: the process shell (:mod:`autopilot.vehicle.cli`) feeds it every
 decoded MAVLink message with :meth:`handle` and calls :meth:`tick` with the wall clock;
@@ -6,8 +6,14 @@ it sends through the ``send`` callback. Its clock is sim time, read from the sim
 messages: one control step per state (LOCAL_POSITION_NED + ATTITUDE with the same
 time_boot_ms), answered at once with HIL_ACTUATOR_CONTROLS, which is what lockstep needs.
 
-Telemetry for ground stations is scheduled in sim time (default 10 Hz); HEARTBEAT goes
-at 1 Hz of wall time so link supervision works whatever the sim's speed.
+It delegates the rest, each to one part:
+- what flies when the law's assumptions fail: :mod:`autopilot.control.supervisor`;
+- the commands (MAV_CMD number -> handler): :mod:`autopilot.vehicle.commands`;
+- the mission, its protocol and the plans: :mod:`autopilot.vehicle.mission_service`;
+- which telemetry is due (sim time, default 10 Hz; HEARTBEAT at 1 Hz of wall time so
+  link supervision works whatever the sim's speed): :mod:`autopilot.vehicle.telemetry`
+  (the core builds the messages: it holds the state);
+- the MAVLink parameter table: :mod:`autopilot.vehicle.parameters`.
 """
 
 from __future__ import annotations
