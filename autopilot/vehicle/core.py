@@ -1,4 +1,4 @@
-"""The vehicle: state intake, modes, control, commands, parameters and telemetry.
+"""The vehicle: state intake, modes and arming, the control step and failsafes.
 
 :class:`AutopilotCore` is sans-IO: the process shell (:mod:`autopilot.vehicle.cli`) feeds it every
 decoded MAVLink message with :meth:`handle` and calls :meth:`tick` with the wall clock;
@@ -6,46 +6,50 @@ it sends through the ``send`` callback. Its clock is sim time, read from the sim
 messages: one control step per state (LOCAL_POSITION_NED + ATTITUDE with the same
 time_boot_ms), answered at once with HIL_ACTUATOR_CONTROLS, which is what lockstep needs.
 
-Telemetry for ground stations is scheduled in sim time (default 10 Hz); HEARTBEAT goes
-at 1 Hz of wall time so link supervision works whatever the sim's speed.
+It delegates the rest, each to one part:
+- what flies when the law's assumptions fail: :mod:`autopilot.control.supervisor`;
+- the commands (MAV_CMD number -> handler): :mod:`autopilot.vehicle.commands`;
+- the mission, its protocol and the plans: :mod:`autopilot.vehicle.mission_service`;
+- which telemetry is due (sim time, default 10 Hz; HEARTBEAT at 1 Hz of wall time so
+  link supervision works whatever the sim's speed): :mod:`autopilot.vehicle.telemetry`
+  (the core builds the messages: it holds the state);
+- the MAVLink parameter table: :mod:`autopilot.vehicle.parameters`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.control.controller import Controller
-from autopilot.control.fallback import fallback_step
-from autopilot.control.laws import LawStatus
-from autopilot.geo import latlon_to_ned, ned_to_latlon
+from autopilot.control.reference import Reference
+from autopilot.control.supervisor import (
+    FallbackEntered,
+    LawResumed,
+    LawSupervisor,
+    SupervisorEvent,
+    SupervisorSettings,
+)
+from autopilot.geo import ned_to_latlon
 from autopilot.link import hil, ids, statustext
-from autopilot.mission import constants as mc
+from autopilot.mission.model import GeoOrigin
+from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
-from autopilot.vehicle.modes import PX4_MODES, Mode
+from autopilot.vehicle import commands
+from autopilot.vehicle.mission_service import MissionService, VehicleHooks
+from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.navigation import Navigation
 from autopilot.vehicle.parameters import ParamTable, build_specs
 from autopilot.vehicle.settings import AutopilotSettings
+from autopilot.vehicle.telemetry import TelemetrySchedule
 
 Send = Callable[[object], None]
+HilSender = Callable[[int, Sequence[float], int, int], None]
+"""Sends one HIL_ACTUATOR_CONTROLS: (time_usec, controls, mode, flags)."""
 
-STREAMABLE = {
-    mav.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
-    mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: None,      # None: the telemetry rate
-    mav.MAVLINK_MSG_ID_ATTITUDE: None,
-    mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: None,
-    mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: None,
-    mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: None,
-    mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: None,
-    mav.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
-    mav.MAVLINK_MSG_ID_HOME_POSITION: 1.0,
-    mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 1.0,
-}
-REQUESTABLE = set(STREAMABLE) | {mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                 mav.MAVLINK_MSG_ID_HEARTBEAT}
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -85,27 +89,35 @@ class AutopilotCore:
         Nominal model used by the laws.
     send : callable
         Called with each outgoing pymavlink message object.
-    planner : object, optional
-        Builds :class:`Navigation` objects for missions, loiter and go-to (see
-        :mod:`autopilot.vehicle.mission_service`); None limits the vehicle to analytic references.
+    missions : MissionService, optional
+        The mission service (:mod:`autopilot.vehicle.mission_service`): the mission, the
+        mission protocol, and the plans of AUTO, LOITER and GUIDED; the core attaches it.
+        None limits the vehicle to analytic references.
     analytic : Reference, optional
         With ``--reference line|circle``: AUTO flies this reference instead of a mission.
     autostart : bool
         Arm and enter AUTO at the first state received.
+    log : callable, optional
+        Called with each event line (the STATUSTEXTs and their details).
+    send_hil : callable, optional
+        Sends HIL_ACTUATOR_CONTROLS, the lockstep fast path (the process shell gives a
+        direct encoder; the message is the same). Default: encode with pymavlink, ``send``.
     """
 
     def __init__(self, settings: AutopilotSettings, vehicle: VehicleParams, send: Send,
-                 planner=None, analytic=None, autostart: bool = False,
-                 log: Callable[[str], None] | None = None) -> None:
+                 missions: MissionService | None = None, analytic: Reference | None = None,
+                 autostart: bool = False, log: Callable[[str], None] | None = None,
+                 send_hil: HilSender | None = None) -> None:
         self.settings = settings
         self.vehicle = vehicle
         self.send = send
-        self.planner = planner
+        self._send_hil: HilSender = send_hil if send_hil is not None else self._encode_hil
+        self.missions = missions
         self.analytic = analytic
         self.autostart = autostart
         self.log = log or (lambda text: None)
         self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
-        guidance_params = planner.param_fields() if planner is not None else {}
+        guidance_params = missions.param_fields() if missions is not None else {}
         self.params = ParamTable(build_specs(settings, guidance_params))
         self.mode = Mode.STANDBY
         self.armed = False
@@ -113,12 +125,12 @@ class AutopilotCore:
         # The same runtime wrapper the offline runner drives: law, reference, eu~.
         self.controller: Controller | None = None
         self.last_law_t: float | None = None
-        self.fallback = False
-        self.ok_since: float | None = None
+        # What flies when the law's assumptions fail: the fallback law, then the law again.
+        self.supervisor = LawSupervisor(self._supervisor_settings(settings), vehicle)
         self.out = StepOutput()
         # state
         self.t: float | None = None
-        self.x: tuple[float, ...] | None = None
+        self.x: State | None = None
         self._lp = None
         self.last_state_wall: float | None = None
         self.state_failsafe = False
@@ -127,21 +139,16 @@ class AutopilotCore:
         # ground stations
         self.gcs_last_wall: float | None = None
         self.gcs_failsafe_active = False
-        # telemetry
-        self._custom_interval: dict[int, float] = {}
-        self._next_t: dict[int, float] = {}
-        self._next_due = 0.0          # earliest next_t of any enabled stream
-        self._next_hb_wall = 0.0
+        self.telemetry = TelemetrySchedule(settings.telem_rate_hz)
         self.last_status = ""
         self.text_ids = statustext.TextIds()   # shared with the mission server
-        self._after_ack: list[int] = []
         self._pending: tuple | None = None    # activation to plan at the next state
         self._guided_target: tuple[float, float] | None = None
-        self.mission_server = None
-        self.mission = None          # the accepted mission object (planner's type)
-        self.mission_items: list = []
-        self.mission_current = 0
-        self.reached: list[int] = []
+        if missions is not None:
+            missions.attach(send, VehicleHooks(
+                activate_auto=self._mission_changed, standby_after_clear=self._mission_cleared,
+                statustext=self.statustext, state=lambda: self.x, origin=self._origin),
+                self.text_ids, settings.max_mission_items)
 
     # ------------------------------------------------------------------ helpers
     def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
@@ -188,13 +195,12 @@ class AutopilotCore:
         handler = getattr(self, f"_on_{mtype.lower()}", None)
         if handler is not None and self._for_me(msg):
             handler(msg, wall)
-        elif self.mission_server is not None and mtype.startswith("MISSION_"):
-            self.mission_server.handle(msg, wall)
+        elif self.missions is not None and mtype.startswith("MISSION_"):
+            self.missions.handle(msg, wall)
 
     def tick(self, wall: float) -> None:
         """Wall-clock duties: heartbeat, failsafes, protocol timeouts."""
-        if wall >= self._next_hb_wall:
-            self._next_hb_wall = wall + 1.0
+        if self.telemetry.heartbeat_due(wall):
             self.send_heartbeat()
         if (self.last_state_wall is not None and not self.state_failsafe
                 and wall - self.last_state_wall > self.settings.state_timeout_s):
@@ -213,8 +219,8 @@ class AutopilotCore:
                 self.set_mode(Mode.LOITER)
             elif action == "standby":
                 self.set_mode(Mode.STANDBY)
-        if self.mission_server is not None:
-            self.mission_server.tick(wall)
+        if self.missions is not None:
+            self.missions.tick(wall)
 
     # ------------------------------------------------------------------ state & control
     def on_state(self, time_boot_ms: int, px: float, py: float, vx: float, vy: float,
@@ -264,72 +270,85 @@ class AutopilotCore:
     def send_command(self, t: float, tau_u: float, tau_r: float) -> None:
         """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``."""
         self._last_cmd, self._last_cmd_t = (tau_u, tau_r), t
-        self.send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
-                      self._base_mode(), hil.FLAG_LOCKSTEP)
+        self._send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
+                       self._base_mode(), hil.FLAG_LOCKSTEP)
 
-    def send_hil(self, time_usec: int, controls: list[float], mode: int, flags: int) -> None:
-        """Send one HIL_ACTUATOR_CONTROLS (the process shell replaces this with a fast
-        encoder; the message is the same)."""
-        self.send(self.mav.hil_actuator_controls_encode(time_usec, controls, mode, flags))
+    def _encode_hil(self, time_usec: int, controls: Sequence[float], mode: int,
+                    flags: int) -> None:
+        self.send(self.mav.hil_actuator_controls_encode(time_usec, list(controls), mode, flags))
 
-    def _control(self, t: float, x) -> tuple[float, float]:
+    def _control(self, t: float, x: State) -> tuple[float, float]:
         out = self.out
-        if not self.armed or self.mode is Mode.STANDBY or self.nav is None:
+        ctl = self.controller
+        if not self.armed or self.mode is Mode.STANDBY or self.nav is None or ctl is None:
             out.tau_u = out.tau_r = 0.0
             return 0.0, 0.0
-        ctl = self.controller
         if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
             return out.tau_u, out.tau_r      # hold between control instants
         self.last_law_t = t
-        res, ref = ctl.update(t, x)
+        step = self.supervisor.step(ctl, t, x)
+        res, ref = step.law, step.ref
         out.t, out.xd, out.yd, out.vxd, out.vyd = t, ref.xd, ref.yd, ref.xd1, ref.yd1
         out.axd, out.ayd = ref.xd2, ref.yd2
         out.s1, out.s2 = res.s1, res.s2
-        if res.status is LawStatus.OK:
-            if self.fallback:
-                if self.ok_since is None:
-                    self.ok_since = t
-                if t - self.ok_since >= self.settings.recover_s:
-                    self.fallback = False
-                    ctl.reset()
-                    self.statustext(f"{self.settings.scheme}: assumptions hold again, law resumed",
-                                    mav.MAV_SEVERITY_NOTICE)
-            if not self.fallback:
-                out.tau_u, out.tau_r = res.tau_u, res.tau_r
-        else:
-            self.ok_since = None
-            if not self.fallback:
-                self.fallback = True
-                self.statustext(f"{self.settings.scheme} at t={t:.2f}s: {res.status.name}, "
-                                f"fallback law", mav.MAV_SEVERITY_WARNING)
-                self.log(f"  reason: {res.reason}")
-        if self.fallback:
-            out.tau_u, out.tau_r = fallback_step(self.settings.fallback, self.vehicle, ref, x)
+        out.tau_u, out.tau_r = step.tau_u, step.tau_r
+        if step.event is not None:
+            self._law_event(step.event)
         for seq in self.nav.progress(t, x[0], x[1]):
             self._item_reached(seq)
         return out.tau_u, out.tau_r
 
+    def _law_event(self, event: SupervisorEvent) -> None:
+        """Tell the ground station what the supervisor did."""
+        scheme = self.settings.scheme
+        if isinstance(event, FallbackEntered):
+            self.statustext(f"{scheme} at t={event.t_s:.2f}s: {event.status.name}, "
+                            f"fallback law", mav.MAV_SEVERITY_WARNING)
+            self.log(f"  reason: {event.reason}")
+        elif isinstance(event, LawResumed):
+            self.statustext(f"{scheme}: assumptions hold again, law resumed",
+                            mav.MAV_SEVERITY_NOTICE)
+
+    @staticmethod
+    def _supervisor_settings(settings: AutopilotSettings) -> SupervisorSettings:
+        # The vehicle never stops flying: policy fallback.
+        return SupervisorSettings("fallback", settings.recover_s, settings.fallback)
+
     def _item_reached(self, seq: int) -> None:
-        self.reached.append(seq)
+        if self.missions is not None:
+            self.missions.item_reached(seq)
         self.send(self.mav.mission_item_reached_encode(seq))
         self.statustext(f"waypoint {seq} reached")
-        if self.nav is not None:
-            self.mission_current = self.nav.current_seq
+        if self.nav is not None and self.missions is not None:
+            self.missions.executor_at(self.nav.current_seq)
         self._sync_executor()
         self.send_mission_current()
         if self.nav is not None and self.nav.finished:
             self.statustext("mission complete, loitering at its end")
 
     def _sync_executor(self) -> None:
-        if self.planner is not None and hasattr(self.planner, "executor_moved"):
+        if self.missions is not None:
             finished = self.nav is not None and self.nav.finished and self.mode is Mode.AUTO
             active = self.armed and self.mode is Mode.AUTO and self.nav is not None
-            self.planner.executor_moved(self.mission_current, finished, active)
+            self.missions.executor_moved(finished, active)
 
-    def set_mode_standby_after_clear(self) -> None:
-        """The mission flown in AUTO was cleared: stop (STANDBY), say so."""
-        self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
-        self.set_mode(Mode.STANDBY)
+    # ------------------------------------------------------------------ mission service hooks
+    def _mission_changed(self, first_item: int) -> None:
+        """The mission or its current item changed: flying AUTO, plan again from it."""
+        if self.armed and self.mode is Mode.AUTO:
+            self._activate(Mode.AUTO, first_item=first_item)
+
+    def _mission_cleared(self) -> None:
+        """The mission was cleared: flying it in AUTO, stop (STANDBY) and say so."""
+        if self.mode is Mode.AUTO and self.analytic is None:
+            self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
+            self.set_mode(Mode.STANDBY)
+
+    def _origin(self) -> GeoOrigin:
+        return GeoOrigin(self.settings.origin_lat_deg, self.settings.origin_lon_deg)
+
+    def _has_mission(self) -> bool:
+        return self.missions is not None and self.missions.has_mission
 
     # ------------------------------------------------------------------ modes
     def arm(self, on: bool) -> int:
@@ -353,10 +372,10 @@ class AutopilotCore:
 
     def set_mode(self, mode: Mode) -> int:
         """Switch mode; returns a MAV_RESULT."""
-        if mode is Mode.AUTO and self.analytic is None and self.mission is None:
+        if mode is Mode.AUTO and self.analytic is None and not self._has_mission():
             self.statustext("AUTO refused: no mission", mav.MAV_SEVERITY_WARNING)
             return mav.MAV_RESULT_DENIED
-        if mode in (Mode.LOITER, Mode.GUIDED) and self.planner is None:
+        if mode in (Mode.LOITER, Mode.GUIDED) and self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
         if mode in (Mode.LOITER, Mode.GUIDED) and self.x is None:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -399,16 +418,17 @@ class AutopilotCore:
         try:
             if mode is Mode.AUTO and self.analytic is not None:
                 self.nav = Navigation(self.analytic, t0=t, label="analytic")
+            elif self.missions is None:
+                self.nav = None
             elif mode is Mode.AUTO:
-                start = self.mission_current if first_item is None else first_item
-                self.nav = self.planner.mission(self.mission, t, x, start, self.reached)
+                self.nav = self.missions.plan_auto(t, x, first_item)
             elif mode is Mode.LOITER:
-                self.nav = self.planner.loiter(t, x)
+                self.nav = self.missions.plan_loiter(t, x)
             elif mode is Mode.GUIDED:
                 # The last GUIDED target survives a re-plan (state failsafe recovery).
                 target = target or self._guided_target or (x[0], x[1])
                 self._guided_target = target
-                self.nav = self.planner.goto(t, x, target)
+                self.nav = self.missions.plan_goto(t, x, target)
             else:
                 self.nav = None
         except ValueError as exc:  # planning refused (ParameterError/MissionError)
@@ -419,10 +439,9 @@ class AutopilotCore:
         self.controller = (Controller(self.settings.law, self.vehicle, self.nav,
                                       self.settings.rate_hz) if self.nav is not None else None)
         self.last_law_t = None
-        self.fallback = False
-        self.ok_since = None
-        if self.nav is not None and mode is Mode.AUTO:
-            self.mission_current = self.nav.current_seq
+        self.supervisor.restart()
+        if self.nav is not None and mode is Mode.AUTO and self.missions is not None:
+            self.missions.executor_at(self.nav.current_seq)
         self._sync_executor()
 
     # ------------------------------------------------------------------ commands
@@ -432,93 +451,51 @@ class AutopilotCore:
 
     def _on_command_long(self, msg, wall: float) -> None:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=None))
+        self._ack(msg, msg.command, commands.execute(self, msg.command, p, frame=None))
         self._flush_after_ack()
 
     def _on_command_int(self, msg, wall: float) -> None:
-        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
-        self._ack(msg, msg.command, self.command(msg.command, p, msg, frame=msg.frame))
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        self._ack(msg, msg.command, commands.execute(self, msg.command, p, frame=msg.frame))
         self._flush_after_ack()
 
     def _flush_after_ack(self) -> None:
         # A requested message follows its COMMAND_ACK, as the command protocol expects.
-        pending, self._after_ack = self._after_ack, []
-        for msgid in pending:
+        for msgid in self.telemetry.take_requested():
             self._emit(msgid)
 
-    def command(self, cmd: int, p, msg, frame: int | None) -> int:
-        """Execute one MAV_CMD; returns the MAV_RESULT for COMMAND_ACK."""
-        if cmd == mav.MAV_CMD_COMPONENT_ARM_DISARM:
-            if p[0] not in (0.0, 1.0):
+    def start_mission(self, first_item: int | None) -> int:
+        """MISSION_START: enter AUTO from ``first_item`` (None: the current item); returns
+        the MAV_RESULT. Needs a mission (or the analytic reference) and an armed vehicle."""
+        if self.analytic is None and not self._has_mission():
+            return mav.MAV_RESULT_DENIED
+        if first_item is not None and self.analytic is None:
+            assert self.missions is not None        # _has_mission()
+            if not self.missions.start_from(first_item):
                 return mav.MAV_RESULT_DENIED
-            return self.arm(p[0] == 1.0)
-        if cmd == mav.MAV_CMD_DO_SET_MODE:
-            if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return mav.MAV_RESULT_DENIED
-            if math.isfinite(p[2]) and p[2] != 0:
-                # A custom sub mode means PX4's (main, sub) encoding, e.g. MAVSDK's start
-                # mission (4, 4) for a generic autopilot; read as ours, 4 would be GUIDED.
-                mode = PX4_MODES.get((p[1], p[2]))
-                if mode is None:
-                    self.statustext(f"DO_SET_MODE refused: PX4 mode ({p[1]:g}, {p[2]:g}) is"
-                                    " not one of this vehicle's (without a sub mode: 3 AUTO,"
-                                    " 4 GUIDED, 7 LOITER, 19 STANDBY)", mav.MAV_SEVERITY_WARNING)
-                    return mav.MAV_RESULT_DENIED
-                return self.set_mode(mode)
-            mode = Mode.from_custom(p[1])
-            return mav.MAV_RESULT_DENIED if mode is None else self.set_mode(mode)
-        if cmd == mav.MAV_CMD_MISSION_START:
-            if self.analytic is None and self.mission is None:
-                return mav.MAV_RESULT_DENIED
-            first = int(p[0]) if math.isfinite(p[0]) and p[0] >= 1 else None
-            if first is not None and self.analytic is None:
-                if not 0 <= first < len(self.mission_items):
-                    return mav.MAV_RESULT_DENIED
-                self.mission_current = first
-                self.reached = [r for r in self.reached if r < first]
-            if not self.armed:
-                return mav.MAV_RESULT_DENIED
-            self.mode = Mode.AUTO
-            self._activate(Mode.AUTO, first_item=first)
-            self.statustext("mission started")
-            self.send_heartbeat()
-            return mav.MAV_RESULT_ACCEPTED
-        if cmd == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
-            return self.set_message_interval(int(p[0]), p[1])
-        if cmd == mav.MAV_CMD_REQUEST_MESSAGE:
-            return self.request_message(int(p[0]))
-        if cmd == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:   # deprecated; older GCSs
-            return self.request_message(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
-        if cmd == mav.MAV_CMD_DO_REPOSITION:
-            return self._reposition(p, frame)
-        if cmd == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
-            if self.mission_server is None:
-                return mav.MAV_RESULT_UNSUPPORTED
-            return self.mission_server.do_set_mission_current(p[0], p[1])
-        return mav.MAV_RESULT_UNSUPPORTED
+        if not self.armed:
+            return mav.MAV_RESULT_DENIED
+        self.mode = Mode.AUTO
+        self._activate(Mode.AUTO, first_item=first_item)
+        self.statustext("mission started")
+        self.send_heartbeat()
+        return mav.MAV_RESULT_ACCEPTED
 
-    def _reposition(self, p, frame: int | None) -> int:
-        if self.planner is None:
+    def set_mission_current(self, seq: float, reset: float) -> int:
+        """DO_SET_MISSION_CURRENT (param1 ``seq``, param2 ``reset``): the mission server's
+        answer, or MAV_RESULT_UNSUPPORTED without a mission service."""
+        if self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
-        lat, lon = p[4], p[5]       # COMMAND_LONG: degrees
-        if frame is not None:
-            # COMMAND_INT: x, y are degE7 in every global frame; the *_INT frames are
-            # deprecated synonyms (common.xml). MAVSDK's goto_location sends MAV_FRAME_GLOBAL.
-            if frame not in mc.FLOWN_GLOBAL_FRAMES:
-                return mav.MAV_RESULT_UNSUPPORTED
-            lat, lon = lat / 1e7, lon / 1e7
-        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
-            return mav.MAV_RESULT_DENIED
-        north, east = latlon_to_ned(lat, lon, self.settings.origin_lat_deg,
-                                    self.settings.origin_lon_deg)
-        change_mode = int(p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
-        if self.mode is not Mode.GUIDED and not change_mode:
-            return mav.MAV_RESULT_DENIED
-        return self.goto(north, east)
+        return self.missions.do_set_mission_current(seq, reset)
+
+    @property
+    def can_navigate(self) -> bool:
+        """Whether LOITER, GUIDED and go-to can be planned (a mission service is there)."""
+        return self.missions is not None
 
     def goto(self, north: float, east: float) -> int:
         """Enter GUIDED towards (north, east) in metres."""
-        if self.planner is None:
+        if self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
         if self.x is None:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -547,48 +524,9 @@ class AutopilotCore:
             self.set_mode(mode)
 
     # ------------------------------------------------------------------ telemetry
-    def set_message_interval(self, msgid: int, interval_us: float) -> int:
-        if msgid not in STREAMABLE:
-            return mav.MAV_RESULT_UNSUPPORTED if msgid not in REQUESTABLE else \
-                mav.MAV_RESULT_DENIED
-        if not math.isfinite(interval_us):
-            return mav.MAV_RESULT_DENIED
-        if interval_us == 0:
-            self._custom_interval.pop(msgid, None)
-        elif interval_us < 0:
-            self._custom_interval[msgid] = -1.0
-        else:
-            self._custom_interval[msgid] = interval_us / 1e6
-        self._next_t.pop(msgid, None)
-        self._next_due = 0.0
-        return mav.MAV_RESULT_ACCEPTED
-
-    def interval_s(self, msgid: int) -> float:
-        """Current interval (s of sim time) of a stream; <= 0 means off."""
-        if msgid in self._custom_interval:
-            return self._custom_interval[msgid]
-        default = STREAMABLE[msgid]
-        return default if default is not None else 1.0 / self.settings.telem_rate_hz
-
-    def request_message(self, msgid: int) -> int:
-        if msgid not in REQUESTABLE:
-            return mav.MAV_RESULT_UNSUPPORTED
-        self._after_ack.append(msgid)
-        return mav.MAV_RESULT_ACCEPTED
-
     def _telemetry(self, t: float) -> None:
-        if t + 1e-9 < self._next_due:
-            return                    # nothing due: the common case at 200 Hz
-        for msgid in STREAMABLE:
-            iv = self.interval_s(msgid)
-            if iv <= 0:
-                continue
-            nxt = self._next_t.get(msgid, 0.0)
-            if t + 1e-9 >= nxt:
-                self._next_t[msgid] = t + iv if t - nxt > iv else nxt + iv
-                self._emit(msgid)
-        self._next_due = min(self._next_t.get(m, 0.0) for m in STREAMABLE
-                             if self.interval_s(m) > 0) if self._next_t else 0.0
+        for msgid in self.telemetry.due(t):
+            self._emit(msgid)
 
     def _base_mode(self) -> int:
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -611,12 +549,11 @@ class AutopilotCore:
                                             self._base_mode(), int(self.mode), status))
 
     def send_mission_current(self) -> None:
-        if self.mission_server is not None:
-            self.send(self.mission_server.mission_current_msg())
+        """MISSION_CURRENT: the mission service's, or "no mission" without one."""
+        if self.missions is not None:
+            self.send(self.missions.mission_current_msg())
             return
-        total = len(self.mission_items)
-        state = mav.MISSION_STATE_NO_MISSION if total == 0 else mav.MISSION_STATE_NOT_STARTED
-        self.send(self.mav.mission_current_encode(self.mission_current, total or 0xFFFF, state,
+        self.send(self.mav.mission_current_encode(0, 0xFFFF, mav.MISSION_STATE_NO_MISSION,
                                                   1 if self.mode is Mode.AUTO else 0))
 
     def _emit(self, msgid: int) -> None:
@@ -729,15 +666,14 @@ class AutopilotCore:
         """Take new settings at once: recompile the law, keep the integral and the plan."""
         old = self.settings
         self.settings = new
-        if self.controller is not None:
+        if self.controller is not None and self.nav is not None:
             eu_int = self.controller.eu_int
             self.controller = Controller(new.law, self.vehicle, self.nav, new.rate_hz)
             if new.scheme == old.scheme:
                 self.controller.eu_int = eu_int     # same law, new gains: keep its state
         if new.scheme != old.scheme:
             self.statustext(f"law {new.scheme}")
-        if new.telem_rate_hz != old.telem_rate_hz:
-            self._next_t.clear()
-            self._next_due = 0.0
-        if self.planner is not None and new.guidance is not old.guidance:
-            self.planner.limits = new.guidance
+        self.telemetry.set_rate(new.telem_rate_hz)
+        self.supervisor.configure(self._supervisor_settings(new))
+        if self.missions is not None and new.guidance is not old.guidance:
+            self.missions.set_limits(new.guidance)
