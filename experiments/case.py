@@ -8,6 +8,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from autopilot.control.controller import Controller
 from autopilot.control.gains import SCHEMES, load_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
@@ -16,8 +18,9 @@ from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError
 from experiments import metrics
 from experiments.runner import RunResult, event_dict, simulate
-from sim.disturbances import DISTURBANCES, paper_disturbance
-from sim.plant import Plant
+from sim.disturbances import DISTURBANCES
+from sim.plants import AnyPlant, make_plant, plant_name
+from sim.truth import CurrentParams, SensorParams
 
 # The paper starts every run at rest with psi(0) = 0. For its circle that gives
 # ud(0) = -0.49 m/s, which breaks the laws' assumption ud > 0; our default for the
@@ -38,6 +41,9 @@ class Case:
     ``on_law_failure``: what happens when the law's assumptions fail, ``"fallback"`` (the
     vehicle's behaviour, the default) or ``"stop"`` (the laws as published; the paper
     reproduction), see :mod:`autopilot.control.supervisor`.
+    ``plant``: the simulated vehicle (:func:`sim.plants.make_plant`; None: the ``vehicle``'s
+    name, a truth model if there is one of that name); ``current`` (truth models only) and
+    ``sensors``: the environment (None: still water, exact measurements).
     """
 
     scheme: str = "tsmc"
@@ -50,6 +56,9 @@ class Case:
     initial_yaw_deg: float | None = None
     gains: str | None = None
     on_law_failure: str = "fallback"
+    plant: str | None = None
+    current: CurrentParams | None = None
+    sensors: SensorParams | None = None
 
     def __post_init__(self) -> None:
         checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES),
@@ -79,23 +88,28 @@ class Case:
         return f"{self.reference}/{self.disturbance}/{self.scheme}"
 
 
-def build(case: Case) -> tuple[Plant, Controller, tuple[float, ...], VehicleParams]:
+def build(case: Case) -> tuple[AnyPlant, Controller, tuple[float, ...], VehicleParams]:
     """Plant, controller and initial state for ``case``. Raises ParameterError."""
     vehicle = load_vehicle(case.vehicle)
     cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
     controller = Controller(cfg, vehicle, paper_reference(case.reference), case.rate_hz)
-    plant = Plant(vehicle, paper_disturbance(case.disturbance))
+    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
     x0 = (0.0, 0.0, math.radians(case.yaw0_deg), 0.0, 0.0, 0.0)
     return plant, controller, x0, vehicle
 
 
 def run_case(case: Case, progress: Callable[[float], None] | None = None
              ) -> tuple[RunResult, dict[str, Any]]:
-    """Run ``case`` and return the time series and its summary (see :func:`summarize`)."""
+    """Run ``case`` and return the time series and its summary (see :func:`summarize`).
+
+    Raises ParameterError (bad input, or a vehicle and plant whose interfaces differ)."""
     plant, controller, x0, vehicle = build(case)
     result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure))
-    return result, summarize(case, result, vehicle)
+                      SupervisorSettings(case.on_law_failure), case.sensors)
+    out = summarize(case, result, vehicle)
+    out.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
+                                   result))
+    return result, out
 
 
 def _num(x: float | None) -> float | None:
@@ -140,6 +154,41 @@ def summarize(case: Case, r: RunResult, vehicle: VehicleParams) -> dict[str, Any
         out["fail_time_s"] = r.fail_time_s
         out["fail_status"] = r.status.name
     out.update(supervision_summary(r))
+    return out
+
+
+def environment_summary(plant: str, vehicle: VehicleParams, current: CurrentParams | None,
+                        sensors: SensorParams | None, r: RunResult) -> dict[str, Any]:
+    """The plant, current and sensors of a run and its actuator metrics, as JSON.
+
+    Empty for a force run of the vehicle's own plant in still water with exact sensors (the
+    paper's runs keep their published keys). Otherwise ``plant``, ``current`` and
+    ``sensors`` (their fields, or None); with actuators: the share of control steps whose
+    surge / yaw command saturated (``saturation_share_tau_u`` / ``_tau_r``, from the
+    allocation's flags: the force limits of :func:`summarize` are None), the rudder's
+    activity (:func:`experiments.metrics.activity`: ``rudder_tv_deg``,
+    ``rudder_activity_deg_s`` = total variation per second, ``rudder_rate_rms_deg_s``) and
+    the largest rudder angle and shaft speed.
+    """
+    out: dict[str, Any] = {}
+    if plant != vehicle.name or current is not None or sensors is not None \
+            or r.interface == "actuators":
+        out["plant"] = plant
+        out["current"] = asdict(current) if current is not None else None
+        out["sensors"] = asdict(sensors) if sensors is not None else None
+    if r.interface == "actuators":
+        t = r["t_s"]
+        tv, per_s, rms_rate = metrics.activity(t, r["rudder_deg"])
+        out.update({
+            # the force limits are None: saturation is the allocation's
+            "saturation_share_tau_u": metrics.share_nonzero(r.extra["surge_saturation"]),
+            "saturation_share_tau_r": metrics.share_nonzero(r.extra["yaw_saturation"]),
+            "rudder_tv_deg": tv,
+            "rudder_activity_deg_s": per_s,
+            "rudder_rate_rms_deg_s": rms_rate,
+            "max_abs_rudder_deg": _num(metrics.max_abs(r["rudder_deg"])),
+            "max_shaft_rpm": _num(float(np.max(r["shaft_rpm"]))) if r.n else None,
+        })
     return out
 
 

@@ -7,6 +7,8 @@ Examples::
     auv-experiment --reproduce out/paper
     auv-experiment --mission missions/square.yaml --scheme ntsmc --json
     auv-experiment --reference circle --initial-yaw-deg 0 --on-law-failure stop
+    auv-experiment --vehicle remus100-prestero-2001 --mission survey --current 0.3 90 \
+        --gains autopilot/control/gains-remus100-prestero-2001.yaml
 
 Exit status: 0 the run was clean (and, with --mission, every item was reached); 1 the law
 reported a failure of its assumptions (the run stopped or fell back to the fallback law; the
@@ -27,6 +29,7 @@ from autopilot.validation import ParameterError
 from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
 from experiments.runner import write_csv
 from sim.disturbances import DISTURBANCES
+from sim.options import add_environment_args, current_from_args, sensors_from_args
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,7 +55,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--substeps", type=int, default=4,
                     help="plant RK4 steps per control period (default 4)")
     ap.add_argument("--vehicle", default="remus100-paper",
-                    help="vehicle name (remus100-paper, remus100-prestero) or YAML path")
+                    help="the controller's nominal model: vehicle name (remus100-paper, "
+                         "remus100-prestero, remus100-prestero-2001, remus100-fossen-2021) "
+                         "or YAML path")
+    ap.add_argument("--plant", default=None, metavar="VEHICLE",
+                    help="the simulated vehicle (default: the --vehicle's name): a truth model "
+                         "of sim/vehicles (remus100-prestero-2001, remus100-fossen-2021; "
+                         "shaft and rudder, currents) first, else a force-input vehicle, or a "
+                         "YAML path; its actuator interface must be the --vehicle's")
     ap.add_argument("--gains", default=None, metavar="YAML",
                     help="YAML file overriding the paper's gains")
     ap.add_argument("--initial-yaw-deg", type=float, default=None,
@@ -76,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="fly a mission YAML file (or a shipped mission's name) instead of "
                          "--reference; the JSON adds arrival times, tracking and "
                          "cross-track errors, mission time")
+    add_environment_args(ap)
     return ap
 
 
@@ -104,8 +115,14 @@ def main(argv: list[str] | None = None) -> int:
         case = Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
                     duration_s=args.duration, rate_hz=args.rate_hz, substeps=args.substeps,
                     vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
-                    gains=args.gains, on_law_failure=args.on_law_failure or "fallback")
+                    gains=args.gains, on_law_failure=args.on_law_failure or "fallback",
+                    plant=args.plant, current=current_from_args(args),
+                    sensors=sensors_from_args(args))
         if args.reproduce is not None:
+            if case.plant is not None or case.current is not None or case.sensors is not None:
+                raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
+                                     "own plant in still water with exact sensors (no --plant, "
+                                     "--current or sensor options)")
             from experiments.reproduce import reproduce
             out = reproduce(args.reproduce, case)
             print(f"wrote {out['report']}")

@@ -60,3 +60,29 @@ def saturation_share(tau: np.ndarray, limit: float | None) -> float:
     if limit is None or len(tau) == 0:
         return 0.0
     return float(np.mean(np.abs(tau) >= limit))
+
+
+def share_nonzero(flags: np.ndarray) -> float:
+    """Fraction of samples whose flag is non-zero (e.g. a saturation flag; 0 when empty)."""
+    flags = np.asarray(flags)
+    return float(np.count_nonzero(flags)) / flags.size if flags.size else 0.0
+
+
+def activity(t: np.ndarray, angle: np.ndarray) -> tuple[float, float | None, float | None]:
+    """Activity of an actuator angle sampled at times ``t`` (s):
+    ``(total variation, total variation per second, RMS rate)``.
+
+    Total variation ``sum |a[k+1] - a[k]|`` (the angle's unit), per second of the samples'
+    span; RMS of the rate ``diff(a) / diff(t)``. None where fewer than two samples.
+    """
+    t = np.asarray(t, dtype=float)
+    a = np.asarray(angle, dtype=float)
+    if len(a) < 2:
+        return 0.0, None, None
+    da, dt = np.diff(a), np.diff(t)
+    tv = float(np.sum(np.abs(da)))
+    span = float(t[-1] - t[0])
+    ok = dt > 0
+    rate = da[ok] / dt[ok]
+    return (tv, tv / span if span > 0 else None,
+            float(np.sqrt(np.mean(rate * rate))) if rate.size else None)

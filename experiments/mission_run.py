@@ -38,10 +38,12 @@ from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_m
 from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError
 from experiments import metrics
-from experiments.case import summarize
+from experiments.case import environment_summary, summarize
 from experiments.runner import RunResult, simulate, write_csv
-from sim.disturbances import DISTURBANCES, paper_disturbance
-from sim.plant import Plant
+from sim.disturbances import DISTURBANCES
+from sim.options import current_from_args, sensors_from_args
+from sim.plants import make_plant, plant_name
+from sim.truth import CurrentParams, SensorParams
 
 # Tracking error statistics exclude the first seconds, in which the vehicle (at rest)
 # catches up with a reference that starts at the lowest planned speed.
@@ -58,6 +60,8 @@ class MissionCase:
     ``initial_yaw_deg`` overrides the start heading of the file; ``guidance`` is an
     optional YAML file of :class:`GuidanceLimits` fields. ``on_law_failure``: "fallback"
     (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
+    ``plant``, ``current``, ``sensors``: the simulated vehicle and its environment, as in
+    :class:`experiments.case.Case`.
     """
 
     mission: str
@@ -71,6 +75,9 @@ class MissionCase:
     initial_yaw_deg: float | None = None
     guidance: str | None = None
     on_law_failure: str = "fallback"
+    plant: str | None = None
+    current: CurrentParams | None = None
+    sensors: SensorParams | None = None
 
     def __post_init__(self) -> None:
         for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES),
@@ -226,16 +233,18 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     planning_time = time.perf_counter() - t_plan
     cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
     controller = Controller(cfg, vehicle, ref, case.rate_hz)
-    plant = Plant(vehicle, paper_disturbance(case.disturbance))
+    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
     duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
     result = simulate(plant, controller, x0, duration, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure))
+                      SupervisorSettings(case.on_law_failure), case.sensors)
     view = _SummaryView(case.scheme, f"mission:{mission.name or path.stem}", case.disturbance,
                         case.rate_hz, duration, math.degrees(start.yaw_rad))
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
+    summary.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
+                                       result))
     summary.update(mission_metrics(mission, ref, result))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
@@ -284,7 +293,9 @@ def cli_main(args: argparse.Namespace) -> int:
                            rate_hz=args.rate_hz, substeps=args.substeps,
                            duration_s=args.duration, disturbance=args.disturbance,
                            gains=args.gains, initial_yaw_deg=args.initial_yaw_deg,
-                           on_law_failure=args.on_law_failure or "fallback")
+                           on_law_failure=args.on_law_failure or "fallback",
+                           plant=args.plant, current=current_from_args(args),
+                           sensors=sensors_from_args(args))
         run = run_mission(case)
     except ParameterError as exc:
         print(f"auv-experiment: error: {exc}", file=sys.stderr)

@@ -10,6 +10,14 @@ with policy ``"fallback"`` (the default, what the vehicle does) a failure of the
 assumptions hands the vehicle to the fallback law until the law has been OK for
 ``recover_s``; with policy ``"stop"`` (the paper's laws as published) the run ends at the
 first failure.
+
+Each step is the vehicle's actuated control step (:class:`autopilot.control.actuated.
+ControlPath`): law, supervisor, allocation to the nominal vehicle's interface, with the
+law's integral held against actuator saturation. The plant is a force-input
+:class:`sim.plant.Plant` or a truth model :class:`sim.truth.ActuatorPlant` (shaft and rudder
+commands, current); a pairing whose interfaces differ is refused. The controller sees the
+plant's state through the sensor model (:class:`sim.truth.SensorModel`, exact by default);
+the series hold the true state.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from autopilot.control.actuated import ControlPath
 from autopilot.control.controller import Controller
 from autopilot.control.laws import LawStatus
 from autopilot.control.supervisor import (
@@ -30,22 +39,29 @@ from autopilot.control.supervisor import (
     SupervisorEvent,
     SupervisorSettings,
 )
-from autopilot.model.dynamics import State
-from sim.plant import Plant
+from sim.plants import AnyPlant, check_pairing, initial_state
+from sim.truth import ActuatorPlant, SensorModel, SensorParams
 
 CSV_COLUMNS = (
     "t_s", "x_m", "y_m", "psi_rad", "u_m_s", "v_m_s", "r_rad_s", "xd_m", "yd_m",
     "ud_m_s", "vd_m_s", "s1", "s2", "tau_u_N", "tau_r_Nm",
 )
+ACTUATOR_COLUMNS = ("rudder_deg", "shaft_rpm")
+"""Appended to the CSV when the plant has actuators: the actual rudder angle (deg, positive
+to starboard) and shaft speed (rpm) at the row's time."""
 
 
 @dataclass
 class RunResult:
     """Time series of one run, one row per control step (named arrays, CSV column names).
 
-    ``tau_u_N`` / ``tau_r_Nm`` are the commands flown (the law's, or the fallback law's
-    while it flies; ``extra["fallback"]`` is 1 at those steps); the plant applies them
-    saturated to the vehicle's limits. ``ok`` is False when the law reported an assumption
+    ``tau_u_N`` / ``tau_r_Nm`` are the demands flown (the law's, or the fallback law's
+    while it flies; ``extra["fallback"]`` is 1 at those steps); ``extra`` also holds what
+    was available (``tau_u_av_N``, ``tau_r_av_Nm``) and the saturation of each channel
+    (``surge_saturation``, ``yaw_saturation``: -1, 0, 1). With a truth plant
+    (``interface`` "actuators") ``columns`` add ``rudder_deg`` and ``shaft_rpm`` (the
+    actual actuators) and ``extra`` the wire commands ``shaft_cmd``, ``rudder_cmd``
+    (fractions of the limits). ``ok`` is False when the law reported an assumption
     failure; ``message`` then says when and why and what followed, ``status`` and
     ``fail_time_s`` are those of the first failure, ``events`` lists what the supervisor did
     (policy ``on_law_failure``). With policy stop the series end before the failing step.
@@ -61,6 +77,7 @@ class RunResult:
     on_law_failure: str = "fallback"
     events: tuple[SupervisorEvent, ...] = ()
     fallback_time_s: float = 0.0
+    interface: str = "force"
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -99,19 +116,23 @@ def _failure_message(events: list[SupervisorEvent], fallback_time_s: float) -> s
             f"{fallback_time_s:.3f} s in all, {end}")
 
 
-def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
-             substeps: int = 4, progress: Callable[[float], None] | None = None,
-             supervision: SupervisorSettings | None = None) -> RunResult:
+def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
+             duration_s: float, substeps: int = 4,
+             progress: Callable[[float], None] | None = None,
+             supervision: SupervisorSettings | None = None,
+             sensors: SensorParams | None = None) -> RunResult:
     """Run the closed loop for ``duration_s`` seconds from state ``x0``.
 
     Parameters
     ----------
-    plant : Plant
-        Truth model with its disturbance and limits.
+    plant : Plant or ActuatorPlant
+        Truth model with its disturbance (force plant) or current (truth model).
     controller : Controller
-        Law, reference and integral; its ``dt`` is the control period (s).
+        Law, reference and integral; its ``dt`` is the control period (s); its nominal
+        vehicle's interface must be the plant's.
     x0 : tuple of 6 floats
-        Initial (x, y, psi, u, v, r).
+        Initial (x, y, psi, u, v, r); a truth model starts with the rudder centred and the
+        shaft at the speed that holds ``u`` (:func:`sim.plants.initial_state`).
     substeps : int
         RK4 steps per control period (default 4: 1.25 ms at 200 Hz).
     progress : callable, optional
@@ -119,24 +140,46 @@ def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
     supervision : SupervisorSettings, optional
         What to do when the law's assumptions fail (default: the vehicle's, policy
         fallback with recover_s 1 s and the default fallback gains).
+    sensors : SensorParams, optional
+        Errors of what the controller measures (default: exact).
+
+    Raises
+    ------
+    ParameterError
+        The vehicle's and the plant's actuator interfaces differ.
     """
     if substeps < 1:
         raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    check_pairing(controller.vehicle, plant)
     settings = supervision if supervision is not None else SupervisorSettings()
     supervisor = LawSupervisor(settings, controller.vehicle)
+    path = ControlPath(controller.vehicle, supervisor)
+    actuated = isinstance(plant, ActuatorPlant)
+    sensor = SensorModel(sensors) if sensors is not None and not sensors.exact else None
     dt = controller.dt
     n_steps = int(round(duration_s / dt))
     rows = np.empty((n_steps, len(CSV_COLUMNS)))
-    extra = np.empty((n_steps, 4))      # eu, ev, eu~, fallback flying
-    x = tuple(float(a) for a in x0)
+    # eu, ev, eu~, fallback flying, tau_u av, tau_r av, surge sat, yaw sat
+    # [+ shaft_cmd, rudder_cmd, rudder_deg, shaft_rpm]
+    extra = np.empty((n_steps, 12 if actuated else 8))
+    x = initial_state(plant, x0)
     events: list[SupervisorEvent] = []
     every = max(1, n_steps // 50)
     fallback = Source.FALLBACK
+    if actuated:
+        assert isinstance(plant, ActuatorPlant)
+        rudder_deg, shaft_rpm = plant.rudder_deg, plant.shaft_rpm
     k = 0
     for k in range(n_steps):
         t = k * dt
+        if sensor is not None:
+            xm = sensor.measure(t, x)
+        else:
+            xm = x if not actuated else x[:6]
         eu_int = controller.eu_int
-        step = supervisor.step(controller, t, x)
+        cmd = path.step(controller, t, xm)
+        step = cmd.step
+        assert step is not None
         if step.event is not None:
             events.append(step.event)
             if supervisor.stopped:
@@ -144,8 +187,15 @@ def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
         out, ref = step.law, step.ref
         rows[k] = (t, x[0], x[1], x[2], x[3], x[4], x[5], ref.xd, ref.yd, out.ud, out.vd,
                    out.s1, out.s2, step.tau_u, step.tau_r)
-        extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0)
-        x = plant.step(t, x, step.tau_u, step.tau_r, dt, substeps)
+        if actuated:
+            extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
+                        cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
+                        cmd.yaw_saturation, cmd.c0, cmd.c1, rudder_deg(x), shaft_rpm(x))
+        else:
+            extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
+                        cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
+                        cmd.yaw_saturation)
+        x = plant.step(t, x, cmd.c0, cmd.c1, dt, substeps)
         if progress is not None and k % every == 0:
             progress(k / n_steps)
     else:
@@ -160,15 +210,28 @@ def simulate(plant: Plant, controller: Controller, x0: State, duration_s: float,
         ok, status, fail_t = False, first.status, first.t_s
         message = _failure_message(events, fallback_time_s)
     cols = {name: rows[:k, i].copy() for i, name in enumerate(CSV_COLUMNS)}
-    ext = {"eu_m_s": extra[:k, 0].copy(), "ev_m_s": extra[:k, 1].copy(),
-           "eu_int_m": extra[:k, 2].copy(), "fallback": extra[:k, 3].copy()}
+    names = ["eu_m_s", "ev_m_s", "eu_int_m", "fallback", "tau_u_av_N", "tau_r_av_Nm",
+             "surge_saturation", "yaw_saturation"]
+    if actuated:
+        names += ["shaft_cmd", "rudder_cmd"]
+        cols["rudder_deg"] = extra[:k, 10].copy()
+        cols["shaft_rpm"] = extra[:k, 11].copy()
+    ext = {name: extra[:k, i].copy() for i, name in enumerate(names)}
     return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
-                     settings.policy, tuple(events), fallback_time_s)
+                     settings.policy, tuple(events), fallback_time_s,
+                     "actuators" if actuated else "force")
+
+
+def csv_columns(result: RunResult) -> tuple[str, ...]:
+    """The CSV's columns: :data:`CSV_COLUMNS`, then :data:`ACTUATOR_COLUMNS` when the plant
+    has actuators."""
+    return CSV_COLUMNS + (ACTUATOR_COLUMNS if result.interface == "actuators" else ())
 
 
 def write_csv(result: RunResult, path) -> None:
-    """Write the run as CSV with exactly the columns of :data:`CSV_COLUMNS`."""
-    data = np.column_stack([result.columns[c] for c in CSV_COLUMNS]) if result.n else \
-        np.empty((0, len(CSV_COLUMNS)))
-    np.savetxt(path, data, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
+    """Write the run as CSV with the columns of :func:`csv_columns`, in that order."""
+    names = csv_columns(result)
+    data = np.column_stack([result.columns[c] for c in names]) if result.n else \
+        np.empty((0, len(names)))
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="",
                fmt="%.10g")
