@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.control.actuated import ControlPath
 from autopilot.control.controller import Controller
 from autopilot.control.reference import Reference
 from autopilot.control.supervisor import (
@@ -66,8 +67,12 @@ class StepOutput:
     """What the last control step did (for telemetry and tests)."""
 
     t: float = 0.0
-    tau_u: float = 0.0
+    tau_u: float = 0.0          # demanded by the flying law (N, N m)
     tau_r: float = 0.0
+    tau_u_av: float = 0.0       # available: what the commands give (actuated.Command)
+    tau_r_av: float = 0.0
+    c0: float = 0.0             # wire channels 0, 1 (autopilot.link.hil)
+    c1: float = 0.0
     s1: float = 0.0
     s2: float = 0.0
     xd: float = 0.0
@@ -127,6 +132,11 @@ class AutopilotCore:
         self.last_law_t: float | None = None
         # What flies when the law's assumptions fail: the fallback law, then the law again.
         self.supervisor = LawSupervisor(self._supervisor_settings(settings), vehicle)
+        # law -> supervisor -> allocation -> wire commands, as offline
+        self.control_path = ControlPath(vehicle, self.supervisor)
+        self.interface = hil.interface_of(vehicle)
+        self.sim_interface: str | None = None     # announced in the sim's HEARTBEAT
+        self.sim_heard = False                    # (None once heard: an unknown code)
         self.out = StepOutput()
         # state
         self.t: float | None = None
@@ -174,7 +184,9 @@ class AutopilotCore:
         mtype = msg.get_type()
         src = msg.get_srcSystem()
         if src == ids.SIM_SYSID:
-            if mtype == "LOCAL_POSITION_NED":
+            if mtype == "HEARTBEAT":
+                self._on_sim_heartbeat(msg)
+            elif mtype == "LOCAL_POSITION_NED":
                 self._lp = msg
             elif mtype == "ATTITUDE" and self._lp is not None \
                     and self._lp.time_boot_ms == msg.time_boot_ms:
@@ -254,7 +266,8 @@ class AutopilotCore:
                 self.t, self.x = t, x
                 self._activate(self.mode)
         self.t, self.x = t, x
-        if self.autostart:
+        if self.autostart and self._interface_refusal() is None:
+            # (an actuator vehicle waits for the sim's announced interface)
             self.autostart = False
             self.arm(True)
             self.set_mode(Mode.AUTO)
@@ -263,14 +276,16 @@ class AutopilotCore:
             self._pending = None
             if self.armed and mode is self.mode:
                 self._plan_now(mode, first_item, target, t, x)
-        tau_u, tau_r = self._control(t, x)
-        self.send_command(t, tau_u, tau_r)
+        c0, c1 = self._control(t, x)
+        self.send_command(t, c0, c1)
         self._telemetry(t)
 
-    def send_command(self, t: float, tau_u: float, tau_r: float) -> None:
-        """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``."""
-        self._last_cmd, self._last_cmd_t = (tau_u, tau_r), t
-        self._send_hil(hil.sim_time_usec(t), hil.encode_controls(tau_u, tau_r),
+    def send_command(self, t: float, c0: float, c1: float) -> None:
+        """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``: channels 0 and 1
+        in the vehicle's interface (:mod:`autopilot.link.hil`: forces (N, N m), or shaft
+        and rudder fractions); (0, 0) is zero thrust, rudder centred, for both."""
+        self._last_cmd, self._last_cmd_t = (c0, c1), t
+        self._send_hil(hil.sim_time_usec(t), hil.encode_command(self.interface, c0, c1),
                        self._base_mode(), hil.FLAG_LOCKSTEP)
 
     def _encode_hil(self, time_usec: int, controls: Sequence[float], mode: int,
@@ -278,25 +293,57 @@ class AutopilotCore:
         self.send(self.mav.hil_actuator_controls_encode(time_usec, list(controls), mode, flags))
 
     def _control(self, t: float, x: State) -> tuple[float, float]:
+        """The wire channels 0, 1 of this state's command (:meth:`send_command`)."""
         out = self.out
         ctl = self.controller
         if not self.armed or self.mode is Mode.STANDBY or self.nav is None or ctl is None:
-            out.tau_u = out.tau_r = 0.0
-            return 0.0, 0.0
+            out.tau_u = out.tau_r = out.tau_u_av = out.tau_r_av = out.c0 = out.c1 = 0.0
+            return 0.0, 0.0                  # zero thrust, rudder centred
         if self.last_law_t is not None and t - self.last_law_t < ctl.dt - 1e-6:
-            return out.tau_u, out.tau_r      # hold between control instants
+            return out.c0, out.c1            # hold between control instants
         self.last_law_t = t
-        step = self.supervisor.step(ctl, t, x)
+        cmd = self.control_path.step(ctl, t, x)
+        step = cmd.step
+        assert step is not None
         res, ref = step.law, step.ref
         out.t, out.xd, out.yd, out.vxd, out.vyd = t, ref.xd, ref.yd, ref.xd1, ref.yd1
         out.axd, out.ayd = ref.xd2, ref.yd2
         out.s1, out.s2 = res.s1, res.s2
-        out.tau_u, out.tau_r = step.tau_u, step.tau_r
+        out.tau_u, out.tau_r = cmd.tau_u_dem_N, cmd.tau_r_dem_Nm
+        out.tau_u_av, out.tau_r_av = cmd.tau_u_av_N, cmd.tau_r_av_Nm
+        out.c0, out.c1 = cmd.c0, cmd.c1
         if step.event is not None:
             self._law_event(step.event)
         for seq in self.nav.progress(t, x[0], x[1]):
             self._item_reached(seq)
-        return out.tau_u, out.tau_r
+        return out.c0, out.c1
+
+    def _on_sim_heartbeat(self, msg) -> None:
+        """The sim announces its vehicle's actuator interface (:mod:`autopilot.link.hil`);
+        a mismatch found while armed disarms (its commands are refused by the sim)."""
+        try:
+            announced = hil.interface_from_custom_mode(int(msg.custom_mode))
+        except (TypeError, ValueError):
+            announced = None
+        if self.sim_heard and announced == self.sim_interface:
+            return
+        self.sim_heard, self.sim_interface = True, announced
+        err = hil.pairing_error(self.interface, announced)
+        if err is not None:
+            self.statustext(err[:200], mav.MAV_SEVERITY_CRITICAL)
+            if self.armed:
+                self.arm(False)
+
+    def _interface_refusal(self) -> str | None:
+        """Why arming is refused for the sim's interface, or None. A force vehicle may arm
+        before the sim's first HEARTBEAT (the contract of sims older than the marker)."""
+        if not self.sim_heard and self.interface == hil.INTERFACE_FORCE:
+            return None
+        if not self.sim_heard:
+            return ("arming refused: waiting for the sim's HEARTBEAT (its actuator "
+                    "interface); this vehicle takes actuator commands")
+        err = hil.pairing_error(self.interface, self.sim_interface)
+        return None if err is None else f"arming refused: {err}"
 
     def _law_event(self, event: SupervisorEvent) -> None:
         """Tell the ground station what the supervisor did."""
@@ -358,6 +405,11 @@ class AutopilotCore:
         if on and (self.x is None or self.state_failsafe):
             self.statustext("arming refused: no vehicle state", mav.MAV_SEVERITY_WARNING)
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
+        refusal = self._interface_refusal() if on else None
+        if refusal is not None:
+            self.statustext(refusal[:200], mav.MAV_SEVERITY_WARNING)
+            return mav.MAV_RESULT_DENIED if self.sim_heard \
+                else mav.MAV_RESULT_TEMPORARILY_REJECTED
         self.armed = on
         self.statustext("armed" if on else "disarmed")
         if on and self.mode is not Mode.STANDBY:
@@ -568,8 +620,8 @@ class AutopilotCore:
             sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_GPS
                        | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_PREARM_CHECK)
             health = 0 if self.state_failsafe else sensors
-            if self.x is None:      # arming would be refused (no state yet)
-                health &= ~mav.MAV_SYS_STATUS_PREARM_CHECK
+            if self.x is None or self._interface_refusal() is not None:
+                health &= ~mav.MAV_SYS_STATUS_PREARM_CHECK      # arming would be refused
             self.send(m.sys_status_encode(sensors, sensors, health, 0, 0xFFFF, -1, -1,
                                           0, 0, 0, 0, 0, 0))
         elif msgid == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
@@ -627,7 +679,9 @@ class AutopilotCore:
                 _f(self.nav.cross_track(self.t, x[0], x[1]))))
         elif msgid == mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             for name, value in ((b"s1", o.s1), (b"s2", o.s2), (b"tau_u", o.tau_u),
-                                (b"tau_r", o.tau_r)):
+                                (b"tau_r", o.tau_r), (b"tau_u_dem", o.tau_u),
+                                (b"tau_u_av", o.tau_u_av), (b"tau_r_dem", o.tau_r),
+                                (b"tau_r_av", o.tau_r_av)):
                 self.send(m.named_value_float_encode(ms, name, _f(value)))
 
     # ------------------------------------------------------------------ parameters
