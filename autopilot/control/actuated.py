@@ -14,12 +14,15 @@ vehicle (:mod:`autopilot.vehicle.core`), so the two fly the same commands:
    - a force vehicle: the forces themselves, clipped to ``tau_u_max_N`` / ``tau_r_max_Nm``
      (None: unlimited), which is what its plant applies;
 
-3. saturation is explicit: each channel reports :class:`Saturation`, and while the law flies
-   its integral eu~ does not wind up (:meth:`autopilot.control.controller.Controller.
-   limit_integral`, conditional integration on the surge channel; the laws' yaw channel has
-   no integral). :class:`Command` says how much was demanded and how much was available:
-   ``tau_*_av`` is what the commands give in the nominal actuator model, the demand itself
-   when the channel is not saturated, the limit on the demand's side when it is.
+3. saturation is explicit: each channel reports :class:`Saturation`, and the law's integrals
+   do not wind up (:meth:`autopilot.control.controller.Controller.limit_integral` after a
+   step the law flew: conditional integration of eu~ on the surge channel, and the current
+   compensation's integral closed along a saturated channel's body axis; the laws' yaw
+   channel has no integral of its own; :meth:`~autopilot.control.controller.Controller.
+   hold_integrals` after a step the fallback law flew). :class:`Command` says how much was
+   demanded and how much was available: ``tau_*_av`` is what the commands give in the
+   nominal actuator model, the demand itself when the channel is not saturated, the limit
+   on the demand's side when it is.
 
 Zero thrust: :meth:`ControlPath.idle` (STANDBY, disarmed, no plan) and the step after policy
 stop command the shaft to 0 and the rudder to centre directly, not an allocation of
@@ -107,8 +110,8 @@ class ControlPath:
         """One control step at sim time ``t`` (s) on the measured state ``x``.
 
         The law (under the supervisor) demands (tau_u, tau_r); they are allocated at the
-        measured surge speed ``x[3]``; if the law flew, its integral is limited against the
-        surge saturation of this command.
+        measured surge speed ``x[3]``; the law's integrals are limited against this
+        command's saturation (module text).
         """
         step = self.supervisor.step(law, t, x)
         if step.source is Source.STOPPED:
@@ -124,8 +127,10 @@ class ControlPath:
             tu, su = _clip(step.tau_u, self.vehicle.tau_u_max_N)
             tr, sr = _clip(step.tau_r, self.vehicle.tau_r_max_Nm)
             cmd = Command(tu, tr, step.tau_u, tu, step.tau_r, tr, su, sr, step)
-        if step.source is Source.LAW and cmd.surge_saturation is not Saturation.NONE:
-            law.limit_integral(cmd.surge_saturation)
+        if step.source is Source.LAW:
+            law.limit_integral(cmd.surge_saturation, cmd.yaw_saturation)
+        else:
+            law.hold_integrals()
         return cmd
 
 

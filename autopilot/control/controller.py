@@ -1,11 +1,13 @@
 """Runtime wrapper of a law: a reference, the compiled law and its integral state.
 
 This is the one object the offline experiment and the SITL autopilot both drive: call
-:meth:`Controller.update` once per control period with the measured state. When the
-command made from the step saturated an actuator, :meth:`Controller.limit_integral` takes
-back the integral's step if it deepened the saturation (anti-windup,
-:func:`autopilot.control.allocation.conditional_integration`);
-:mod:`autopilot.control.actuated` does this for every step the law flies.
+:meth:`Controller.update` once per control period with the measured state. Anti-windup
+(:mod:`autopilot.control.actuated` does this for every step): after a step the law flew,
+:meth:`Controller.limit_integral` takes back eu~'s step if it deepened a surge saturation
+(:func:`autopilot.control.allocation.conditional_integration`) and closes the current
+compensation's integration along the body axis of each saturated channel for the next step;
+after a step the fallback law flew, :meth:`Controller.hold_integrals` takes back the
+compensation's step (the law's eu~ restarts anyway when it resumes).
 """
 
 from __future__ import annotations
@@ -20,7 +22,9 @@ from autopilot.validation import ParameterError
 
 
 class Controller:
-    """A law sampled at ``rate_hz`` tracking ``reference``, holding the integral eu~."""
+    """A law sampled at ``rate_hz`` tracking ``reference``, holding the integral eu~ and,
+    with current compensation (``cfg.kinematics.ki > 0``), the integral ``z`` (m/s, earth
+    frame) and its body-axis gates (:mod:`autopilot.control.laws`)."""
 
     def __init__(self, cfg: ControllerConfig, vehicle: VehicleParams, reference: Reference,
                  rate_hz: float) -> None:
@@ -32,23 +36,37 @@ class Controller:
         self.dt = 1.0 / rate_hz
         self.eu_int = cfg.eu_int0
         self._eu_int_before = self.eu_int
+        self.z = (0.0, 0.0)
+        self._z_before = self.z
+        self.gate = (1.0, 1.0)
         self._law = make_law(cfg, vehicle)
 
     def reset(self, eu_int: float | None = None) -> None:
-        """Restart the integral (at ``cfg.eu_int0`` unless given)."""
+        """Restart the integral eu~ (at ``cfg.eu_int0`` unless given). The current
+        compensation's ``z`` is kept: it estimates the current, not the law's transient."""
         self.eu_int = self.cfg.eu_int0 if eu_int is None else eu_int
         self._eu_int_before = self.eu_int
 
     def update(self, t: float, state: State) -> tuple[LawOutput, RefSample]:
-        """Run the law once at time ``t`` (s) and advance the integral."""
+        """Run the law once at time ``t`` (s) and advance the integrals."""
         ref = self.reference.sample(t)
         self._eu_int_before = self.eu_int
-        out = self._law(ref, state, self.eu_int, self.dt)
+        self._z_before = z = self.z
+        gate = self.gate
+        out = self._law(ref, state, self.eu_int, self.dt, z[0], z[1], gate[0], gate[1])
         self.eu_int = out.eu_int_next
+        self.z = (out.zx_next, out.zy_next)
         return out, ref
 
-    def limit_integral(self, surge: Saturation) -> None:
-        """Anti-windup after the last :meth:`update`: its step of eu~ is taken back if it
-        deepened a saturation of the surge command (``surge``, from the allocation of that
-        step's command); see :func:`conditional_integration`."""
+    def limit_integral(self, surge: Saturation, yaw: Saturation = Saturation.NONE) -> None:
+        """Anti-windup after the last :meth:`update`, given the saturation of the command
+        made from it (the allocation's flags): eu~'s step is taken back if it deepened the
+        surge saturation (:func:`conditional_integration`); the current compensation
+        integrates along the body x (y) axis at the next step only if the surge (yaw)
+        command did not saturate."""
         self.eu_int = conditional_integration(self._eu_int_before, self.eu_int, surge)
+        self.gate = (0.0 if surge else 1.0, 0.0 if yaw else 1.0)
+
+    def hold_integrals(self) -> None:
+        """The last step did not fly the law (fallback): take back its step of ``z``."""
+        self.z = self._z_before

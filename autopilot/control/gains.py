@@ -26,19 +26,28 @@ TERMINAL_SCHEMES = ("tsmc", "ftsmc", "ntsmc")
 
 @dataclass(frozen=True)
 class KinematicGains:
-    """Gains of the desired velocities, eq. (9): ``k > 0`` (1/s), ``l != 0`` (m/s)."""
+    """Gains of the desired velocities, eq. (9): ``k > 0`` (1/s), ``l != 0`` (m/s).
+
+    ``ki`` (1/s^2) and ``z_max_m_s`` are the current compensation, not in the paper: integral
+    action on the position error in eq. (9) (derivation and anti-windup in
+    :mod:`autopilot.control.laws`). ``ki = 0`` (the default) is the paper's eq. (9) exactly.
+    """
 
     kx: float = 0.5
     ky: float = 0.5
     lx: float = 2.0
     ly: float = 2.0
+    ki: float = 0.0
+    z_max_m_s: float = 0.5
 
     def __post_init__(self) -> None:
-        require_positive(self, "kx", "ky")
-        require_finite(self, "lx", "ly")
+        require_positive(self, "kx", "ky", "z_max_m_s")
+        require_finite(self, "lx", "ly", "ki")
         for name in ("lx", "ly"):
             if getattr(self, name) == 0:
                 fail(name, "a non-zero value", 0.0)
+        if self.ki < 0:
+            fail("ki", "an integral gain >= 0 (0: no current compensation)", self.ki)
 
 
 @dataclass(frozen=True)
