@@ -106,12 +106,23 @@ def plot_controls(runs: Sequence[Run], path: Path, title: str = "controls",
                    limits={"tau_u_N": tau_u_max_N, "tau_r_Nm": tau_r_max_Nm})
 
 
+def plot_actuators(runs: Sequence[Run], path: Path, title: str = "actuators",
+                   rudder_max_deg: float | None = None,
+                   shaft_max_rpm: float | None = None) -> Path:
+    """Actual rudder angle (deg, positive to starboard) and shaft speed (rpm) against time,
+    limits dotted (runs on a truth model; ``rudder_deg``, ``shaft_rpm``)."""
+    panels = [("rudder_deg", "rudder (deg)", None), ("shaft_rpm", "shaft (rpm)", None)]
+    return _panels(runs, path, panels, title,
+                   limits={"rudder_deg": rudder_max_deg, "shaft_rpm": shaft_max_rpm})
+
+
 def standard_figures(runs: Sequence[Run], out_dir: Path, prefix: str, title: str,
                      tau_u_max_N: float | None = None, tau_r_max_Nm: float | None = None,
                      waypoints=None) -> list[Path]:
-    """The five paper-style figures for ``runs`` as ``out_dir/prefix_*.png``."""
+    """The five paper-style figures for ``runs`` as ``out_dir/prefix_*.png``, and
+    ``prefix_actuators.png`` when every run has ``rudder_deg`` and ``shaft_rpm``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    return [
+    figures = [
         plot_path(runs, out_dir / f"{prefix}_path.png", f"{title}: path", waypoints),
         plot_states(runs, out_dir / f"{prefix}_states.png", f"{title}: states"),
         plot_velocity_errors(runs, out_dir / f"{prefix}_velocity_errors.png",
@@ -121,3 +132,7 @@ def standard_figures(runs: Sequence[Run], out_dir: Path, prefix: str, title: str
         plot_controls(runs, out_dir / f"{prefix}_controls.png", f"{title}: controls",
                       tau_u_max_N, tau_r_max_Nm),
     ]
+    if runs and all("rudder_deg" in s and "shaft_rpm" in s for _, s in runs):
+        figures.append(plot_actuators(runs, out_dir / f"{prefix}_actuators.png",
+                                      f"{title}: actuators"))
+    return figures

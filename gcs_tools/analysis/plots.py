@@ -54,8 +54,10 @@ def write_plots(results: Sequence[AnalysisResult], out_dir: str | Path,
 
     ``PREFIX_path.png`` (paths, the first run's reference, waypoints with acceptance
     circles), ``_states``, ``_position_errors`` (x - xd, y - yd), ``_controls`` (with the
-    vehicle's limits dotted) and ``_sliding`` (eu, ev, S1, S2) against time. ``prefix``
-    defaults to the file stem of a single run, ``comparison`` for several.
+    vehicle's limits dotted) and ``_sliding`` (eu, ev, S1, S2) against time; with the sim's
+    actuator reports (actuator vehicles), ``_actuators`` (actual rudder angle and shaft
+    speed of the runs that have them). ``prefix`` defaults to the file stem of a single
+    run, ``comparison`` for several.
 
     Returns
     -------
@@ -84,6 +86,15 @@ def write_plots(results: Sequence[AnalysisResult], out_dir: str | Path,
                               "s2": r.sliding.s2[::k]}))
     title = results[0].display_name if len(results) == 1 else f"{len(results)} runs"
     veh = results[0].vehicle
+    acts = []
+    for r in results:
+        a = r.actuators
+        if a is not None and a.t_s.size:
+            k = _every(a.t_s.size)
+            acts.append((r.display_name, {"t_s": a.t_s[::k], "rudder_deg": a.rudder_deg[::k],
+                                          "shaft_rpm": a.shaft_rpm[::k]}))
+    extra = [plots.plot_actuators(acts, out / f"{prefix}_actuators.png",
+                                  f"{title}: actuators")] if acts else []
     return [
         plots.plot_path(tracks, out / f"{prefix}_path.png", f"{title}: path",
                         results[0].waypoint_circles()),
@@ -94,7 +105,7 @@ def write_plots(results: Sequence[AnalysisResult], out_dir: str | Path,
                             veh.tau_u_max_N, veh.tau_r_max_Nm),
         plots.plot_velocity_errors(slides, out / f"{prefix}_sliding.png",
                                    f"{title}: velocity errors, sliding variables"),
-    ]
+    ] + extra
 
 
 __all__ = ["MAX_PLOT_POINTS", "velocity_errors", "write_plots"]

@@ -16,7 +16,13 @@ What is read (file layout: :mod:`gcs_tools.mcaplog`)
   matched to the state samples by :mod:`~gcs_tools.analysis.alignment`.
 - Controls: HIL_ACTUATOR_CONTROLS, one per control step (``controls[0] * 2000`` N,
   ``controls[1] * 1000`` N m, :mod:`autopilot.link.hil`: float32, clipped to that full
-  scale); without them NAMED_VALUE_FLOAT ``tau_u`` / ``tau_r`` (telemetry rate).
+  scale); without them NAMED_VALUE_FLOAT ``tau_u`` / ``tau_r`` (telemetry rate). An
+  actuator vehicle's commands (marker ``controls[15] = 1``) are shaft and rudder fractions:
+  its forces are the NAMED_VALUE_FLOATs ``tau_u`` / ``tau_r`` (demanded) and
+  ``tau_u_av`` / ``tau_r_av`` (available).
+- Actuators: the sim's (250/191) ACTUATOR_OUTPUT_STATUS, ``actuator[0]`` the actual shaft
+  speed (rpm), ``actuator[1]`` the actual rudder angle (deg, positive to starboard)
+  (:func:`autopilot.link.hil.decode_actuator_status`; reports it refuses are skipped).
 - Sliding variables: NAMED_VALUE_FLOAT ``s1`` / ``s2`` (telemetry rate, not interpolated).
 - Mission: MISSION_COUNT, MISSION_ITEM_INT, MISSION_ACK, MISSION_CLEAR_ALL of every system
   (replayed by :mod:`~gcs_tools.analysis.arrivals`), the vehicle's GPS_GLOBAL_ORIGIN,
@@ -41,7 +47,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from autopilot.link import ids
+from autopilot.link import hil, ids
 
 
 class AnalysisError(ValueError):
@@ -52,6 +58,7 @@ _SIM = f"/mavlink/{ids.SIM_SYSID}/{ids.SIM_COMPID}/"
 _VEH = f"/mavlink/{ids.VEHICLE_SYSID}/{ids.VEHICLE_COMPID}/"
 TOPIC_STATE_POS = _SIM + "LOCAL_POSITION_NED"
 TOPIC_STATE_ATT = _SIM + "ATTITUDE"
+TOPIC_ACTUATOR_STATUS = _SIM + "ACTUATOR_OUTPUT_STATUS"
 TOPIC_REFERENCE = _VEH + "POSITION_TARGET_LOCAL_NED"
 TOPIC_HIL = _VEH + "HIL_ACTUATOR_CONTROLS"
 TOPIC_NVF = _VEH + "NAMED_VALUE_FLOAT"
@@ -79,7 +86,8 @@ class Channel:
 
 
 def _wanted(topic: str) -> bool:
-    if topic in (TOPIC_STATE_POS, TOPIC_STATE_ATT, TOPIC_REFERENCE, TOPIC_HIL, TOPIC_NVF):
+    if topic in (TOPIC_STATE_POS, TOPIC_STATE_ATT, TOPIC_REFERENCE, TOPIC_HIL, TOPIC_NVF,
+                 TOPIC_ACTUATOR_STATUS):
         return True
     m = TOPIC_RE.match(topic)
     if m is None:
@@ -207,11 +215,14 @@ def _read_generic(reader, topics: Sequence[str],
     return out
 
 
-_SHRINK = MappingProxyType({TOPIC_HIL: (b",0.0" * 14 + b"]", b"]")})
+_SHRINK = MappingProxyType({TOPIC_HIL: ((b",0.0" * 14 + b"]", b"]"),
+                                        (b",0.0" * 13 + b",1.0]", b",1.0]"))})
 """Byte replacements made before JSON decoding, for speed only: HIL_ACTUATOR_CONTROLS
-channels 2..15 are unused and always 0.0 (:mod:`autopilot.link.hil`); dropping a run of
-exactly those 14 trailing zeros leaves ``controls[0]`` and ``controls[1]`` as they were
-(a message with other values is decoded in full) and halves the decoding time."""
+channels 2..14 are unused and always 0.0 and channel 15 is the interface marker, 0.0 or 1.0
+(:mod:`autopilot.link.hil`); dropping exactly those 14 trailing zeros (force) or the 13
+zeros before a final 1.0 (actuators) leaves ``controls`` of length 2 ``[c0, c1]`` or 3
+``[c0, c1, 1.0]`` (a message with other values is decoded in full, length 16): see
+:func:`hil_samples`. It halves the decoding time."""
 
 
 def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted,
@@ -289,8 +300,8 @@ def read_channels(path: Path, wanted: Callable[[str], bool] = _wanted,
     channels: dict[str, Channel] = {}
     for topic, parts in raw.items():
         joined = b",".join(p[2] for p in parts)
-        if topic in _SHRINK:
-            joined = joined.replace(*_SHRINK[topic])
+        for old, new in _SHRINK.get(topic, ()):
+            joined = joined.replace(old, new)
         try:
             messages = json.loads(b"[" + joined + b"]")
         except ValueError as exc:
@@ -389,12 +400,27 @@ def reference_samples(channels: Mapping[str, Channel]) -> tuple[np.ndarray, np.n
     return np.rint(pt[:, 0] * 1000).astype(np.int64), pt[:, 1:]
 
 
-def hil_samples(channels: Mapping[str, Channel]) -> tuple[np.ndarray, np.ndarray] | None:
-    """(time us, columns ``controls[0]``, ``controls[1]``, ``mode``) of the autopilot's
-    HIL_ACTUATOR_CONTROLS, first per time, time-ordered; None without that channel.
+def _marker(controls: list) -> float:
+    """Channel 15 of a controls array as read (shrunk to 2 or 3 entries by _SHRINK)."""
+    n = len(controls)
+    if n == 2:
+        return 0.0
+    if n == 3:
+        return 1.0
+    if n > hil.INTERFACE_CHANNEL:
+        v = controls[hil.INTERFACE_CHANNEL]
+        return float(v) if v is not None else math.nan
+    return math.nan
 
-    ``controls`` are normalised (:mod:`autopilot.link.hil`), ``mode`` the MAV_MODE_FLAG
-    bits of the step."""
+
+def hil_samples(channels: Mapping[str, Channel]) -> tuple[np.ndarray, np.ndarray] | None:
+    """(time us, columns ``controls[0]``, ``controls[1]``, ``mode``, interface marker) of
+    the autopilot's HIL_ACTUATOR_CONTROLS, first per time, time-ordered; None without that
+    channel.
+
+    ``controls`` are normalised (:mod:`autopilot.link.hil`: forces of a force vehicle, shaft
+    and rudder fractions of an actuator vehicle), ``mode`` the MAV_MODE_FLAG bits of the
+    step, the marker ``controls[15]`` (0.0 force, 1.0 actuators)."""
     if TOPIC_HIL not in channels:
         return None
     h = channels[TOPIC_HIL].messages
@@ -402,9 +428,30 @@ def hil_samples(channels: Mapping[str, Channel]) -> tuple[np.ndarray, np.ndarray
         _array(h, ("time_usec",))[:, 0],
         np.array([m["controls"][0] for m in h], dtype=float),
         np.array([m["controls"][1] for m in h], dtype=float),
-        _array(h, ("mode",))[:, 0]]) if h else np.empty((0, 4))
+        _array(h, ("mode",))[:, 0],
+        np.array([_marker(m["controls"]) for m in h], dtype=float)]) if h \
+        else np.empty((0, 5))
     hrows = hrows[_unique_by_time(hrows[:, 0])]
     return np.rint(hrows[:, 0]).astype(np.int64), hrows[:, 1:]
+
+
+def actuator_samples(channels: Mapping[str, Channel]
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(time us, columns shaft rpm, rudder deg) of the sim's ACTUATOR_OUTPUT_STATUS, first
+    per time, time-ordered; reports :func:`autopilot.link.hil.decode_actuator_status`
+    refuses are skipped. None without that channel (a force vehicle's run)."""
+    ch = channels.get(TOPIC_ACTUATOR_STATUS)
+    if ch is None:
+        return None
+    rows = []
+    for m in ch.messages:
+        got = hil.decode_actuator_status(m.get("time_usec", -1), m.get("active", 0),
+                                         m.get("actuator") or [])
+        if got is not None:
+            rows.append((round(got[0] * 1e6), got[1], got[2]))
+    a = np.array(rows, dtype=float) if rows else np.empty((0, 3))
+    a = a[_unique_by_time(a[:, 0])]
+    return np.rint(a[:, 0]).astype(np.int64), a[:, 1:]
 
 
 def named_values(channels: Mapping[str, Channel], names: Sequence[str]
@@ -429,10 +476,13 @@ def named_values(channels: Mapping[str, Channel], names: Sequence[str]
 
 def decode_filters(topics: set[str]) -> dict[str, bytes]:
     """The ``filters`` of :func:`read_channels` that
-    :func:`~gcs_tools.analysis.report.analyze_file` uses: with HIL controls in ``topics``,
-    decode only the NAMED_VALUE_FLOATs named ``s...`` (s1, s2; the autopilot's others are
-    tau_u, tau_r); without, all of them."""
-    return {TOPIC_NVF: b'"name":"s'} if TOPIC_HIL in topics else {}
+    :func:`~gcs_tools.analysis.report.analyze_file` uses: with HIL controls in ``topics`` of
+    a force vehicle (no actuator reports), decode only the NAMED_VALUE_FLOATs named ``s...``
+    (s1, s2; the controls come from the HIL messages); else all of them (an actuator
+    vehicle's forces are its tau_* NAMED_VALUE_FLOATs)."""
+    if TOPIC_HIL in topics and TOPIC_ACTUATOR_STATUS not in topics:
+        return {TOPIC_NVF: b'"name":"s'}
+    return {}
 
 
 def missing_channels(channels: Mapping[str, Channel]) -> list[str]:
@@ -452,10 +502,12 @@ def missing_channels(channels: Mapping[str, Channel]) -> list[str]:
 
 
 __all__ = [
-    "MISSION_MESSAGES", "TOPIC_GPS_GLOBAL_ORIGIN", "TOPIC_HEARTBEAT", "TOPIC_HIL",
+    "MISSION_MESSAGES", "TOPIC_ACTUATOR_STATUS", "TOPIC_GPS_GLOBAL_ORIGIN", "TOPIC_HEARTBEAT",
+    "TOPIC_HIL",
     "TOPIC_MISSION_CURRENT", "TOPIC_MISSION_ITEM_REACHED", "TOPIC_NVF", "TOPIC_PARAM_VALUE",
     "TOPIC_RE", "TOPIC_REFERENCE", "TOPIC_STATE_ATT", "TOPIC_STATE_POS", "TOPIC_STATUSTEXT",
-    "AnalysisError", "Channel", "decode_filters", "hil_samples", "json_number",
+    "AnalysisError", "Channel", "actuator_samples", "decode_filters", "hil_samples",
+    "json_number",
     "missing_channels", "named_values", "param_at", "parameters", "read_channels",
     "reference_samples", "state_samples", "topic_source",
 ]

@@ -22,7 +22,15 @@ Metrics (``AnalysisResult.summary``; None where undefined)
 - ``s1_reach_s`` / ``s2_reach_s``: first sample with ``|S| <= phi``.
 - Controls: ``max_abs_*``, ``effort_*`` (integral of tau^2 dt, zero-order hold),
   ``tv_*`` (sum of ``|delta tau|``), ``saturation_share_*`` (fraction of samples with
-  ``|tau| >=`` the vehicle's limit; 0 without a limit), over the control samples.
+  ``|tau| >=`` the vehicle's limit; 0 without a limit), over the control samples. For an
+  actuator vehicle (``interface`` "actuators": HIL marker 1) the forces are the demanded
+  NAMED_VALUE_FLOAT ``tau_u`` / ``tau_r`` and ``saturation_share_*`` the fraction of
+  telemetry samples whose available force (``tau_*_av``) fell short of the demand
+  (``tau_*_dem``) by more than :data:`SATURATION_TOL` of it.
+- Actuators (the sim's ACTUATOR_OUTPUT_STATUS, when present): ``actuator_samples``,
+  ``max_abs_rudder_deg``, ``max_shaft_rpm``; rudder activity (:func:`experiments.metrics.activity`):
+  ``rudder_tv_deg`` (total variation), ``rudder_activity_deg_s`` (per second) and
+  ``rudder_rate_rms_deg_s``; None without reports.
 - Data quality: ``state_gaps`` / ``state_missing_steps`` (lost sim states), the logger's
   ``log_seq_gaps``, ``reference_matched`` / ``reference_interpolated`` /
   ``reference_missing`` (:mod:`~gcs_tools.analysis.alignment`), ``warnings``.
@@ -53,6 +61,7 @@ from gcs_tools.analysis.arrivals import (
 )
 from gcs_tools.analysis.reader import (
     AnalysisError,
+    actuator_samples,
     decode_filters,
     hil_samples,
     json_number,
@@ -73,6 +82,9 @@ SETTLE_S = 10.0
 ``auv-experiment``: the vehicle at rest catches up with the reference first)."""
 WINDOW_ENDS = ("log", "auto")
 """End of the analysis window: the end of the log, or when the vehicle leaves armed AUTO."""
+SATURATION_TOL = 1e-3
+"""An actuator vehicle's channel counts as saturated where ``|dem - av| > tol max(1, |dem|)``
+(the two are float32 on the wire and equal up to rounding when not saturated)."""
 
 
 # ------------------------------------------------------------------------- result types
@@ -141,6 +153,29 @@ class ControlSeries:
 
 
 @dataclass(frozen=True)
+class ActuatorSeries:
+    """The sim's actual actuators and the autopilot's commands (actuator vehicles).
+
+    Attributes
+    ----------
+    t_s : ndarray
+        Time from the mission start (s) of the sim's reports.
+    shaft_rpm, rudder_deg : ndarray
+        Actual shaft speed (rpm) and rudder angle (deg, positive to starboard).
+    cmd_t_s, shaft_cmd, rudder_cmd : ndarray
+        Times (s) and the autopilot's commands as fractions of the limits (HIL channels 0,
+        1); empty without HIL_ACTUATOR_CONTROLS.
+    """
+
+    t_s: np.ndarray
+    shaft_rpm: np.ndarray
+    rudder_deg: np.ndarray
+    cmd_t_s: np.ndarray
+    shaft_cmd: np.ndarray
+    rudder_cmd: np.ndarray
+
+
+@dataclass(frozen=True)
 class SlidingSeries:
     """The law's sliding variables S1, S2 (NAMED_VALUE_FLOAT, telemetry rate).
 
@@ -175,6 +210,8 @@ class AnalysisResult:
         Sim time of the mission start and of the last state sample (s).
     track, controls, sliding : TrackSeries, ControlSeries, SlidingSeries
         The time series of the window (times from the mission start).
+    actuators : ActuatorSeries or None
+        The actual actuators and the commands of an actuator vehicle.
     nav_items : tuple of NavItem
         The mission's waypoints and loiters (empty without a mission).
     kinematic_gains : dict
@@ -195,6 +232,7 @@ class AnalysisResult:
     nav_items: tuple[NavItem, ...]
     kinematic_gains: Mapping[str, float]
     summary: dict[str, Any] = field(repr=False)
+    actuators: ActuatorSeries | None = None
 
     @property
     def display_name(self) -> str:
@@ -326,6 +364,9 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         hil_mode = hil_cols[:, 2]
     else:
         hil_t_us, hil_mode = np.empty(0, np.int64), np.empty(0)
+    act_rows = actuator_samples(channels)
+    actuated = act_rows is not None or (hil_rows is not None
+                                        and bool(np.any(hil_cols[:, 3] == 1.0)))
     pt_us, pt = reference_samples(channels)
 
     # window --------------------------------------------------------------------------
@@ -353,7 +394,29 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     pe = metrics.position_error(st[:, 0], st[:, 1], ref[:, 0], ref[:, 1])
 
     # controls ------------------------------------------------------------------------
-    if hil_rows is not None:
+    actuators = None
+    forces: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    if actuated:
+        forces = named_values(channels, ("tau_u", "tau_r", "tau_u_dem", "tau_u_av",
+                                         "tau_r_dem", "tau_r_av"))
+        if "tau_u" not in forces or "tau_r" not in forces:
+            raise AnalysisError(f"{path}: an actuator vehicle's run without NAMED_VALUE_FLOAT "
+                                "tau_u/tau_r (its forces)")
+        controls = ControlSeries(*paired_in_window(forces["tau_u"], forces["tau_r"], start_us,
+                                                   end_us), "NAMED_VALUE_FLOAT")
+        at_t_us, at = act_rows if act_rows is not None else (np.empty(0, np.int64),
+                                                            np.empty((0, 2)))
+        aw = (at_t_us >= start_us) & (at_t_us <= end_us)
+        if hil_rows is not None:
+            cw = (hil_t_us >= start_us) & (hil_t_us <= end_us)
+            cmd = ((hil_t_us[cw] - start_us) * 1e-6, hil_cols[cw, 0], hil_cols[cw, 1])
+        else:
+            cmd = (np.empty(0), np.empty(0), np.empty(0))
+        actuators = ActuatorSeries((at_t_us[aw] - start_us) * 1e-6, at[aw, 0], at[aw, 1], *cmd)
+        if act_rows is None:
+            warnings.append("an actuator vehicle without the sim's ACTUATOR_OUTPUT_STATUS: no "
+                            "rudder or shaft report")
+    elif hil_rows is not None:
         cw = (hil_t_us >= start_us) & (hil_t_us <= end_us)
         controls = ControlSeries((hil_t_us[cw] - start_us) * 1e-6,
                                  hil_cols[cw, 0] * hil.TAU_U_FULL_SCALE_N,
@@ -384,6 +447,7 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     xt_f = track.cross_track_m[np.isfinite(track.cross_track_m)]
 
     # summary -------------------------------------------------------------------------
+    act_summary = _actuator_summary(actuators, forces, start_us, end_us)
     has_ref = np.isfinite(pe)
     late = has_ref & (t >= SETTLE_S)
     gaps, lost, _ = _gaps(st_us)
@@ -443,6 +507,8 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         "tv_tau_r_Nm": metrics.total_variation(cr),
         "saturation_share_tau_u": metrics.saturation_share(cu, vehicle.tau_u_max_N),
         "saturation_share_tau_r": metrics.saturation_share(cr, vehicle.tau_r_max_Nm),
+        "interface": "actuators" if actuated else "force",
+        **act_summary,
         "log_messages": int(stats["messages"]) if "messages" in stats else None,
         "log_seq_gaps": int(stats["seq_gaps"]) if "seq_gaps" in stats else None,
         "warnings": warnings,
@@ -450,7 +516,42 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
     return AnalysisResult(path=path, label=path.stem, scheme=scheme, vehicle=vehicle,
                           start_sim_s=start_us * 1e-6, end_sim_s=end_us * 1e-6, track=track,
                           controls=controls, sliding=sliding, nav_items=tuple(nav),
-                          kinematic_gains=kin, summary=summary)
+                          kinematic_gains=kin, summary=summary, actuators=actuators)
+
+
+def _saturated_share(dem: tuple[np.ndarray, np.ndarray] | None,
+                     av: tuple[np.ndarray, np.ndarray] | None, start_us: int,
+                     end_us: int) -> float | None:
+    """Share of the window's samples (paired by time) where ``av`` fell short of ``dem``."""
+    if dem is None or av is None:
+        return None
+    _, d, a = paired_in_window(dem, av, start_us, end_us)
+    if d.size == 0:
+        return None
+    return float(np.mean(np.abs(d - a) > SATURATION_TOL * np.maximum(1.0, np.abs(d))))
+
+
+def _actuator_summary(act: ActuatorSeries | None, nv: Mapping[str, Any], start_us: int,
+                      end_us: int) -> dict[str, Any]:
+    """The actuator metrics of the summary (module docstring); None for a force vehicle."""
+    out: dict[str, Any] = dict.fromkeys(
+        ("actuator_samples", "max_abs_rudder_deg", "max_shaft_rpm", "rudder_tv_deg",
+         "rudder_activity_deg_s", "rudder_rate_rms_deg_s"))
+    if act is None:
+        return out
+    for ch in ("u", "r"):
+        share = _saturated_share(nv.get(f"tau_{ch}_dem"), nv.get(f"tau_{ch}_av"), start_us,
+                                 end_us)
+        if share is not None:
+            out[f"saturation_share_tau_{ch}"] = share
+    out["actuator_samples"] = int(act.t_s.size)
+    if act.t_s.size:
+        tv, per_s, rms_rate = metrics.activity(act.t_s, act.rudder_deg)
+        out.update(max_abs_rudder_deg=json_number(metrics.max_abs(act.rudder_deg)),
+                   max_shaft_rpm=json_number(float(np.max(act.shaft_rpm))),
+                   rudder_tv_deg=json_number(tv), rudder_activity_deg_s=json_number(per_s),
+                   rudder_rate_rms_deg_s=json_number(rms_rate))
+    return out
 
 
 def analyze_files(paths: Iterable[str | Path], vehicle: VehicleParams | str | None = None,
@@ -491,6 +592,9 @@ TABLE_COLUMNS: tuple[tuple[str, Callable[[dict], str]], ...] = (
     ("TV u (N) / r (N m)", lambda s: f"{_fmt(s['tv_tau_u_N'])} / {_fmt(s['tv_tau_r_Nm'])}"),
     ("saturated u / r (%)", lambda s: f"{100 * s['saturation_share_tau_u']:.1f} / "
                                       f"{100 * s['saturation_share_tau_r']:.1f}"),
+    ("rudder TV/s / RMS rate (deg/s)",
+     lambda s: "-" if s.get("rudder_activity_deg_s") is None else
+     f"{_fmt(s['rudder_activity_deg_s'])} / {_fmt(s['rudder_rate_rms_deg_s'])}"),
 )
 """(header, cell of a summary) of each column of :func:`comparison_table`."""
 
@@ -529,7 +633,9 @@ def format_report(result: AnalysisResult) -> str:
                 "tracking_rms_after_10s_m", "tracking_max_after_10s_m", "cross_track_rms_m",
                 "cross_track_max_m", "s1_reach_s", "s2_reach_s", "max_abs_tau_u_N",
                 "max_abs_tau_r_Nm", "effort_tau_u_N2s", "effort_tau_r_N2m2s", "tv_tau_u_N",
-                "tv_tau_r_Nm", "saturation_share_tau_u", "saturation_share_tau_r"):
+                "tv_tau_r_Nm", "saturation_share_tau_u", "saturation_share_tau_r",
+                "interface", "max_abs_rudder_deg", "max_shaft_rpm", "rudder_tv_deg",
+                "rudder_activity_deg_s", "rudder_rate_rms_deg_s"):
         lines.append(f"  {key:26s} {_fmt(s.get(key), '.4g')}")
     for w in s["warnings"]:
         lines.append(f"  warning: {w}")
@@ -540,6 +646,7 @@ def format_report(result: AnalysisResult) -> str:
 
 __all__ = [
     "DEFAULT_PHI", "DEFAULT_VEHICLE", "SETTLE_S", "TABLE_COLUMNS", "WINDOW_ENDS",
-    "AnalysisResult", "ControlSeries", "SlidingSeries", "TrackSeries", "analyze_file",
+    "ActuatorSeries", "AnalysisResult", "ControlSeries", "SATURATION_TOL", "SlidingSeries",
+    "TrackSeries", "analyze_file",
     "analyze_files", "comparison_table", "format_report", "scheme_from_name",
 ]
