@@ -5,9 +5,9 @@ This is the one object the offline experiment and the SITL autopilot both drive:
 (:mod:`autopilot.control.actuated` does this for every step): after a step the law flew,
 :meth:`Controller.limit_integral` takes back eu~'s step if it deepened a surge saturation
 (:func:`autopilot.control.allocation.conditional_integration`) and closes the current
-compensation's integration along the body axis of each saturated channel for the next step;
+estimate's integration along the body axis of each saturated channel for the next step;
 after a step the fallback law flew, :meth:`Controller.hold_integrals` takes back the
-compensation's step (the law's eu~ restarts anyway when it resumes).
+estimate's step (the law's eu~ restarts anyway when it resumes).
 """
 
 from __future__ import annotations
@@ -23,8 +23,9 @@ from autopilot.validation import ParameterError
 
 class Controller:
     """A law sampled at ``rate_hz`` tracking ``reference``, holding the integral eu~ and,
-    with current compensation (``cfg.kinematics.ki > 0``), the integral ``z`` (m/s, earth
-    frame) and its body-axis gates (:mod:`autopilot.control.laws`)."""
+    with current compensation (``cfg.kinematics.compensation``), the current estimate
+    ``current`` (m/s, north and east) and its body-axis gates
+    (:mod:`autopilot.control.laws`)."""
 
     def __init__(self, cfg: ControllerConfig, vehicle: VehicleParams, reference: Reference,
                  rate_hz: float) -> None:
@@ -36,14 +37,14 @@ class Controller:
         self.dt = 1.0 / rate_hz
         self.eu_int = cfg.eu_int0
         self._eu_int_before = self.eu_int
-        self.z = (0.0, 0.0)
-        self._z_before = self.z
+        self.current = (0.0, 0.0)
+        self._current_before = self.current
         self.gate = (1.0, 1.0)
         self._law = make_law(cfg, vehicle)
 
     def reset(self, eu_int: float | None = None) -> None:
-        """Restart the integral eu~ (at ``cfg.eu_int0`` unless given). The current
-        compensation's ``z`` is kept: it estimates the current, not the law's transient."""
+        """Restart the integral eu~ (at ``cfg.eu_int0`` unless given). The current estimate
+        is kept: it is the water's, not the law's transient."""
         self.eu_int = self.cfg.eu_int0 if eu_int is None else eu_int
         self._eu_int_before = self.eu_int
 
@@ -51,22 +52,23 @@ class Controller:
         """Run the law once at time ``t`` (s) and advance the integrals."""
         ref = self.reference.sample(t)
         self._eu_int_before = self.eu_int
-        self._z_before = z = self.z
+        self._current_before = cur = self.current
         gate = self.gate
-        out = self._law(ref, state, self.eu_int, self.dt, z[0], z[1], gate[0], gate[1])
+        out = self._law(ref, state, self.eu_int, self.dt, cur[0], cur[1], gate[0], gate[1])
         self.eu_int = out.eu_int_next
-        self.z = (out.zx_next, out.zy_next)
+        self.current = (out.cx_next, out.cy_next)
         return out, ref
 
     def limit_integral(self, surge: Saturation, yaw: Saturation = Saturation.NONE) -> None:
         """Anti-windup after the last :meth:`update`, given the saturation of the command
         made from it (the allocation's flags): eu~'s step is taken back if it deepened the
-        surge saturation (:func:`conditional_integration`); the current compensation
-        integrates along the body x (y) axis at the next step only if the surge (yaw)
-        command did not saturate."""
+        surge saturation (:func:`conditional_integration`); the current estimate integrates
+        along the body x (y) axis at the next step only if the surge (yaw) command did not
+        saturate."""
         self.eu_int = conditional_integration(self._eu_int_before, self.eu_int, surge)
         self.gate = (0.0 if surge else 1.0, 0.0 if yaw else 1.0)
 
     def hold_integrals(self) -> None:
-        """The last step did not fly the law (fallback): take back its step of ``z``."""
-        self.z = self._z_before
+        """The last step did not fly the law (fallback): take back its step of the current
+        estimate."""
+        self.current = self._current_before

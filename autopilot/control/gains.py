@@ -28,26 +28,35 @@ TERMINAL_SCHEMES = ("tsmc", "ftsmc", "ntsmc")
 class KinematicGains:
     """Gains of the desired velocities, eq. (9): ``k > 0`` (1/s), ``l != 0`` (m/s).
 
-    ``ki`` (1/s^2) and ``z_max_m_s`` are the current compensation, not in the paper: integral
-    action on the position error in eq. (9) (derivation and anti-windup in
-    :mod:`autopilot.control.laws`). ``ki = 0`` (the default) is the paper's eq. (9) exactly.
+    ``compensation`` (default off: the paper's laws exactly), ``ki`` (1/s^2), ``kv`` (1/s)
+    and ``current_max_m_s`` are the current compensation, not in the paper: the earth-fixed
+    current estimated by integral action on the position error (``ki``) and on the sway
+    velocity error (``kv``), ``|c| <= current_max_m_s``, used in the laws' model in the
+    velocity relative to the water (derivation and anti-windup in
+    :mod:`autopilot.control.laws`). The gains' defaults are those tuned on
+    ``remus100-prestero-2001`` (docs/realism.md).
     """
 
     kx: float = 0.5
     ky: float = 0.5
     lx: float = 2.0
     ly: float = 2.0
-    ki: float = 0.0
-    z_max_m_s: float = 0.5
+    compensation: bool = False
+    ki: float = 0.05
+    kv: float = 0.5
+    current_max_m_s: float = 1.0
 
     def __post_init__(self) -> None:
-        require_positive(self, "kx", "ky", "z_max_m_s")
-        require_finite(self, "lx", "ly", "ki")
+        require_positive(self, "kx", "ky", "current_max_m_s")
+        require_finite(self, "lx", "ly", "ki", "kv")
         for name in ("lx", "ly"):
             if getattr(self, name) == 0:
                 fail(name, "a non-zero value", 0.0)
-        if self.ki < 0:
-            fail("ki", "an integral gain >= 0 (0: no current compensation)", self.ki)
+        for name in ("ki", "kv"):
+            if getattr(self, name) < 0:
+                fail(name, "an integral gain >= 0", getattr(self, name))
+        if not isinstance(self.compensation, bool):
+            fail("compensation", "true or false", self.compensation)
 
 
 @dataclass(frozen=True)

@@ -32,38 +32,56 @@ eq. (25), eq. (36), eq. (49)::
 computed; ``v'`` is always the model's ``M2 (Yv v + a13 u r)``, eq. (2), from the measured
 state.
 
-Current compensation (not in the paper; ``KinematicGains.ki > 0``, off by default)
--------------------------------------------------------------------------------
-Eq. (9) is proportional in the position error: in a steady current the law's model (which
-predicts the sway decaying, ``v' = M2 Yv v``, where the current keeps it up) leaves a
-constant error ``ev``, which the position loop can only answer with a constant position
-error of about ``ev / k``. Integral action on the position error removes it. Eq. (9) becomes
-::
+Current compensation (not in the paper; ``KinematicGains.compensation``, off by default)
+-----------------------------------------------------------------------------------
+The vehicle measures its velocity over ground (a DVL in bottom lock); the hydrodynamics of
+eq. (2) act on the velocity relative to the water. In a current the laws' model terms are
+then wrong: a 0.3 m/s cross current is a 0.3 m/s sway the model reads as hydrodynamic
+(``a12 u v``, ``Yv v``: about 10 N m of bogus yaw moment on a REMUS, three times its rudder),
+and neither eq. (9) nor the sway surfaces have integral action to take up what remains. The
+compensation estimates the earth-fixed current ``c = (cN, cE)`` (m/s) by integral action on
+the position error and on the sway velocity error, and writes eq. (2) in the velocity
+relative to the water, as the simulator's truth models do (irrotational current; Fossen 2021
+sec. 10.3). With ``R = [[cs, -sn], [sn, cs]]`` (``cs, sn = cos psi, sin psi``), the body
+position error ``(ebx, eby) = R^T (xe, ye)`` and ``ev`` of eq. (5)::
 
-    chx = xd' - lx tanh(kx xe / lx) - zx,    chy = yd' - ly tanh(ky ye / ly) - zy
-    ud  = cos(psi) chx + sin(psi) chy,       vd  = cos(psi) chy - sin(psi) chx
+    c' = R (gu, gv),   gu = ki pu ebx,   gv = pv (ki eby + kv ev)
+    (uc, vc) = R^T c,  ur = u - uc,  vr = v - vc
 
-with the earth-frame integral ``z = (zx, zy)`` (m/s), ``z' = g``::
+An estimate short of the current lets the vehicle drift downstream of the reference and
+sideways faster than desired, which grows the estimate in the current's direction; at rest
+``c' = 0`` needs ``e = 0`` and ``ev = 0``. The ``kv`` term (integral action on ``ev``, as eu~
+is on ``eu``) takes up a current within seconds of the start, the ``ki`` term the rest. The
+desired velocities stay those of eq. (9) (over ground). The model's accelerations become
+(``uc' = r vc + gu``, ``vc' = -r uc + gv``, and ``gv' = pv (ki (eby' - r ebx) + kv ev')``
+with ``eby' = cs ye' - sn xe'``)::
 
-    g = ki Q e,    e = (xe, ye),    Q = R diag(pu, pv) R^T,    R = [[c, -s], [s, c]]
+    u'  = M1 (Xu ur + a23 vr r + tau_u) + r vc + gu
+    v'  = M2 (Yv vr + a13 ur r) - r uc + gv
+    v'' = M2 (Yv vr' + a13 ur' r) + (M2 a13 ur - uc) r' - r uc' + gv'
 
-``pu, pv`` in {0, 1} open the integration along the body x and y axes. Anti-windup: the
-caller closes ``pu`` for a step after the surge command saturated and ``pv`` after the yaw
-command did (the integral's component in that body direction is held), and ``g = 0`` when
-a step would take ``|z|`` beyond ``z_max_m_s`` outwards (clamp). Forward Euler,
-``z_next = z + dt g``, as eu~.
+with ``ur' = u' - uc'``, ``vr' = v' - vc'``, ``ev' = v' - vd'`` and
+``r' = M3 (Nr r + a12 ur vr + tau_r)``. The laws invert these exactly as they invert
+eq. (2): ``ev1 = v' - vd'`` uses the ``v'`` above; the surge law (eq. (24), eq. (35),
+eq. (48)) becomes ``tau_u = -Xu ur - a23 vr r + (ud' - [surge terms] - W1 sat(S1) - r vc -
+gu) / M1``; in the yaw law (eq. (25), eq. (36), eq. (49)) ``ev'' = v'' - Gamma + ud r'``, so
+its divisor becomes ``M3 (M2 a13 ur - uc + ud)`` and ::
 
-The derivatives the laws use change accordingly (with ``pu``, ``pv`` and the clamp fixed
-over a step, they are the exact derivatives along the trajectory; tests/test_laws.py checks
-them against finite differences):
+    tau_r = -Nr r - a12 ur vr + (-M2 (Yv vr' + a13 ur' r) + r uc' - gv'
+             + Gamma - [sway terms] - W2 sat(S2)) / (M3 (M2 a13 ur - uc + ud))
 
-- eq. (15): ``chx' = xd'' - Y1 - gx``, ``chy' = yd'' - Y2 - gy`` in ``ud'`` and ``vd'``;
-- eq. (17): ``chx'' = xd''' - Y1' - gx'``, so Gamma gains ``r (c gx + s gy) + s gx' - c gy'``
-  (Gamma = ``-r ud' - r (s chy' + c chx') + c chy'' - s chx''``), with
-  ``g' = ki (Q' e + Q e')``, ``e'`` of eq. (4) and
-  ``Q' = (pu - pv) r [[-2 c s, c^2 - s^2], [c^2 - s^2, 2 c s]]`` (``R' = r [[0, -1], [1, 0]] R``).
+Gamma (eq. (17)) is unchanged; its ``x''``, ``y''`` are the accelerations over ground from
+the ``u'``, ``v'`` above. With ``c = 0`` and ``c' = 0`` every term is the paper's.
 
-``ki = 0`` gives the paper's eq. (9) to the bit (``z`` is then ignored and stays 0).
+Anti-windup: ``pu, pv`` in {0, 1} open the estimate's integration along the body x and y
+axes; the caller closes ``pu`` for a step after the surge command saturated and ``pv``
+after the yaw command did (a vehicle behind a reference it cannot catch up with is not a
+current). A step that would take ``|c|`` beyond ``current_max_m_s`` outwards holds
+(``c' = 0``, and ``gv' = 0`` with it). With ``pu``, ``pv`` and the clamp fixed over a step
+these are the exact derivatives along the nominal trajectory in a current equal to the
+estimate (tests/test_compensation.py checks the reaching dynamics by finite differences).
+Forward Euler, ``c_next = c + dt c'``, as eu~. Off (or ``ki = kv = 0``) gives the paper's
+laws to the bit (the estimate is ignored and stays 0).
 
 A law never returns NaN or inf. When its assumptions break (non-finite input,
 ``ud <= ud_min``, ``M2 a13 u + ud < divisor_min``, non-finite result) it returns zero
@@ -108,7 +126,7 @@ class LawOutput(NamedTuple):
     tau_u (N), tau_r (N m): controls (zero unless ``status`` is OK).
     s1, s2: sliding variables; eu, ev (m/s): velocity errors; ud, vd (m/s): desired velocities.
     eu_int_next: the integral eu~ advanced by one step (forward Euler).
-    zx_next, zy_next (m/s): the current compensation's integral z advanced by one step (0
+    cx_next, cy_next (m/s): the current estimate (north, east) advanced by one step (0
     without compensation; held when the law fails).
     """
 
@@ -123,8 +141,8 @@ class LawOutput(NamedTuple):
     eu_int_next: float
     status: LawStatus
     reason: str
-    zx_next: float = 0.0
-    zy_next: float = 0.0
+    cx_next: float = 0.0
+    cy_next: float = 0.0
 
 
 def sig(x: float, a: float) -> float:
@@ -153,51 +171,37 @@ class Kinematics(NamedTuple):
 
 
 def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
-               z: tuple[float, float] = (0.0, 0.0),
+               current: tuple[float, float] = (0.0, 0.0),
                gate: tuple[float, float] = (1.0, 1.0)) -> Kinematics:
     """Desired velocities ud, vd, eq. (9), their derivatives, eq. (15), and the errors of
-    eq. (5) and eq. (6); with ``k.ki > 0`` including the current compensation's integral
-    ``z`` (m/s) and its rate with the body-axis gates ``gate = (pu, pv)`` (module text;
-    away from the clamp).
+    eq. (5) and eq. (6).
 
-    ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``, eq. (2).
+    ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``, eq. (2); with current
+    compensation (``k.compensation``) the ``v'`` of the module text, with the estimate
+    ``current`` (m/s, north and east) and the gates ``gate = (pu, pv)``.
     """
-    zx, zy, gx, gy = _integral(k, ref, x, z, gate)
-    return Kinematics(*_kin(k.kx, k.ky, k.lx, k.ly, p, ref, x, zx, zy, gx, gy)[:8])
+    kk = _kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)
+    if not (k.compensation and (k.ki > 0.0 or k.kv > 0.0)):
+        return Kinematics(*kk[:8])
+    uc, vc, ur, vr, gu, gv, _, _ = _current(k.ki, k.kv, current[0], current[1], gate[0],
+                                            gate[1], kk[8], kk[9], x, ref, kk[5])
+    v1 = p.M2 * (p.Yv_kg_s * vr + p.a13 * ur * x[5]) - x[5] * uc + gv
+    return Kinematics(*kk[:6], v1, v1 - kk[3])
 
 
-def _integral(k: KinematicGains, ref: RefSample, x: State, z: tuple[float, float],
-              gate: tuple[float, float]) -> tuple[float, float, float, float]:
-    """(zx, zy, gx, gy) of the current compensation, unclamped; zeros when ``ki = 0``."""
-    if k.ki <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    c, s = cos(x[2]), sin(x[2])
-    gx, gy = _z_rate(k.ki, gate[0], gate[1], c, s, x[0] - ref[0], x[1] - ref[1])
-    return z[0], z[1], gx, gy
+def _current(ki, kv, cx, cy, pu, pv, c, s, x, ref, ev):
+    """Current terms of the module text: body current (uc, vc), relative velocity (ur, vr),
+    body components (gu, gv) of the estimate's rate and the body position error (ebx, eby)."""
+    xe, ye = x[0] - ref[0], x[1] - ref[1]
+    ebx = c * xe + s * ye
+    eby = c * ye - s * xe
+    uc = c * cx + s * cy
+    vc = c * cy - s * cx
+    return (uc, vc, x[3] - uc, x[4] - vc, ki * pu * ebx, pv * (ki * eby + kv * ev), ebx,
+            eby)
 
 
-def _z_rate(ki, pu, pv, c, s, xe, ye):
-    """``g = ki Q e``, Q = R diag(pu, pv) R^T (module text: current compensation)."""
-    if pu == pv:
-        return ki * pu * xe, ki * pu * ye
-    q11 = pu * c * c + pv * s * s
-    q22 = pu * s * s + pv * c * c
-    q12 = (pu - pv) * c * s
-    return ki * (q11 * xe + q12 * ye), ki * (q12 * xe + q22 * ye)
-
-
-def _z_rate_dot(ki, pu, pv, c, s, r, xe, ye, xe1, ye1):
-    """``g' = ki (Q' e + Q e')`` (module text: current compensation)."""
-    gx1, gy1 = _z_rate(ki, pu, pv, c, s, xe1, ye1)          # ki Q e'
-    if pu != pv:
-        d = ki * (pu - pv) * r                               # ki Q' e
-        c2, s2 = c * c - s * s, 2.0 * c * s
-        gx1 += d * (-s2 * xe + c2 * ye)
-        gy1 += d * (c2 * xe + s2 * ye)
-    return gx1, gy1
-
-
-def _kin(kx, ky, lx, ly, p, ref, x, zx=0.0, zy=0.0, gx=0.0, gy=0.0):
+def _kin(kx, ky, lx, ly, p, ref, x):
     xp, yp, psi, u, v, r = x
     xd, yd, xd1, yd1, xd2, yd2, _, _ = ref
     c = cos(psi)
@@ -206,17 +210,16 @@ def _kin(kx, ky, lx, ly, p, ref, x, zx=0.0, zy=0.0, gx=0.0, gy=0.0):
     ye1 = u * s + v * c - yd1                 # ye' of eq. (4) (y' of eq. (1))
     thx = tanh(kx * (xp - xd) / lx)           # xe = x - xd, eq. (3); tanh of eq. (9)
     thy = tanh(ky * (yp - yd) / ly)           # ye = y - yd, eq. (3); tanh of eq. (9)
-    # (zx, zy, gx, gy: the current compensation, 0 without it; module text)
-    chx = xd1 - lx * thx - zx                 # xd' + lx tanh(-kx xe / lx), eq. (9)
-    chy = yd1 - ly * thy - zy                 # yd' + ly tanh(-ky ye / ly), eq. (9)
+    chx = xd1 - lx * thx                      # xd' + lx tanh(-kx xe / lx), eq. (9)
+    chy = yd1 - ly * thy                      # yd' + ly tanh(-ky ye / ly), eq. (9)
     ud = c * chx + s * chy                    # ud, eq. (9)
     vd = c * chy - s * chx                    # vd, eq. (9)
     sx = 1.0 - thx * thx                      # sech^2 = 1 - tanh^2 of eq. (15), eq. (17)
     sy = 1.0 - thy * thy                      # sech^2 of eq. (15), eq. (17)
     Y1 = kx * xe1 * sx                        # Y1 of eq. (17)
     Y2 = ky * ye1 * sy                        # Y2 of eq. (17)
-    ax = xd2 - Y1 - gx                        # xd'' - Y1 of eq. (15)
-    ay = yd2 - Y2 - gy                        # yd'' - Y2 of eq. (15)
+    ax = xd2 - Y1                             # xd'' - Y1 of eq. (15)
+    ay = yd2 - Y2                             # yd'' - Y2 of eq. (15)
     ud1 = r * vd + c * ax + s * ay            # ud', eq. (15)
     vd1 = c * ay - s * ax - r * ud            # vd', eq. (15)
     v1 = p.M2 * (p.Yv_kg_s * v + p.a13 * u * r)   # v', eq. (2)
@@ -240,15 +243,13 @@ def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy
 
 
 def surfaces(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
-             eu_int: float, z: tuple[float, float] = (0.0, 0.0),
+             eu_int: float, current: tuple[float, float] = (0.0, 0.0),
              gate: tuple[float, float] = (1.0, 1.0)) -> tuple[float, float]:
     """Sliding variables (S1, S2) of ``cfg.scheme`` at one state: TSMC eq. (18), eq. (19);
     FTSMC eq. (33), eq. (34); NTSMC eq. (44), eq. (45); or the linear SMC surfaces.
-    ``z``, ``gate``: the current compensation's integral and body-axis gates (see
+    ``current``, ``gate``: the current compensation's estimate and gates (see
     :func:`kinematics`)."""
-    k = cfg.kinematics
-    zx, zy, gx, gy = _integral(k, ref, x, z, gate)
-    kk = _kin(k.kx, k.ky, k.lx, k.ly, p, ref, x, zx, zy, gx, gy)
+    kk = kinematics(cfg.kinematics, p, ref, x, current, gate)
     eu, ev, ev1 = kk[4], kk[5], kk[7]
     g = cfg.gains
     if isinstance(g, TSMCGains):
@@ -270,16 +271,17 @@ LawFn = Callable[[RefSample, State, float, float], LawOutput]
 def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     """Compile ``cfg`` and the nominal model ``p`` into a fast step function.
 
-    The returned ``step(ref, state, eu_int, dt, zx=0, zy=0, pu=1, pv=1) -> LawOutput`` is
+    The returned ``step(ref, state, eu_int, dt, cx=0, cy=0, pu=1, pv=1) -> LawOutput`` is
     pure: same inputs, same output; its only state is the integral ``eu_int`` passed in and
-    returned advanced, and with current compensation (``cfg.kinematics.ki > 0``) the integral
-    ``(zx, zy)`` with its body-axis gates ``pu, pv`` (module text); without, those are
-    ignored.
+    returned advanced, and with current compensation (``cfg.kinematics.compensation``) the
+    current estimate ``(cx, cy)`` with its body-axis gates ``pu, pv`` (module text);
+    without, those are ignored.
     """
     g = cfg.gains
     kx, ky, lx, ly = cfg.kinematics.kx, cfg.kinematics.ky, cfg.kinematics.lx, cfg.kinematics.ly
-    ki, zmax2 = cfg.kinematics.ki, cfg.kinematics.z_max_m_s ** 2
-    comp = ki > 0.0
+    ki, kv = cfg.kinematics.ki, cfg.kinematics.kv
+    cmax2 = cfg.kinematics.current_max_m_s ** 2
+    comp = cfg.kinematics.compensation and (ki > 0.0 or kv > 0.0)
     floor = cfg.guards.singular_floor
     div_min = cfg.guards.divisor_min_m_s
     ud_min = cfg.guards.ud_min_m_s
@@ -304,31 +306,30 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
         scheme = 2
         lam1, lam2 = g.lambda1, g.lambda2
 
-    def step(ref: RefSample, x: State, eu_int: float, dt: float, zx: float = 0.0,
-             zy: float = 0.0, pu: float = 1.0, pv: float = 1.0) -> LawOutput:
+    def step(ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
+             cy: float = 0.0, pu: float = 1.0, pv: float = 1.0) -> LawOutput:
         if not comp:
-            zx = zy = 0.0
-        if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int + zx + zy
+            cx = cy = 0.0
+        if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int + cx + cy
                         + ref[0] + ref[1] + ref[2] + ref[3] + ref[4] + ref[5] + ref[6] + ref[7]):
             return LawOutput(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, eu_int,
                              LawStatus.NONFINITE_INPUT, "non-finite state or reference input",
-                             zx if isfinite(zx) else 0.0, zy if isfinite(zy) else 0.0)
-        if comp:
-            cz, sz = cos(x[2]), sin(x[2])
-            xe, ye = x[0] - ref[0], x[1] - ref[1]
-            gx, gy = _z_rate(ki, pu, pv, cz, sz, xe, ye)
-            zxn, zyn = zx + dt * gx, zy + dt * gy
-            n2 = zxn * zxn + zyn * zyn
-            if n2 > zmax2 and n2 > zx * zx + zy * zy:    # clamp: hold at |z| <= z_max
-                gx = gy = 0.0
-                zxn, zyn = zx, zy
-            (ud, vd, ud1, vd1, eu, ev, v1, ev1, c, s, xe1, ye1, thx, thy, sx, sy, Y1,
-             Y2) = _kin(kx, ky, lx, ly, p, ref, x, zx, zy, gx, gy)
-        else:
-            (ud, vd, ud1, vd1, eu, ev, v1, ev1,
-             c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2) = _kin(kx, ky, lx, ly, p, ref, x)
-            zxn = zyn = 0.0
+                             cx if isfinite(cx) else 0.0, cy if isfinite(cy) else 0.0)
+        (ud, vd, ud1, vd1, eu, ev, v1, ev1,
+         c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2) = _kin(kx, ky, lx, ly, p, ref, x)
         u, v, r = x[3], x[4], x[5]
+        cxn, cyn = cx, cy
+        if comp:    # current compensation (module text)
+            uc, vc, ur, vr, gu, gv, ebx, eby = _current(ki, kv, cx, cy, pu, pv, c, s, x, ref,
+                                                        ev)
+            cxn, cyn = cx + dt * (c * gu - s * gv), cy + dt * (s * gu + c * gv)
+            n2 = cxn * cxn + cyn * cyn
+            held = n2 > cmax2 and n2 > cx * cx + cy * cy  # clamp: hold at |c| <= current_max
+            if held:
+                gu = gv = 0.0
+                cxn, cyn = cx, cy
+            v1 = M2 * (Yv * vr + a13 * ur * r) - r * uc + gv      # v' over ground
+            ev1 = v1 - vd1
         if scheme == 0:
             # TSMC/FTSMC: |x|**(gamma-1) is singular at 0; the base is floored (Guards).
             aeu = abs(eu_int)
@@ -358,38 +359,53 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
         sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)   # sat(S1), eq. (59)
         sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)   # sat(S2), eq. (59)
         # tau_u: TSMC eq. (24), FTSMC eq. (35), NTSMC eq. (48)
-        tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
+        if comp:
+            tau_u = -Xu * ur - a23 * vr * r + (ud1 - surge - W1 * sat1 - r * vc - gu) / M1
+        else:
+            tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
         if ud <= ud_min:
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.UD_NONPOSITIVE,
                              f"desired surge ud = {ud:.4g} m/s <= {ud_min:g} m/s "
-                             "(the laws assume the vehicle moves forward)", zx, zy)
-        den = M2 * a13 * u + ud    # the divisor of eq. (25), eq. (36), eq. (49) without M3
+                             "(the laws assume the vehicle moves forward)", cx, cy)
+        if comp:
+            den = M2 * a13 * ur - uc + ud     # the yaw law's divisor with the current
+        else:
+            den = M2 * a13 * u + ud    # the divisor of eq. (25), eq. (36), eq. (49) without M3
         if den < div_min:
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.DIVISOR_SMALL,
                              f"yaw-law divisor M2 a13 u + ud = {den:.4g} m/s < {div_min:g} m/s "
-                             f"(u = {u:.4g} m/s, ud = {ud:.4g} m/s)", zx, zy)
-        u1 = M1 * (Xu * u + a23 * v * r + tau_u)    # u' of eq. (2) with this tau_u
-        gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy,
-                     Y1, Y2)                        # Gamma, eq. (17)
-        if comp:    # Gamma's terms of the current compensation (module text)
-            gx1, gy1 = _z_rate_dot(ki, pu, pv, cz, sz, r, xe, ye, xe1, ye1)
-            gam += r * (c * gx + s * gy) + s * gx1 - c * gy1
-        # tau_r: TSMC eq. (25), FTSMC eq. (36), NTSMC eq. (49)
-        tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
-                                         - W2 * sat2) / (M3 * den)
+                             f"(u = {u:.4g} m/s, ud = {ud:.4g} m/s)", cx, cy)
+        if comp:
+            ur1 = M1 * (Xu * ur + a23 * vr * r + tau_u)      # ur'
+            uc1 = r * vc + gu                                # uc'
+            u1 = ur1 + uc1                                   # u' over ground
+            vr1 = M2 * (Yv * vr + a13 * ur * r)              # vr'
+            gv1 = 0.0 if held else pv * (ki * (c * ye1 - s * xe1 - r * ebx) + kv * ev1)
+            gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
+                         sy, Y1, Y2)                         # Gamma, eq. (17)
+            tau_r = -Nr * r - a12 * ur * vr + (
+                -M2 * (Yv * vr1 + a13 * ur1 * r) + r * uc1 - gv1
+                + gam - sway - W2 * sat2) / (M3 * den)
+        else:
+            u1 = M1 * (Xu * u + a23 * v * r + tau_u)    # u' of eq. (2) with this tau_u
+            gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
+                         sy, Y1, Y2)                    # Gamma, eq. (17)
+            # tau_r: TSMC eq. (25), FTSMC eq. (36), NTSMC eq. (49)
+            tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
+                                             - W2 * sat2) / (M3 * den)
         if not isfinite(tau_u + tau_r):
             return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int,
                              LawStatus.NONFINITE_OUTPUT,
-                             f"non-finite control (tau_u = {tau_u}, tau_r = {tau_r})", zx, zy)
+                             f"non-finite control (tau_u = {tau_u}, tau_r = {tau_r})", cx, cy)
         # eu~ of eq. (18) advanced by forward Euler
         return LawOutput(tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu,
-                         LawStatus.OK, "", zxn, zyn)
+                         LawStatus.OK, "", cxn, cyn)
 
     return step
 
 
 def law_step(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
-             eu_int: float, dt: float, z: tuple[float, float] = (0.0, 0.0),
+             eu_int: float, dt: float, current: tuple[float, float] = (0.0, 0.0),
              gate: tuple[float, float] = (1.0, 1.0)) -> LawOutput:
     """One step of ``cfg.scheme`` (convenience form of :func:`make_law`, slower)."""
-    return make_law(cfg, p)(ref, x, eu_int, dt, z[0], z[1], gate[0], gate[1])
+    return make_law(cfg, p)(ref, x, eu_int, dt, current[0], current[1], gate[0], gate[1])
