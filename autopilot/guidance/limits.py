@@ -60,6 +60,10 @@ class GuidanceLimits:
         Optional bound on the magnitude of the reference jerk (m/s^3).
     normal_share, tangential_share : float
         Shares of ``accel_max`` the planner gives turns (v^2/R) and speed changes, in (0, 1].
+    turn_radius_min_m : float
+        No planned turn is tighter (m, >= 0; default from the vehicle, 0: none): the floor
+        of the turn radii is ``max(v_lo^2 / a_n, turn_radius_min_m)``
+        (:attr:`turn_radius_floor_m`).
     speed_margin_m_s : float
         Planned speeds keep this distance from the ends of the hard range (m/s).
     end_loiter_radius_m : float
@@ -88,14 +92,17 @@ class GuidanceLimits:
     knot_interval_s: float = 2.0
     knot_angle_rad: float = 0.4
     max_iterations: int = 12
+    turn_radius_min_m: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive(self, "speed_min_m_s", "speed_max_m_s", "cruise_speed_m_s",
                          "accel_max_m_s2", "normal_share", "tangential_share",
                          "end_loiter_radius_m", "knot_interval_s", "knot_angle_rad")
-        require_finite(self, "speed_margin_m_s")
+        require_finite(self, "speed_margin_m_s", "turn_radius_min_m")
         if self.speed_margin_m_s < 0:
             fail("speed_margin_m_s", "a value >= 0", self.speed_margin_m_s)
+        if self.turn_radius_min_m < 0:
+            fail("turn_radius_min_m", "a radius >= 0 m (0: none)", self.turn_radius_min_m)
         lo, hi = self.plan_speed_range
         if lo >= hi:
             fail("speed_min_m_s", "speed_min + margin < speed_max - margin",
@@ -127,6 +134,13 @@ class GuidanceLimits:
                 self.speed_max_m_s - self.speed_margin_m_s)
 
     @property
+    def turn_radius_floor_m(self) -> float:
+        """The tightest planned turn (m): ``max(v_lo^2 / a_n, turn_radius_min_m)``, the
+        radius the lowest planned speed needs, or the vehicle's smallest turn."""
+        lo = self.plan_speed_range[0]
+        return max(lo * lo / self.normal_accel_m_s2, self.turn_radius_min_m)
+
+    @property
     def normal_accel_m_s2(self) -> float:
         """Largest planned centripetal acceleration v^2/R (m/s^2)."""
         return self.normal_share * self.accel_max_m_s2
@@ -138,13 +152,15 @@ class GuidanceLimits:
 
     @classmethod
     def for_vehicle(cls, vehicle: VehicleParams, **overrides: Any) -> GuidanceLimits:
-        """Limits with the speed range of ``vehicle`` (overridable) and the defaults.
+        """Limits with the speed range and smallest turn of ``vehicle`` (overridable) and
+        the defaults.
 
         The cruise speed defaults to 1.5 m/s clipped into the vehicle's range. A range
-        wider than the vehicle's is refused.
+        wider than the vehicle's, or a tighter smallest turn, is refused.
         """
         base: dict[str, Any] = {"speed_min_m_s": vehicle.speed_min_m_s,
-                                "speed_max_m_s": vehicle.speed_max_m_s}
+                                "speed_max_m_s": vehicle.speed_max_m_s,
+                                "turn_radius_min_m": vehicle.turn_radius_min_m}
         base.update(overrides)
         if "cruise_speed_m_s" not in overrides:
             base["cruise_speed_m_s"] = min(max(1.5, base["speed_min_m_s"]),
@@ -155,6 +171,9 @@ class GuidanceLimits:
             fail("speed_min_m_s", f"a range within the vehicle's [{vehicle.speed_min_m_s:g}, "
                  f"{vehicle.speed_max_m_s:g}] m/s",
                  (limits.speed_min_m_s, limits.speed_max_m_s))
+        if limits.turn_radius_min_m < vehicle.turn_radius_min_m:
+            fail("turn_radius_min_m", f"a radius >= the vehicle's {vehicle.turn_radius_min_m:g} m",
+                 limits.turn_radius_min_m)
         return limits
 
     def replace(self, **changes: Any) -> GuidanceLimits:
@@ -167,7 +186,8 @@ def limits_from_mapping(vehicle: VehicleParams, data: Mapping[str, Any]) -> Guid
     defaults (unknown keys, wrong types and NaN are errors naming the field)."""
     base = GuidanceLimits.for_vehicle(vehicle)
     merged = {"speed_min_m_s": base.speed_min_m_s, "speed_max_m_s": base.speed_max_m_s,
-              "cruise_speed_m_s": base.cruise_speed_m_s, **data}
+              "cruise_speed_m_s": base.cruise_speed_m_s,
+              "turn_radius_min_m": base.turn_radius_min_m, **data}
     checked = from_mapping(GuidanceLimits, merged)
     return GuidanceLimits.for_vehicle(vehicle, **{
         k: getattr(checked, k) for k in merged})

@@ -8,7 +8,8 @@ Pipeline (``plan_mission``)
    path (:mod:`autopilot.guidance.paths`) with a turn radius per waypoint of
    ``min(v^2 / a_n, max(R_floor, L/2))``: the radius the commanded speed needs at the
    planning share ``a_n`` of the acceleration limit, shrunk to half the shorter adjacent
-   leg, but never below ``R_floor = v_lo^2 / a_n`` (v_lo: the lowest planned speed). So a
+   leg, but never below ``R_floor = max(v_lo^2 / a_n, R_min)`` (v_lo: the lowest planned
+   speed; R_min: the vehicle's smallest turn, ``GuidanceLimits.turn_radius_min_m``). So a
    waypoint behind the vehicle becomes a U-turn, a 90-degree corner two gentle turns through
    the waypoint, a hairpin a turn at reduced speed; the reference never reverses. Loiters
    are entered tangentially (shortest Dubins path to the circle in its direction), flown for
@@ -324,9 +325,8 @@ class _Geometry:
 
 def _turn_radius(v: float, l_in: float, l_out: float, limits: GuidanceLimits) -> float:
     a_n = limits.normal_accel_m_s2
-    lo = limits.plan_speed_range[0]
-    r_floor = lo * lo / a_n
-    return min(v * v / a_n, max(r_floor, 0.5 * min(l_in, l_out)))
+    r_floor = limits.turn_radius_floor_m
+    return max(r_floor, min(v * v / a_n, max(r_floor, 0.5 * min(l_in, l_out))))
 
 
 def _arc_cap(radius: float, v: float, limits: GuidanceLimits) -> float:
@@ -337,6 +337,10 @@ def _arc_cap(radius: float, v: float, limits: GuidanceLimits) -> float:
 def _loiter_speed(radius: float, v: float, limits: GuidanceLimits, what: str) -> float:
     lo, hi = limits.plan_speed_range
     v_max_turn = math.sqrt(limits.normal_accel_m_s2 * radius)
+    if radius < limits.turn_radius_min_m:
+        raise GuidanceError(
+            f"{what}: radius {radius:g} m is tighter than the vehicle's smallest turn "
+            f"{limits.turn_radius_min_m:g} m; use a radius >= {limits.turn_radius_min_m:g} m")
     if v_max_turn < lo:
         raise GuidanceError(
             f"{what}: radius {radius:g} m is too tight: at the lowest planned speed "
@@ -391,8 +395,7 @@ def _connect(cache: dict, p1: Pose, p2: Pose, r1: float, r2: float, v: float,
     not below R_floor) when that is estimated more than 10 % faster: a tight geometry
     (a waypoint just beside a loiter exit, a short leg after a hairpin) otherwise forces a
     large loop at cruise radius. Returns the path and the end radius used."""
-    lo = limits.plan_speed_range[0]
-    r_floor = lo * lo / limits.normal_accel_m_s2
+    r_floor = limits.turn_radius_floor_m
     best = None
     tried = set()
     for sc in RADIUS_SCALES:
@@ -414,8 +417,7 @@ def _enter_circle(cache: dict, pose: Pose, cn: float, ce: float, R: float, d: in
     """Fastest path from ``pose`` onto the circle, tangent in its direction (Dubins paths to
     candidate entry poses, start radius scaled as in :func:`_connect`); returns the path
     (an arc already on the circle removed) and the bearing of the entry point."""
-    lo = limits.plan_speed_range[0]
-    r_floor = lo * lo / limits.normal_accel_m_s2
+    r_floor = limits.turn_radius_floor_m
     best = None
     radii = [(max(r_floor, r1 * sc), sc) for sc in RADIUS_SCALES]
     if math.hypot(pose.north_m - cn, pose.east_m - ce) < R:

@@ -47,6 +47,9 @@ class VehicleParams:
         Symmetric actuator limits applied on the plant side; ``None`` means unlimited.
     speed_min_m_s, speed_max_m_s : float
         Forward speed range guidance may command (the laws need u_d > 0).
+    turn_radius_min_m : float
+        The tightest turn guidance may plan (m, >= 0; 0: none beyond the acceleration
+        limits): a vehicle turned by a rudder has a smallest turning circle at any speed.
     actuators : ActuatorParams or None
         Rudder and propeller model for control allocation (the ``actuators:`` section of
         the file); ``None``: a force-input vehicle, the laws' (tau_u, tau_r) go out as they
@@ -66,6 +69,7 @@ class VehicleParams:
     tau_r_max_Nm: float | None = None
     speed_min_m_s: float = 0.2
     speed_max_m_s: float = 2.5
+    turn_radius_min_m: float = 0.0
     actuators: ActuatorParams | None = None
     description: str = ""
     source: str = ""
@@ -91,6 +95,9 @@ class VehicleParams:
             if getattr(self, name) is not None:
                 require_positive(self, name)
         require_positive(self, "speed_min_m_s", "speed_max_m_s")
+        require_finite(self, "turn_radius_min_m")
+        if self.turn_radius_min_m < 0:
+            fail("turn_radius_min_m", "a radius >= 0 m (0: none)", self.turn_radius_min_m)
         if self.actuators is not None and not isinstance(self.actuators, ActuatorParams):
             fail("actuators", "an actuators section (ActuatorParams) or none", self.actuators)
         if self.speed_min_m_s >= self.speed_max_m_s:

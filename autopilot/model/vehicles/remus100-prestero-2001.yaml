@@ -56,10 +56,24 @@ Nrdot_kg_m2: -4.88
 # Limits come from the actuators below (speed dependent), not from constant force limits.
 tau_u_max_N: null
 tau_r_max_Nm: null
+# What guidance may plan for this vehicle (chosen for its rudder and propeller, not fitted;
+# the planner keeps 0.05 m/s from each end of the speed range):
+# - turn_radius_min 8.0 m: the truth's steady turn is R = 6.04 m at full rudder (13.6 deg),
+#   6.50 m at 11 deg, 6.83 m at 9.5 deg, 7.22 m at 8 deg, at any speed (experiments/realism.py
+#   turn_radius_m). The planner's minimum-jerk spline rounds the curvature steps of its
+#   pinned path, so the reference turns down to about 0.85 of the floor (6.8 m on the shipped
+#   missions, tests/test_turn_radius.py): 8 m keeps it above the full-rudder turn with about
+#   a third of the rudder left for the laws' corrections. Without it the planner's tightest
+#   turn is v_lo^2 / (0.7 * 0.2 m/s^2) = 0.45 m at 0.25 m/s (the hairpin mission's U-turn)
+#   and its 10 m hairpins are 5 m turns, which this REMUS overshoots by metres.
+# - speed_max 1.35 m/s (cruise 1.3 m/s): top speed at 1525 rpm is 1.568 m/s (T(n, u) = -X_uu
+#   u^2). At 1.5 m/s the propeller has 0.45 N (0.014 m/s^2) above the drag and 0.25 N when
+#   crabbing in a 0.3 m/s cross current (water speed 1.53 m/s); at 1.3 m/s 1.67 N
+#   (0.053 m/s^2), 1.47 N in that current: margin for the laws to catch up and correct.
+#   (Thrust range from the actuators below, drag X_uu u^2.)
 speed_min_m_s: 0.2
-# Top speed at 1525 rpm with the propeller below: 1.568 m/s (T(n, u) = -X_uu u^2). 1.55 keeps
-# the default cruise (1.5 m/s) plannable with the planner's 0.05 m/s margin.
-speed_max_m_s: 1.55
+speed_max_m_s: 1.35
+turn_radius_min_m: 8.0
 actuators:
   # Prestero's rudder limit and N_uudr: his positive rudder angle gives a negative yaw
   # moment. Authority |N_uudr| u^2 dr_max = 0.365 / 1.460 / 3.285 N m at 0.5 / 1.0 / 1.5 m/s.
