@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from autopilot.control.controller import Controller
-from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.control.gains import SCHEMES, ControllerConfig, KinematicGains, load_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.model.vehicle import VehicleParams, load_vehicle
@@ -44,6 +44,8 @@ class Case:
     ``plant``: the simulated vehicle (:func:`sim.plants.make_plant`; None: the ``vehicle``'s
     name, a truth model if there is one of that name); ``current`` (truth models only) and
     ``sensors``: the environment (None: still water, exact measurements).
+    ``current_compensation``: the current compensation on or off in place of the gains file's
+    ``kinematics.compensation`` (None: the file's, off by default).
     """
 
     scheme: str = "tsmc"
@@ -59,8 +61,10 @@ class Case:
     plant: str | None = None
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
+    current_compensation: bool | None = None
 
     def __post_init__(self) -> None:
+        check_compensation(self.current_compensation)
         checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES),
                   ("on_law_failure", POLICIES))
         for name, allowed in checks:
@@ -91,7 +95,8 @@ class Case:
 def build(case: Case) -> tuple[AnyPlant, Controller, tuple[float, ...], VehicleParams]:
     """Plant, controller and initial state for ``case``. Raises ParameterError."""
     vehicle = load_vehicle(case.vehicle)
-    cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
+    cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
+                            case.current_compensation)
     controller = Controller(cfg, vehicle, paper_reference(case.reference), case.rate_hz)
     plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
     x0 = (0.0, 0.0, math.radians(case.yaw0_deg), 0.0, 0.0, 0.0)
@@ -108,8 +113,21 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
                       SupervisorSettings(case.on_law_failure), case.sensors)
     out = summarize(case, result, vehicle)
     out.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
-                                   result))
+                                   result, controller.cfg.kinematics))
     return result, out
+
+
+def check_compensation(on: bool | None) -> None:
+    """Refuse a compensation switch that is not None, True or False."""
+    if on is not None and not isinstance(on, bool):
+        raise ParameterError(f"current_compensation: expected true or false, got {on!r}")
+
+
+def with_compensation(cfg: ControllerConfig, on: bool | None) -> ControllerConfig:
+    """``cfg`` with the current compensation on or off (None: unchanged)."""
+    if on is None:
+        return cfg
+    return replace(cfg, kinematics=replace(cfg.kinematics, compensation=on))
 
 
 def _num(x: float | None) -> float | None:
@@ -158,12 +176,14 @@ def summarize(case: Case, r: RunResult, vehicle: VehicleParams) -> dict[str, Any
 
 
 def environment_summary(plant: str, vehicle: VehicleParams, current: CurrentParams | None,
-                        sensors: SensorParams | None, r: RunResult) -> dict[str, Any]:
+                        sensors: SensorParams | None, r: RunResult,
+                        kinematics: KinematicGains | None = None) -> dict[str, Any]:
     """The plant, current and sensors of a run and its actuator metrics, as JSON.
 
     Empty for a force run of the vehicle's own plant in still water with exact sensors (the
     paper's runs keep their published keys). Otherwise ``plant``, ``current`` and
-    ``sensors`` (their fields, or None); with actuators: the share of control steps whose
+    ``sensors`` (their fields, or None), ``current_compensation`` (whether it flew) with
+    its ``ki``, ``kv``; with actuators: the share of control steps whose
     surge / yaw command saturated (``saturation_share_tau_u`` / ``_tau_r``, from the
     allocation's flags: the force limits of :func:`summarize` are None), the rudder's
     activity (:func:`experiments.metrics.activity`: ``rudder_tv_deg``,
@@ -171,9 +191,14 @@ def environment_summary(plant: str, vehicle: VehicleParams, current: CurrentPara
     the largest rudder angle and shaft speed.
     """
     out: dict[str, Any] = {}
+    comp = kinematics is not None and kinematics.compensation
     if plant != vehicle.name or current is not None or sensors is not None \
-            or r.interface == "actuators":
+            or r.interface == "actuators" or comp:
         out["plant"] = plant
+        out["current_compensation"] = comp
+        if comp:
+            assert kinematics is not None
+            out["current_compensation_gains"] = {"ki": kinematics.ki, "kv": kinematics.kv}
         out["current"] = asdict(current) if current is not None else None
         out["sensors"] = asdict(sensors) if sensors is not None else None
     if r.interface == "actuators":

@@ -86,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="fly a mission YAML file (or a shipped mission's name) instead of "
                          "--reference; the JSON adds arrival times, tracking and "
                          "cross-track errors, mission time")
+    ap.add_argument("--current-compensation", choices=("on", "off"), default=None,
+                    help="current compensation, not in the paper: the laws estimate the "
+                         "current (integral action on the position and sway errors) and use "
+                         "the velocity relative to the water (default: the gains file's "
+                         "kinematics.compensation, off)")
     add_environment_args(ap)
     return ap
 
@@ -98,6 +103,10 @@ def _print_summary(s: dict) -> None:
     for k in keys:
         v = s.get(k)
         print(f"  {k:20s} {'-' if v is None else format(v, '.6g')}")
+
+
+def _switch(value: str | None) -> bool | None:
+    return None if value is None else value == "on"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,9 +126,11 @@ def main(argv: list[str] | None = None) -> int:
                     vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
                     gains=args.gains, on_law_failure=args.on_law_failure or "fallback",
                     plant=args.plant, current=current_from_args(args),
-                    sensors=sensors_from_args(args))
+                    sensors=sensors_from_args(args),
+                    current_compensation=_switch(args.current_compensation))
         if args.reproduce is not None:
-            if case.plant is not None or case.current is not None or case.sensors is not None:
+            if case.plant is not None or case.current is not None or case.sensors is not None \
+                    or case.current_compensation:
                 raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
                                      "own plant in still water with exact sensors (no --plant, "
                                      "--current or sensor options)")

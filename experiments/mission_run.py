@@ -12,7 +12,14 @@ the final loiter. The summary is :func:`experiments.case.summarize` plus the mis
 metrics of :func:`mission_metrics`.
 
 ``python -m experiments.mission_run --table`` flies every shipped mission with
-TSMC, FTSMC and NTSMC on both vehicles and prints the table of the README.
+TSMC, FTSMC and NTSMC on both force vehicles and prints the table of the README. With a
+truth model (``--vehicle remus100-prestero-2001``, or ``--plant``/``--current``/``--gains``)
+it prints, per condition, the realistic table of the docs (:func:`actuator_table`): still
+water; with ``--current SPEED DIR`` also that current with the compensation off and on
+(the gains file's ki, kv)::
+
+    python -m experiments.mission_run --table --vehicle remus100-prestero-2001 \
+        --gains autopilot/control/gains-remus100-prestero-2001.yaml --current 0.3 90
 """
 
 from __future__ import annotations
@@ -38,7 +45,12 @@ from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_m
 from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError
 from experiments import metrics
-from experiments.case import environment_summary, summarize
+from experiments.case import (
+    check_compensation,
+    environment_summary,
+    summarize,
+    with_compensation,
+)
 from experiments.runner import RunResult, simulate, write_csv
 from sim.disturbances import DISTURBANCES
 from sim.options import current_from_args, sensors_from_args
@@ -50,6 +62,8 @@ from sim.truth import CurrentParams, SensorParams
 SETTLE_S = 10.0
 MISSIONS_DIR = Path(__file__).resolve().parents[1] / "missions"
 SHIPPED = ("survey", "square", "hairpin", "loiter", "line")
+STRAIGHT_TOL_M = 0.01
+"""The reference is on a straight leg where it is within this distance of it (m)."""
 
 
 @dataclass(frozen=True)
@@ -60,8 +74,8 @@ class MissionCase:
     ``initial_yaw_deg`` overrides the start heading of the file; ``guidance`` is an
     optional YAML file of :class:`GuidanceLimits` fields. ``on_law_failure``: "fallback"
     (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
-    ``plant``, ``current``, ``sensors``: the simulated vehicle and its environment, as in
-    :class:`experiments.case.Case`.
+    ``plant``, ``current``, ``sensors``, ``current_compensation``: the simulated vehicle, its
+    environment and the current compensation, as in :class:`experiments.case.Case`.
     """
 
     mission: str
@@ -78,8 +92,10 @@ class MissionCase:
     plant: str | None = None
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
+    current_compensation: bool | None = None
 
     def __post_init__(self) -> None:
+        check_compensation(self.current_compensation)
         for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES),
                               ("on_law_failure", POLICIES)):
             if getattr(self, name) not in allowed:
@@ -160,6 +176,9 @@ def mission_metrics(mission: Mission, ref: MissionReference, r: RunResult,
     - ``cross_track_*``: distance to the straight leg towards the waypoint the reference
       is flying to (previous waypoint, loiter exit or start -> waypoint), over the legs'
       planned windows (not during loiters);
+    - ``cross_track_straight_*``: the same where the reference itself is on the straight
+      leg (within :data:`STRAIGHT_TOL_M`), i.e. without the turns the planner rounds through
+      the waypoints;
     - ``mission_time_s`` (planned, start to final loiter) and ``mission_time_flown_s``
       (the flown arrival at, or completion of, the last navigation item).
     """
@@ -190,10 +209,13 @@ def mission_metrics(mission: Mission, ref: MissionReference, r: RunResult,
             "closest_m": float(d.min()) if d.size else None,
             "reached": seq in reached})
     xt = np.full(len(t), np.nan)
+    ref_xt = np.full(len(t), np.nan)
     for leg in ref.legs:
         m = (t >= leg.t_start_s) & (t < leg.t_end_s)
         if np.any(m):
             xt[m] = leg.cross_track(x[m], y[m])
+            ref_xt[m] = leg.cross_track(r["xd_m"][m], r["yd_m"][m])
+    straight = xt[np.isfinite(xt) & (ref_xt <= STRAIGHT_TOL_M)]
     xt = xt[np.isfinite(xt)]
     nav = [it for it in items if it["reached"]]
     last = items[-1] if items else None
@@ -210,6 +232,8 @@ def mission_metrics(mission: Mission, ref: MissionReference, r: RunResult,
         "tracking_max_after_10s_m": _num(metrics.max_abs(pe[late])),
         "cross_track_rms_m": _num(metrics.rms(xt)),
         "cross_track_max_m": _num(metrics.max_abs(xt)),
+        "cross_track_straight_rms_m": _num(metrics.rms(straight)),
+        "cross_track_straight_max_m": _num(metrics.max_abs(straight)),
         "mission_time_s": ref.mission_time_s,
         "mission_time_flown_s": flown,
         "final_loiter_start_s": ref.final_loiter_start_s,
@@ -231,7 +255,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     t_plan = time.perf_counter()
     ref = plan_mission(mission, start, limits)
     planning_time = time.perf_counter() - t_plan
-    cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
+    cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
+                            case.current_compensation)
     controller = Controller(cfg, vehicle, ref, case.rate_hz)
     plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
@@ -244,7 +269,7 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
     summary.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
-                                       result))
+                                       result, cfg.kinematics))
     summary.update(mission_metrics(mission, ref, result))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
@@ -295,7 +320,9 @@ def cli_main(args: argparse.Namespace) -> int:
                            gains=args.gains, initial_yaw_deg=args.initial_yaw_deg,
                            on_law_failure=args.on_law_failure or "fallback",
                            plant=args.plant, current=current_from_args(args),
-                           sensors=sensors_from_args(args))
+                           sensors=sensors_from_args(args),
+                           current_compensation=(None if args.current_compensation is None
+                                                 else args.current_compensation == "on"))
         run = run_mission(case)
     except ParameterError as exc:
         print(f"auv-experiment: error: {exc}", file=sys.stderr)
@@ -333,19 +360,106 @@ def table(vehicles=("remus100-paper", "remus100-prestero"), missions=SHIPPED,
     return "\n".join(lines)
 
 
+def _cell(v: float | None, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+ACTUATOR_TABLE_HEADER = (
+    "| mission | scheme | reached | law (fallback s) | tracking RMS / max after 10 s (m) | "
+    "cross-track straight RMS / max (m) | cross-track all legs RMS (m) | "
+    "saturated surge / yaw (%) | rudder TV/s, RMS rate (deg/s) | mission time planned / "
+    "flown (s) |\n|---|---|---|---|---|---|---|---|---|---|")
+
+
+def actuator_row(name: str, scheme: str, s: dict[str, Any]) -> str:
+    """One row of :func:`actuator_table` from a mission summary."""
+    n_ok = sum(1 for it in s["items"] if it["reached"])
+    law = "ok" if s["ok"] else f"{s['law_failure']} ({s['fallback_time_s']:.1f})"
+    return (f"| {name} | {scheme} | {n_ok}/{len(s['items'])} | {law} | "
+            f"{_cell(s['tracking_rms_after_10s_m'], '.2f')} / "
+            f"{_cell(s['tracking_max_after_10s_m'], '.2f')} | "
+            f"{_cell(s['cross_track_straight_rms_m'], '.3f')} / "
+            f"{_cell(s['cross_track_straight_max_m'], '.2f')} | "
+            f"{_cell(s['cross_track_rms_m'], '.2f')} | "
+            f"{100 * s['saturation_share_tau_u']:.1f} / {100 * s['saturation_share_tau_r']:.1f} | "
+            f"{_cell(s.get('rudder_activity_deg_s'), '.2f')}, "
+            f"{_cell(s.get('rudder_rate_rms_deg_s'), '.2f')} | "
+            f"{s['mission_time_s']:.1f} / {_cell(s['mission_time_flown_s'], '.1f')} |")
+
+
+def actuator_table(vehicle: str, plant: str | None = None, gains: str | None = None,
+                   current: CurrentParams | None = None, missions=SHIPPED,
+                   schemes=TERMINAL_SCHEMES, guidance: str | None = None,
+                   progress: Callable[[str], None] | None = None) -> str:
+    """Markdown tables of ``missions`` x ``schemes`` on a truth model, one per condition:
+    still water; with ``current``, that current with the current compensation off and on
+    (the gains file's ``ki``, ``kv``). Columns: items reached, the law's failures, tracking,
+    straight-leg and all-leg cross-track, share of control steps saturated per channel, rudder
+    activity, mission time (definitions: :func:`mission_metrics`,
+    :func:`experiments.case.environment_summary`)."""
+    conditions: list[tuple[str, CurrentParams | None, bool | None]] = [
+        ("still water", None, None)]
+    if current is not None:
+        where = (f"current {current.speed_m_s:g} m/s towards {current.direction_deg:g} deg")
+        conditions.append((f"{where}, compensation off", current, False))
+        conditions.append((f"{where}, compensation on", current, True))
+    lines = []
+    for title, cur, on in conditions:
+        lines += [f"\n{vehicle} (plant {plant or vehicle}), {title}:\n", ACTUATOR_TABLE_HEADER]
+        for name in missions:
+            for scheme in schemes:
+                if progress is not None:
+                    progress(f"{title}: {name} {scheme}")
+                run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle, plant=plant,
+                                              gains=gains, current=cur, current_compensation=on,
+                                              guidance=guidance))
+                lines.append(actuator_row(name, scheme, run.summary))
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.mission_run",
                                  description="The shipped missions x TSMC/FTSMC/NTSMC table.")
     ap.add_argument("--table", action="store_true", help="fly every shipped mission")
     ap.add_argument("--vehicle", action="append", default=None,
                     help="vehicle(s) (default: remus100-paper and remus100-prestero)")
+    ap.add_argument("--plant", default=None, metavar="VEHICLE",
+                    help="simulated vehicle (default: the --vehicle's name, truth first)")
+    ap.add_argument("--gains", default=None, metavar="YAML", help="gains file")
+    ap.add_argument("--guidance", default=None, metavar="YAML", help="guidance limits file")
+    ap.add_argument("--current", type=float, nargs=2, default=None,
+                    metavar=("SPEED_M_S", "DIRECTION_DEG"),
+                    help="add the tables in this current, compensation off and on")
+    ap.add_argument("--missions", default=",".join(SHIPPED), metavar="A,B",
+                    help="comma-separated shipped missions (default: all)")
+    ap.add_argument("--schemes", default=",".join(TERMINAL_SCHEMES), metavar="A,B",
+                    help="comma-separated schemes (default: tsmc,ftsmc,ntsmc)")
     args = ap.parse_args(argv)
     if not args.table:
         ap.print_help()
         return 0
     t = time.perf_counter()
-    print(table(tuple(args.vehicle) if args.vehicle else
-                ("remus100-paper", "remus100-prestero")))
+    vehicles = tuple(args.vehicle) if args.vehicle else ("remus100-paper", "remus100-prestero")
+    try:
+        realistic = (args.plant is not None or args.current is not None
+                     or args.gains is not None or args.guidance is not None
+                     or any(load_vehicle(v).actuators is not None for v in vehicles))
+        missions = tuple(m for m in args.missions.split(",") if m)
+        schemes = tuple(x for x in args.schemes.split(",") if x)
+        if not realistic:
+            print(table(vehicles, missions, schemes))
+        else:
+            current = None
+            if args.current is not None:
+                current = CurrentParams(speed_m_s=args.current[0],
+                                        direction_deg=args.current[1])
+            for v in vehicles:
+                print(actuator_table(v, args.plant, args.gains, current, missions, schemes,
+                                     args.guidance,
+                                     lambda text: print(f"  {text}", file=sys.stderr)))
+    except ParameterError as exc:
+        print(f"mission_run: error: {exc}", file=sys.stderr)
+        return 2
     print(f"\n({time.perf_counter() - t:.1f} s)")
     return 0
 

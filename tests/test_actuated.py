@@ -204,3 +204,41 @@ def test_truth_run_in_current_and_noise_is_seeded_and_finite():
     for key in ("saturation_share_tau_u", "saturation_share_tau_r", "rudder_activity_deg_s",
                 "rudder_rate_rms_deg_s"):
         assert 0.0 <= s1[key] < math.inf
+
+
+def test_straight_leg_cross_track_is_the_offset_beside_the_reference():
+    """A track 0.5 m to the right of the line mission's reference, by construction: on the
+    straight legs (the reference within 1 cm of them) the cross-track is 0.5 m exactly."""
+    import numpy as np
+
+    from autopilot.guidance.limits import load_limits
+    from autopilot.guidance.planner import plan_mission
+    from autopilot.mission import load_mission
+    from experiments.mission_run import mission_metrics, resolve_mission_path, start_state
+    from experiments.runner import RunResult
+    veh = load_vehicle("remus100-paper")
+    mission = load_mission(resolve_mission_path("line"), veh)
+    ref = plan_mission(mission, start_state(mission), load_limits(veh, None))
+    t = np.arange(0.0, ref.final_loiter_start_s, 0.005)
+    p, v = ref.sample_array(t, 0), ref.sample_array(t, 1)
+    n = v / np.linalg.norm(v, axis=1)[:, None]
+    x, y = p[:, 0] - 0.5 * n[:, 1], p[:, 1] + 0.5 * n[:, 0]      # right of the direction
+    cols = {"t_s": t, "x_m": x, "y_m": y, "xd_m": p[:, 0], "yd_m": p[:, 1]}
+    m = mission_metrics(mission, ref, RunResult(cols, True, "", 0.01))
+    assert m["cross_track_straight_rms_m"] == pytest.approx(0.5, abs=2e-3)
+    assert m["cross_track_straight_max_m"] == pytest.approx(0.5, abs=1e-2)
+
+
+def test_compensation_switch_and_table(capsys):
+    assert main(["--vehicle", "remus100-prestero-2001", "--mission", "line", "--json",
+                 "--current", "0.2", "90", "--current-compensation", "on",
+                 "--duration", "20"]) in (0, 1)
+    import json
+    s = json.loads(capsys.readouterr().out)
+    assert s["current_compensation"] is True and s["current_compensation_gains"]["kv"] > 0
+    from experiments.mission_run import actuator_table
+    from sim.truth import CurrentParams
+    text = actuator_table("remus100-prestero-2001", current=CurrentParams(0.2, 90.0),
+                          missions=("line",), schemes=("ftsmc",))
+    assert text.count("| line | ftsmc |") == 3
+    assert "compensation off" in text and "compensation on" in text
