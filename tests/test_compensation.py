@@ -39,13 +39,17 @@ def _cfg(scheme, ki=0.08, kv=0.6, c_max=10.0, on=True):
 
 
 def estimate_rate(cfg, ref, x, c, gate):
-    """c' = R (ki pu ebx, pv (ki eby + kv ev)), written out here from the definition."""
+    """c' = R (gu, gv), gu = ki ebx unless that deepens the previous surge saturation
+    su = gate[0], gv = pv (ki eby + kv ev), pv = gate[1]: written out from the definition."""
     k = cfg.kinematics
     cs, sn = math.cos(x[2]), math.sin(x[2])
     xe, ye = x[0] - ref.xd, x[1] - ref.yd
     ebx, eby = cs * xe + sn * ye, -sn * xe + cs * ye
     ev = kinematics(k, P, ref, x).ev          # vd of eq. (9): the estimate does not change it
-    gu, gv = k.ki * gate[0] * ebx, gate[1] * (k.ki * eby + k.kv * ev)
+    gu = k.ki * ebx
+    if (gate[0] > 0 and gu < 0) or (gate[0] < 0 and gu > 0):
+        gu = 0.0
+    gv = gate[1] * (k.ki * eby + k.kv * ev)
     return (cs * gu - sn * gv, sn * gu + cs * gv), (gu, gv)
 
 
@@ -61,7 +65,7 @@ def model_in_current(x, tau_u, tau_r, c, body_rate):
 
 
 zs = st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4))
-gates = st.sampled_from([(1.0, 1.0), (1.0, 0.0), (0.0, 1.0), (0.0, 0.0)])
+gates = st.tuples(st.sampled_from([-1.0, 0.0, 1.0]), st.sampled_from([0.0, 1.0]))
 
 
 def _along(cfg, ref_fn, x, eu_int, c, gate, t=0.3):
@@ -146,21 +150,37 @@ def test_off_is_the_papers_law_to_the_bit():
     for scheme in ("tsmc", "ftsmc", "ntsmc", "smc"):
         paper = make_law(default_config(scheme), P)(ref, x, 0.05, 0.005)
         for cfg in (_cfg(scheme, on=False), _cfg(scheme, ki=0.0, kv=0.0)):
-            off = make_law(cfg, P)(ref, x, 0.05, 0.005, 0.3, -0.2, 0.0, 1.0)
+            off = make_law(cfg, P)(ref, x, 0.05, 0.005, 0.3, -0.2, 1.0, 0.0)
             assert off == paper and off.cx_next == off.cy_next == 0.0
 
 
-def test_gates_close_the_body_axes():
+@pytest.mark.parametrize("x0, su, held", [
+    (1.0, 1.0, False), (1.0, -1.0, True), (-1.0, 1.0, True), (-1.0, -1.0, False),
+    (1.0, 0.0, False), (-1.0, 0.0, False)])
+def test_surge_gate_holds_only_steps_that_deepen_the_saturation(x0, su, held):
+    """Ahead of the reference (xe > 0, heading north) the estimate's body-x rate is > 0:
+    held after a low saturation, taken after a high one; behind, the reverse."""
+    cfg = _cfg("tsmc", ki=0.1, kv=0.5)
+    ref = RefSample(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    x = (x0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    out = make_law(cfg, P)(ref, x, 0.05, 1.0, 0.0, 0.0, su, 1.0)
+    assert out.status is LawStatus.OK
+    assert (out.cx_next == 0.0) == held
+    if not held:
+        assert out.cx_next == pytest.approx(0.1 * x0)            # dt = 1 s: one step
+
+
+def test_yaw_gate_closes_the_body_y_axis():
     cfg = _cfg("tsmc", ki=0.1, kv=0.5)
     ref = RefSample(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     x = (0.3, -1.1, 0.7, 1.0, 0.2, 0.0)
-    for gate in ((1.0, 0.0), (0.0, 1.0), (0.0, 0.0)):
-        (_, _), (gu, gv) = estimate_rate(cfg, ref, x, (0.0, 0.0), gate)
-        out = make_law(cfg, P)(ref, x, 0.05, 1.0, 0.0, 0.0, *gate)
+    for pv in (0.0, 1.0):
+        (_, _), (gu, gv) = estimate_rate(cfg, ref, x, (0.0, 0.0), (0.0, pv))
+        out = make_law(cfg, P)(ref, x, 0.05, 1.0, 0.0, 0.0, 0.0, pv)
         cs, sn = math.cos(x[2]), math.sin(x[2])
         body = (cs * out.cx_next + sn * out.cy_next, -sn * out.cx_next + cs * out.cy_next)
         assert body == pytest.approx((gu, gv), abs=1e-12)       # dt = 1 s: one step
-        assert (gu == 0.0) == (gate[0] == 0.0) and (gv == 0.0) == (gate[1] == 0.0)
+        assert (gv == 0.0) == (pv == 0.0) and gu != 0.0
 
 
 def test_clamp_holds_outward_and_lets_inward():
@@ -187,13 +207,13 @@ def test_controller_closes_the_gate_of_a_saturated_channel_and_holds_in_fallback
     c1 = ctl.current
     assert c1 != (0.0, 0.0)
     ctl.limit_integral(Saturation.NONE, Saturation.HIGH)
-    assert ctl.gate == (1.0, 0.0)
+    assert ctl.gate == (0.0, 0.0)
     ctl.update(0.005, x)                 # heading north: body y = east, closed
     assert ctl.current[1] == c1[1] and ctl.current[0] != c1[0]
     ctl.hold_integrals()
     assert ctl.current == c1
     ctl.limit_integral(Saturation.LOW, Saturation.NONE)
-    assert ctl.gate == (0.0, 1.0)
+    assert ctl.gate == (-1.0, 1.0)
 
 
 @pytest.mark.parametrize("changes, field", [({"ki": -0.1}, "ki"), ({"kv": math.nan}, "kv"),

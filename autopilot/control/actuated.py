@@ -16,8 +16,9 @@ vehicle (:mod:`autopilot.vehicle.core`), so the two fly the same commands:
 
 3. saturation is explicit: each channel reports :class:`Saturation`, and the law's integrals
    do not wind up (:meth:`autopilot.control.controller.Controller.limit_integral` after a
-   step the law flew: conditional integration of eu~ on the surge channel, and the current
-   estimate's integration closed along a saturated channel's body axis; the laws' yaw
+   step the law flew: conditional integration of eu~ and of the current estimate's body-x
+   component on the surge channel, the estimate's body-y integration closed after a yaw
+   saturation; the laws' yaw
    channel has no integral of its own; :meth:`~autopilot.control.controller.Controller.
    hold_integrals` after a step the fallback law flew). :class:`Command` says how much was
    demanded and how much was available: ``tau_*_av`` is what the commands give in the

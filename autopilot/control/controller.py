@@ -39,7 +39,7 @@ class Controller:
         self._eu_int_before = self.eu_int
         self.current = (0.0, 0.0)
         self._current_before = self.current
-        self.gate = (1.0, 1.0)
+        self.gate = (0.0, 1.0)                  # (surge saturation, yaw gate)
         self._law = make_law(cfg, vehicle)
 
     def reset(self, eu_int: float | None = None) -> None:
@@ -62,11 +62,12 @@ class Controller:
     def limit_integral(self, surge: Saturation, yaw: Saturation = Saturation.NONE) -> None:
         """Anti-windup after the last :meth:`update`, given the saturation of the command
         made from it (the allocation's flags): eu~'s step is taken back if it deepened the
-        surge saturation (:func:`conditional_integration`); the current estimate integrates
-        along the body x (y) axis at the next step only if the surge (yaw) command did not
-        saturate."""
+        surge saturation (:func:`conditional_integration`); at the next step the current
+        estimate integrates along the body x axis only where that does not deepen the surge
+        saturation, and along the body y axis only if the yaw command did not saturate
+        (:mod:`autopilot.control.laws`)."""
         self.eu_int = conditional_integration(self._eu_int_before, self.eu_int, surge)
-        self.gate = (0.0 if surge else 1.0, 0.0 if yaw else 1.0)
+        self.gate = (float(int(surge)), 0.0 if yaw else 1.0)
 
     def hold_integrals(self) -> None:
         """The last step did not fly the law (fallback): take back its step of the current

@@ -45,7 +45,7 @@ relative to the water, as the simulator's truth models do (irrotational current;
 sec. 10.3). With ``R = [[cs, -sn], [sn, cs]]`` (``cs, sn = cos psi, sin psi``), the body
 position error ``(ebx, eby) = R^T (xe, ye)`` and ``ev`` of eq. (5)::
 
-    c' = R (gu, gv),   gu = ki pu ebx,   gv = pv (ki eby + kv ev)
+    c' = R (gu, gv),   gu = ki ebx (held, see below),   gv = pv (ki eby + kv ev)
     (uc, vc) = R^T c,  ur = u - uc,  vr = v - vc
 
 An estimate short of the current lets the vehicle drift downstream of the reference and
@@ -73,11 +73,14 @@ its divisor becomes ``M3 (M2 a13 ur - uc + ud)`` and ::
 Gamma (eq. (17)) is unchanged; its ``x''``, ``y''`` are the accelerations over ground from
 the ``u'``, ``v'`` above. With ``c = 0`` and ``c' = 0`` every term is the paper's.
 
-Anti-windup: ``pu, pv`` in {0, 1} open the estimate's integration along the body x and y
-axes; the caller closes ``pu`` for a step after the surge command saturated and ``pv``
-after the yaw command did (a vehicle behind a reference it cannot catch up with is not a
-current). A step that would take ``|c|`` beyond ``current_max_m_s`` outwards holds
-(``c' = 0``, and ``gv' = 0`` with it). With ``pu``, ``pv`` and the clamp fixed over a step
+Anti-windup (the caller passes the saturation of the previous step's command): along the
+body x axis, conditional integration as for eu~: with the surge command saturated high
+(``su = 1``) a step with ``gu < 0`` is held (``gu = 0``: a smaller ``uc`` would raise the
+demand further), with it saturated low (``su = -1``) one with ``gu > 0``; a vehicle behind a
+reference it cannot catch up with is not a current. Along the body y axis ``pv`` in {0, 1}
+closes the integration for a step after the yaw command saturated. A step that would take
+``|c|`` beyond ``current_max_m_s`` outwards holds (``c' = 0``, and ``gv' = 0`` with it).
+With these decisions fixed over a step
 these are the exact derivatives along the nominal trajectory in a current equal to the
 estimate (tests/test_compensation.py checks the reaching dynamics by finite differences).
 Forward Euler, ``c_next = c + dt c'``, as eu~. Off (or ``ki = kv = 0``) gives the paper's
@@ -172,13 +175,13 @@ class Kinematics(NamedTuple):
 
 def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
                current: tuple[float, float] = (0.0, 0.0),
-               gate: tuple[float, float] = (1.0, 1.0)) -> Kinematics:
+               gate: tuple[float, float] = (0.0, 1.0)) -> Kinematics:
     """Desired velocities ud, vd, eq. (9), their derivatives, eq. (15), and the errors of
     eq. (5) and eq. (6).
 
     ``ev1 = v' - vd'`` uses the model's ``v' = M2 (Yv v + a13 u r)``, eq. (2); with current
     compensation (``k.compensation``) the ``v'`` of the module text, with the estimate
-    ``current`` (m/s, north and east) and the gates ``gate = (pu, pv)``.
+    ``current`` (m/s, north and east) and the gates ``gate = (su, pv)``.
     """
     kk = _kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)
     if not (k.compensation and (k.ki > 0.0 or k.kv > 0.0)):
@@ -189,16 +192,19 @@ def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
     return Kinematics(*kk[:6], v1, v1 - kk[3])
 
 
-def _current(ki, kv, cx, cy, pu, pv, c, s, x, ref, ev):
+def _current(ki, kv, cx, cy, su, pv, c, s, x, ref, ev):
     """Current terms of the module text: body current (uc, vc), relative velocity (ur, vr),
-    body components (gu, gv) of the estimate's rate and the body position error (ebx, eby)."""
+    body components (gu, gv) of the estimate's rate and the body position error (ebx, eby).
+    ``su``: the previous surge saturation (-1, 0, 1), ``pv``: the body-y gate (0, 1)."""
     xe, ye = x[0] - ref[0], x[1] - ref[1]
     ebx = c * xe + s * ye
     eby = c * ye - s * xe
     uc = c * cx + s * cy
     vc = c * cy - s * cx
-    return (uc, vc, x[3] - uc, x[4] - vc, ki * pu * ebx, pv * (ki * eby + kv * ev), ebx,
-            eby)
+    gu = ki * ebx
+    if su * gu < 0.0:           # would deepen the surge saturation: held
+        gu = 0.0
+    return uc, vc, x[3] - uc, x[4] - vc, gu, pv * (ki * eby + kv * ev), ebx, eby
 
 
 def _kin(kx, ky, lx, ly, p, ref, x):
@@ -244,7 +250,7 @@ def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy
 
 def surfaces(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
              eu_int: float, current: tuple[float, float] = (0.0, 0.0),
-             gate: tuple[float, float] = (1.0, 1.0)) -> tuple[float, float]:
+             gate: tuple[float, float] = (0.0, 1.0)) -> tuple[float, float]:
     """Sliding variables (S1, S2) of ``cfg.scheme`` at one state: TSMC eq. (18), eq. (19);
     FTSMC eq. (33), eq. (34); NTSMC eq. (44), eq. (45); or the linear SMC surfaces.
     ``current``, ``gate``: the current compensation's estimate and gates (see
@@ -271,10 +277,10 @@ LawFn = Callable[[RefSample, State, float, float], LawOutput]
 def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     """Compile ``cfg`` and the nominal model ``p`` into a fast step function.
 
-    The returned ``step(ref, state, eu_int, dt, cx=0, cy=0, pu=1, pv=1) -> LawOutput`` is
+    The returned ``step(ref, state, eu_int, dt, cx=0, cy=0, su=0, pv=1) -> LawOutput`` is
     pure: same inputs, same output; its only state is the integral ``eu_int`` passed in and
     returned advanced, and with current compensation (``cfg.kinematics.compensation``) the
-    current estimate ``(cx, cy)`` with its body-axis gates ``pu, pv`` (module text);
+    current estimate ``(cx, cy)`` with its anti-windup gates ``su, pv`` (module text);
     without, those are ignored.
     """
     g = cfg.gains
@@ -307,7 +313,7 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
         lam1, lam2 = g.lambda1, g.lambda2
 
     def step(ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
-             cy: float = 0.0, pu: float = 1.0, pv: float = 1.0) -> LawOutput:
+             cy: float = 0.0, su: float = 0.0, pv: float = 1.0) -> LawOutput:
         if not comp:
             cx = cy = 0.0
         if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int + cx + cy
@@ -320,7 +326,7 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
         u, v, r = x[3], x[4], x[5]
         cxn, cyn = cx, cy
         if comp:    # current compensation (module text)
-            uc, vc, ur, vr, gu, gv, ebx, eby = _current(ki, kv, cx, cy, pu, pv, c, s, x, ref,
+            uc, vc, ur, vr, gu, gv, ebx, eby = _current(ki, kv, cx, cy, su, pv, c, s, x, ref,
                                                         ev)
             cxn, cyn = cx + dt * (c * gu - s * gv), cy + dt * (s * gu + c * gv)
             n2 = cxn * cxn + cyn * cyn
@@ -406,6 +412,6 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
 
 def law_step(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
              eu_int: float, dt: float, current: tuple[float, float] = (0.0, 0.0),
-             gate: tuple[float, float] = (1.0, 1.0)) -> LawOutput:
+             gate: tuple[float, float] = (0.0, 1.0)) -> LawOutput:
     """One step of ``cfg.scheme`` (convenience form of :func:`make_law`, slower)."""
     return make_law(cfg, p)(ref, x, eu_int, dt, current[0], current[1], gate[0], gate[1])
