@@ -264,8 +264,10 @@ def test_retiming_enforces_a_jerk_limit():
 
 
 def test_infeasible_requests_say_why():
-    with pytest.raises(GuidanceError, match="radius 0.3 m is too tight.*>= 0.446"):
-        plan_mission(Mission((Loiter(10, 0, 0.3),)), StartState(0, 0, 0), LIMITS)
+    # 0.25^2 / (0.7 * 0.02) = 4.46 m (a 0.3 m circle is refused by the mission model)
+    with pytest.raises(GuidanceError, match="radius 3 m is too tight.*>= 4.46"):
+        plan_mission(Mission((Loiter(10, 0, 3.0),)), StartState(0, 0, 0),
+                     LIMITS.replace(accel_max_m_s2=0.02))
     with pytest.raises(GuidanceError, match=r"\|jerk\|.*limit"):
         plan_mission(Mission((Waypoint(30, 0), Waypoint(30, 30))), StartState(0, 0, 0, 2.0),
                      LIMITS.replace(jerk_max_m_s3=1e-4, max_iterations=3))

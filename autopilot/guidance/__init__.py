@@ -4,7 +4,8 @@ analytic  the paper's line and circle (section 5)
 minjerk   the minimum-jerk (C4 quintic) spline through points at fixed times
 paths     lines, arcs and Dubins connections between poses
 profile   the speed profile along a path and the knots that time it
-limits    GuidanceLimits: speed, acceleration, jerk and end-loiter settings
+limits    GuidanceLimits: speed, acceleration, jerk and end-loiter settings, LIMIT_RANGES
+bounds    the range limit of targets (check_target) and the planning budget
 planner   plan_mission / plan_loiter / plan_goto -> MissionReference
 """
 
@@ -15,7 +16,13 @@ from autopilot.guidance.analytic import (
     Reference,
     paper_reference,
 )
-from autopilot.guidance.limits import GuidanceLimits, limits_from_mapping, load_limits
+from autopilot.guidance.bounds import MAX_RANGE_M, check_target
+from autopilot.guidance.limits import (
+    LIMIT_RANGES,
+    GuidanceLimits,
+    limits_from_mapping,
+    load_limits,
+)
 from autopilot.guidance.minjerk import PiecewiseQuintic, flash_hogan, min_jerk_spline
 from autopilot.guidance.planner import (
     GuidanceError,
@@ -30,6 +37,8 @@ from autopilot.guidance.planner import (
 )
 
 __all__ = [
+    "LIMIT_RANGES",
+    "MAX_RANGE_M",
     "REFERENCES",
     "CircleReference",
     "GuidanceError",
@@ -42,6 +51,7 @@ __all__ = [
     "PiecewiseQuintic",
     "Reference",
     "StartState",
+    "check_target",
     "flash_hogan",
     "limits_from_mapping",
     "load_limits",

@@ -22,6 +22,14 @@ Defaults and why (REMUS 100; the vehicle files give the speed range):
   (reduced to sqrt(0.7 accel_max R) if the circle is too tight for it).
 - ``knot_interval_s = 2``, ``knot_angle_rad = 0.4``: the spacing of the inserted knots (see
   the planner); dense enough that the spline follows the turn geometry to millimetres.
+
+Ranges (:data:`LIMIT_RANGES`, field -> (min, max, unit, why)): every field is validated
+within its range, so that any limits that validate plan within the planner's budget
+(:mod:`autopilot.guidance.bounds`) or are refused with words; ``GUID_CRUISE``,
+``GUID_SPD_MIN``, ``GUID_SPD_MAX``, ``GUID_ACC_MAX`` and ``LOIT_RADIUS_M`` are the
+MAVLink parameters of the speeds, ``accel_max_m_s2`` and ``end_loiter_radius_m``. Besides
+the ranges, the end-loiter circle must be flyable at the lowest planned speed:
+``end_loiter_radius_m >= v_lo^2 / (normal_share accel_max)``.
 """
 
 from __future__ import annotations
@@ -30,8 +38,10 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
+from autopilot.mission.model import LOITER_RADIUS_MAX_M, LOITER_RADIUS_MIN_M
 from autopilot.model.vehicle import VehicleParams
 from autopilot.validation import (
     ParameterError,
@@ -41,6 +51,34 @@ from autopilot.validation import (
     require_finite,
     require_positive,
 )
+
+LIMIT_RANGES: Mapping[str, tuple[float, float, str, str]] = MappingProxyType({
+    "speed_min_m_s": (0.1, 2.0, "m/s", "lowest reference speed (GUID_SPD_MIN); > 0: the laws "
+                      "need a forward reference; within the vehicle's range"),
+    "speed_max_m_s": (0.5, 3.0, "m/s", "highest reference speed (GUID_SPD_MAX); within the "
+                      "vehicle's range (REMUS 100: 2.5 m/s)"),
+    "cruise_speed_m_s": (0.5, 2.5, "m/s", "speed of the legs (GUID_CRUISE); 0.5 m/s: the "
+                         "longest go-to, 20 km, fits the 12 h planning budget"),
+    "accel_max_m_s2": (0.02, 2.0, "m/s^2", "bound on |reference acceleration| (GUID_ACC_MAX); "
+                       "below 0.02 turns need circles over 429 m at full speed, above 2 it is "
+                       "far beyond what the REMUS 100's thrust (0.3 m/s^2) can follow"),
+    "jerk_max_m_s3": (1e-4, 10.0, "m/s^3", "optional bound on |reference jerk|"),
+    "normal_share": (0.05, 1.0, "", "share of accel_max for turns"),
+    "tangential_share": (0.05, 1.0, "", "share of accel_max for speed changes"),
+    "speed_margin_m_s": (0.0, 0.5, "m/s", "planned speeds keep this distance from the ends"),
+    "end_loiter_radius_m": (LOITER_RADIUS_MIN_M, LOITER_RADIUS_MAX_M, "m",
+                            "radius of the end loiter (LOIT_RADIUS_M); the loiter item range "
+                            "of the mission model"),
+    "end_loiter_speed_m_s": (0.1, 3.0, "m/s", "speed of the end loiter; within speed_min.."
+                             "speed_max"),
+    "knot_interval_s": (2.0, 10.0, "s", "largest time between knots; the knot budget of a "
+                        "plan is sized for 2 s"),
+    "knot_angle_rad": (0.2, math.pi / 2, "rad", "largest turn between knots"),
+    "max_iterations": (1, 20, "", "re-timing passes (the planner's work budget bounds them "
+                       "too)"),
+})
+"""Range of every numeric field of :class:`GuidanceLimits`: field -> (min, max, unit,
+words), both ends included; the parameter table shows them for the MAVLink parameters."""
 
 
 @dataclass(frozen=True)
@@ -119,6 +157,15 @@ class GuidanceLimits:
             fail("knot_angle_rad", "an angle in (0, pi/2]", self.knot_angle_rad)
         if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             fail("max_iterations", "an integer >= 1", self.max_iterations)
+        for name, (lo_r, hi_r, unit, words) in LIMIT_RANGES.items():
+            value = getattr(self, name)
+            if value is not None and not lo_r <= value <= hi_r:
+                fail(name, f"{lo_r:g}..{hi_r:g} {unit} ({words})".replace("  ", " "), value)
+        r_min = lo * lo / self.normal_accel_m_s2
+        if self.end_loiter_radius_m < r_min:
+            fail("end_loiter_radius_m", f">= {r_min:.3g} m: the tightest circle at the lowest "
+                 f"planned speed {lo:g} m/s with {self.normal_share:g} x accel_max "
+                 f"{self.accel_max_m_s2:g} m/s^2", self.end_loiter_radius_m)
 
     @property
     def plan_speed_range(self) -> tuple[float, float]:
@@ -190,4 +237,4 @@ def load_limits(vehicle: VehicleParams, path: str | Path | None = None,
         raise ParameterError(f"{path}: {exc}") from None
 
 
-__all__ = ["GuidanceLimits", "limits_from_mapping", "load_limits"]
+__all__ = ["LIMIT_RANGES", "GuidanceLimits", "limits_from_mapping", "load_limits"]

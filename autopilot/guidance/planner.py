@@ -32,6 +32,15 @@ Pipeline (``plan_mission``)
 5. **End loiter.** From the junction the reference is the analytic circle (constant speed)
    about the last waypoint (or the last loiter item's circle).
 
+Bounds
+------
+Every input is checked before anything is allocated for it (:mod:`autopilot.guidance.bounds`:
+targets within the 10 km range limit, loiter radii 2..500 m, a lower bound of the duration
+before the geometry, the knots and duration of every pass before its knots are made), and
+any numerical failure left (overflow, a singular system, numpy's ValueError) becomes a
+:class:`GuidanceError` at the public functions: the planner raises nothing else for any
+finite or non-finite input.
+
 Continuity
 ----------
 C4 at the knots except the last one before the end junction, which is C3; the junction
@@ -55,6 +64,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.control.reference import RefSample
+from autopilot.guidance import bounds
+from autopilot.guidance.bounds import GuidanceError
 from autopilot.guidance.limits import GuidanceLimits
 from autopilot.guidance.minjerk import PiecewiseQuintic, min_jerk_spline
 from autopilot.guidance.paths import Arc, Line, Pose, Segment, arc_from, circle_centre, dubins
@@ -62,21 +73,17 @@ from autopilot.guidance.profile import (
     PathArrays,
     boundary_speeds,
     forward_reach,
+    knot_count,
     make_knots,
     max_start_speed,
     phases,
 )
-from autopilot.mission.model import Loiter, Mission, SpeedChange, Waypoint
-from autopilot.validation import ParameterError
+from autopilot.mission.model import Loiter, Mission, MissionError, SpeedChange, Waypoint
 
 TWO_PI = 2.0 * math.pi
 N_LOITER_CANDIDATES = 16      # entry points tried on a loiter circle
 SETTLE_SWEEP_RAD = math.pi / 2  # circle flown at the loiter speed before the junction
 CHECK_FRACTIONS = np.linspace(0.0, 1.0, 11)[1:]   # dense limit check within each segment
-
-
-class GuidanceError(ParameterError):
-    """A mission cannot be made into a feasible reference; the message says why."""
 
 
 @dataclass(frozen=True)
@@ -551,6 +558,33 @@ def _describe(geom: _Geometry, piece: int, t: float) -> str:
     return f"{where} at t = {t:.2f} s"
 
 
+# Numerical failures the boundary turns into GuidanceError (LinAlgError is a ValueError).
+_NUMERIC_FAILURES = (ArithmeticError, ValueError, MemoryError, IndexError, AssertionError)
+
+
+def _guarded(plan, *args) -> MissionReference:
+    """``plan(*args)``, with any numerical failure reported as a GuidanceError."""
+    try:
+        return plan(*args)
+    except GuidanceError:
+        raise
+    except MissionError as exc:
+        raise GuidanceError(str(exc)) from None
+    except _NUMERIC_FAILURES as exc:
+        raise GuidanceError(f"planning failed numerically ({type(exc).__name__}: {exc})"
+                            ) from None
+
+
+def _check_call(start: StartState, limits: GuidanceLimits, t0: float) -> float:
+    if not isinstance(start, StartState):
+        raise GuidanceError(f"start: expected a StartState, got {type(start).__name__}")
+    if not isinstance(limits, GuidanceLimits):
+        raise GuidanceError(f"limits: expected GuidanceLimits, got {type(limits).__name__}")
+    bounds.check_radius(limits.end_loiter_radius_m, "end loiter")
+    bounds.check_start(start.north_m, start.east_m)
+    return bounds.check_t0(t0)
+
+
 def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
                  t0: float = 0.0, first_item: int = 0) -> MissionReference:
     """Plan the reference for ``mission`` from the vehicle's ``start`` state.
@@ -574,13 +608,27 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
     Raises
     ------
     GuidanceError
-        No navigation item from ``first_item`` on; a loiter radius too small for the lowest
+        Nothing else, for any input: no navigation item from ``first_item`` on; a target
+        beyond the range limit or outside the planning budget
+        (:mod:`autopilot.guidance.bounds`); a loiter radius too small for the lowest
         planned speed at the lateral acceleration limit; the limits still exceeded after
         ``limits.max_iterations`` re-timing passes.
     """
-    if not 0 <= first_item < max(1, len(mission.items)):
+    if not isinstance(mission, Mission):
+        raise GuidanceError(f"mission: expected a Mission, got {type(mission).__name__}")
+    t0 = _check_call(start, limits, t0)
+    if isinstance(first_item, bool) or not isinstance(first_item, (int, np.integer)) or \
+            not 0 <= first_item < max(1, len(mission.items)):
         raise GuidanceError(f"first_item: expected 0..{len(mission.items) - 1}, "
                             f"got {first_item!r}")
+    first_item = int(first_item)
+    bounds.check_mission(mission, start.north_m, start.east_m, limits, first_item)
+    return _guarded(_plan_mission, mission, start, limits, t0, first_item)
+
+
+def _plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
+                  t0: float, first_item: int) -> MissionReference:
+    """:func:`plan_mission` after its inputs are checked."""
     navs, speed_items, _ = _nav_items(mission, limits, first_item)
     if not navs:
         raise GuidanceError(f"mission has no waypoint or loiter from item {first_item} on")
@@ -604,11 +652,15 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
     run_in = 0.0
     transition = math.pi / 4
     last_error = ""
+    work = 0.0                  # knots made so far (the budget of bounds.check_pass)
     for iteration in range(1, limits.max_iterations + 1):
         geom = _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in,
                                transition, factors, cache)
         geom, run_in, transition, arrays, caps, accs, b = geom
         ph = phases(arrays.length, caps, accs, b)
+        work = bounds.check_pass(
+            knot_count(arrays, ph, limits.knot_interval_s, limits.knot_angle_rad),
+            float(ph.t_boundary[-1]), work)
         required = np.zeros(len(geom.pieces) + 1, dtype=bool)
         required[list(geom.events)] = True
         required[geom.final_entry_boundary] = True
@@ -765,23 +817,45 @@ def plan_loiter(start: StartState, limits: GuidanceLimits, centre: tuple[float, 
     """LOITER mode: circle about ``centre`` (m) from the current state.
 
     Without a centre the circle passes through the vehicle's position, tangent to its yaw
-    (centre ``radius`` to the side of the turn direction), so the vehicle is on it at once.
-    Radius and direction default to the end-loiter settings of ``limits``.
+    (centre ``radius`` to the side of the turn direction), so the vehicle is on it at once;
+    it is not a target, so it may lie beyond the range limit (a vehicle holding at the
+    edge of the area). A given centre is a target. Radius and direction default to the
+    end-loiter settings of ``limits``. Raises :class:`GuidanceError` and nothing else.
     """
-    R = limits.end_loiter_radius_m if radius_m is None else radius_m
+    t0 = _check_call(start, limits, t0)
+    R = bounds.check_radius(limits.end_loiter_radius_m if radius_m is None else radius_m)
     cw = limits.end_loiter_clockwise if clockwise is None else clockwise
+    if not isinstance(cw, bool):
+        raise GuidanceError(f"clockwise: expected true or false, got {cw!r}")
     d = 1 if cw else -1
     if centre is None:
         centre = circle_centre(Pose(start.north_m, start.east_m, start.yaw_rad), R, d)
-    mission = Mission((Loiter(centre[0], centre[1], R, cw),), name="loiter")
-    return plan_mission(mission, start, limits, t0)
+    else:
+        if not isinstance(centre, (tuple, list)) or len(centre) != 2:
+            raise GuidanceError(f"centre: expected (north_m, east_m), got {centre!r}")
+        centre = bounds.check_target(centre[0], centre[1], "loiter centre")
+    hold = _Hold((_guarded(Loiter, centre[0], centre[1], R, cw),))
+    return _guarded(_plan_mission, hold, start, limits, t0, 0)
+
+
+@dataclass(frozen=True)
+class _Hold:
+    """The one-item mission of LOITER mode. Not a :class:`Mission`: a circle through the
+    vehicle's position is not a target, so the range limit of missions does not apply."""
+
+    items: tuple[Loiter, ...]
 
 
 def plan_goto(target: tuple[float, float], start: StartState, limits: GuidanceLimits,
               t0: float = 0.0, acceptance_radius_m: float = 2.0) -> MissionReference:
     """GUIDED mode: go to ``target`` (north, east in m) and loiter about it (end-loiter
-    settings of ``limits``)."""
-    mission = Mission((Waypoint(target[0], target[1], acceptance_radius_m),), name="goto")
+    settings of ``limits``). The target is checked with :func:`bounds.check_target`
+    (the range limit); raises :class:`GuidanceError` and nothing else."""
+    if not isinstance(target, (tuple, list)) or len(target) != 2:
+        raise GuidanceError(f"target: expected (north_m, east_m), got {target!r}")
+    north, east = bounds.check_target(target[0], target[1])
+    mission = _guarded(Mission, (_guarded(Waypoint, north, east, acceptance_radius_m),),
+                       "goto")
     return plan_mission(mission, start, limits, t0)
 
 

@@ -191,11 +191,7 @@ def make_knots(path: PathArrays, ph: Phases, dt_max: float, dphi_max: float,
     length E + 1, e.g. waypoints) or end the path."""
     E = len(path.length)
     dur = ph.duration.ravel()
-    turn_rate = (np.abs(path.curvature)[:, None] *
-                 np.stack([0.5 * (ph.v0[:, 0] + ph.v_peak), ph.v_peak,
-                           ph.v_peak], axis=1)).ravel()
-    count = np.where(dur > 0, np.maximum(1, np.ceil(np.maximum(
-        dur / dt_max, dur * turn_rate / dphi_max) - 1e-9)), 0).astype(int)
+    count = _phase_counts(path, ph, dt_max, dphi_max).astype(int)
     phase_id = np.repeat(np.arange(3 * E), count)
     first = np.repeat(np.cumsum(count) - count, count)
     i = np.arange(phase_id.size) - first
@@ -217,6 +213,25 @@ def make_knots(path: PathArrays, ph: Phases, dt_max: float, dphi_max: float,
     t, s, elem = t[keep], s[keep], elem[keep]
     p = path.points(elem, np.minimum(s, path.length[elem]))
     return Knots(t, p, elem)
+
+
+def _phase_counts(path: PathArrays, ph: Phases, dt_max: float, dphi_max: float
+                  ) -> np.ndarray:
+    """Knots per phase (3 E floats, phase-major) before thinning."""
+    dur = ph.duration.ravel()
+    turn_rate = (np.abs(path.curvature)[:, None] *
+                 np.stack([0.5 * (ph.v0[:, 0] + ph.v_peak), ph.v_peak,
+                           ph.v_peak], axis=1)).ravel()
+    return np.where(dur > 0, np.maximum(1, np.ceil(np.maximum(
+        dur / dt_max, dur * turn_rate / dphi_max) - 1e-9)), 0)
+
+
+def knot_count(path: PathArrays, ph: Phases, dt_max: float, dphi_max: float) -> float:
+    """How many knots :func:`make_knots` makes at most (before thinning), computed
+    without making them: a float, inf or NaN for a degenerate profile, so that a budget
+    can be checked before anything of that size is allocated."""
+    with np.errstate(all="ignore"):
+        return float(np.sum(_phase_counts(path, ph, dt_max, dphi_max))) + 1.0
 
 
 def _thin(t: np.ndarray, required: np.ndarray, dt_min: float) -> np.ndarray:
@@ -246,5 +261,5 @@ def _thin(t: np.ndarray, required: np.ndarray, dt_min: float) -> np.ndarray:
     return keep
 
 
-__all__ = ["Knots", "PathArrays", "Phases", "boundary_speeds", "forward_reach", "make_knots",
-           "max_start_speed", "phases"]
+__all__ = ["Knots", "PathArrays", "Phases", "boundary_speeds", "forward_reach", "knot_count",
+           "make_knots", "max_start_speed", "phases"]

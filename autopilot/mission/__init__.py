@@ -18,6 +18,9 @@ from autopilot.mission.mavlink import mission_from_items, mission_to_items
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,
+    LOITER_RADIUS_MAX_M,
+    LOITER_RADIUS_MIN_M,
+    MAX_RANGE_M,
     GeoOrigin,
     Loiter,
     Mission,
@@ -39,6 +42,9 @@ from autopilot.mission.progress import (
 __all__ = [
     "DEFAULT_ACCEPTANCE_RADIUS_M",
     "DEFAULT_LOITER_RADIUS_M",
+    "LOITER_RADIUS_MAX_M",
+    "LOITER_RADIUS_MIN_M",
+    "MAX_RANGE_M",
     "GeoOrigin",
     "ItemReached",
     "Loiter",

@@ -27,9 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from autopilot import geo
+from autopilot.mission import constants as mc
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,
+    MAX_RANGE_M,
     GeoOrigin,
     Loiter,
     Mission,
@@ -95,10 +97,13 @@ def _position(d: Mapping[str, Any], origin: GeoOrigin | None, index: int, kind: 
             raise MissionError("lat_deg", "latitude within +-90 and longitude within +-180 deg",
                                (lat, lon), index=index, kind=kind)
         north, east = geo.latlon_to_ned(lat, lon, origin.lat_deg, origin.lon_deg)
-        if math.hypot(north, east) > geo.MAX_RANGE_M:
-            raise MissionError("lat_deg", f"a position within {geo.MAX_RANGE_M / 1000:g} km "
-                               "of the origin (flat-earth conversion)", (lat, lon),
-                               index=index, kind=kind)
+        distance = math.hypot(north, east)
+        if distance > MAX_RANGE_M:
+            # the mission model's range limit, said here in the entry's own units (degrees)
+            raise MissionError("lat_deg, lon_deg", "a position within the range limit of "
+                               f"{MAX_RANGE_M / 1000:g} km of the origin "
+                               f"({distance / 1000:.4g} km away)", (lat, lon),
+                               index=index, kind=kind, result=mc.MAV_MISSION_INVALID_PARAM5_X)
         return north, east
     for name in ("north_m", "east_m"):
         if name not in d:

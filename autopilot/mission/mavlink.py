@@ -25,7 +25,10 @@ flat-earth approximation of :mod:`autopilot.geo`.
 
 Every refusal is a :class:`~autopilot.mission.model.MissionError` with the item's ``seq``,
 the MAVLink field ('param2', 'x', 'frame', 'command' ...), what was expected and the
-MAV_MISSION_RESULT to acknowledge with.
+MAV_MISSION_RESULT to acknowledge with. Positions farther than the range limit
+(:data:`~autopilot.mission.model.MAX_RANGE_M`, 10 km) from the origin are refused in every
+frame (field 'x, y', MAV_MISSION_INVALID_PARAM5_X), loiter radii outside 2..500 m too
+('param3').
 """
 
 from __future__ import annotations
@@ -39,6 +42,9 @@ from autopilot.mission.item import INT32_MAX, MissionItemInt
 from autopilot.mission.model import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     DEFAULT_LOITER_RADIUS_M,
+    LOITER_RADIUS_MAX_M,
+    LOITER_RADIUS_MIN_M,
+    MAX_RANGE_M,
     GeoOrigin,
     Loiter,
     Mission,
@@ -82,11 +88,13 @@ def _position(item: MissionItemInt, origin: GeoOrigin | None, name: str
                                index=item.seq, kind=name, result=mc.MAV_MISSION_INVALID_PARAM6_Y)
         north, east = geo.latlon_to_ned(lat, lon, origin.lat_deg, origin.lon_deg)
         depth = -item.z
-        if math.hypot(north, east) > geo.MAX_RANGE_M:
+        distance = math.hypot(north, east)
+        if distance > MAX_RANGE_M:
+            # the mission model's range limit, said here in the item's own units (degE7)
             raise MissionError(
-                "x", f"a position within {geo.MAX_RANGE_M / 1000:g} km of the mission origin "
-                "(flat-earth conversion)", (item.x, item.y), index=item.seq, kind=name,
-                result=mc.MAV_MISSION_INVALID_PARAM5_X)
+                "x, y", f"a position within the range limit of {MAX_RANGE_M / 1000:g} km of "
+                f"the mission origin ({distance / 1000:.4g} km away)", (item.x, item.y),
+                index=item.seq, kind=name, result=mc.MAV_MISSION_INVALID_PARAM5_X)
     else:
         raise MissionError(
             "frame", "MAV_FRAME_LOCAL_NED, MAV_FRAME_GLOBAL(_INT) or "
@@ -103,8 +111,10 @@ def _loiter_radius(item: MissionItemInt, name: str) -> tuple[float, bool]:
     r = item.param3
     if math.isnan(r) or r == 0.0:
         return DEFAULT_LOITER_RADIUS_M, True
-    if not math.isfinite(r):
-        raise MissionError("param3", "a finite signed radius in m (> 0 clockwise)", r,
+    if not (math.isfinite(r) and LOITER_RADIUS_MIN_M <= abs(r) <= LOITER_RADIUS_MAX_M):
+        raise MissionError("param3", f"a signed radius of {LOITER_RADIUS_MIN_M:g}.."
+                           f"{LOITER_RADIUS_MAX_M:g} m (> 0 clockwise; 0: the default "
+                           f"{DEFAULT_LOITER_RADIUS_M:g} m)", r,
                            index=item.seq, kind=name, result=mc.MAV_MISSION_INVALID_PARAM3)
     return abs(r), r > 0
 

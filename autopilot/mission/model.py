@@ -6,6 +6,9 @@ MISSION_ITEM_REACHED / MISSION_CURRENT refer to the same number. Positions are m
 the local NED frame (x north, y east) of the vehicle; latitude/longitude inputs are
 converted about the mission origin when the mission is loaded (:mod:`autopilot.geo`).
 
+Every position is within the range limit :data:`MAX_RANGE_M` (10 km) of the origin, every
+loiter radius within 2..500 m (see the constants for why).
+
 Every error is a :class:`MissionError` naming the item number, the field, what was expected
 and what came, and carrying the MAV_MISSION_RESULT code the mission protocol should put in
 its MISSION_ACK (``INVALID_PARAM2`` for a bad acceptance radius, ``UNSUPPORTED`` for an
@@ -34,6 +37,25 @@ DEFAULT_ACCEPTANCE_RADIUS_M = 2.0
 DEFAULT_LOITER_RADIUS_M = 20.0
 # Two consecutive waypoints closer than this (m) are "identical".
 IDENTICAL_WAYPOINT_TOL_M = 1e-3
+# Range limit of every target (m from the origin of the local frame): mission items in any
+# frame, the GUIDED go-to target and DO_REPOSITION (the guidance checks the last two with
+# autopilot.guidance.bounds.check_target). Why 10 km: a REMUS 100 covers about 120 km on a
+# charge (22 h at about 1.5 m/s), so an area of 10 km radius leaves the transit out and back
+# (20 km) a sixth of it; the flat-earth conversion of latitude/longitude (autopilot.geo)
+# misplaces a point at 10 km by at most 16 m at 45 deg latitude (1.6 km at 100 km); and the
+# planner's budget is sized from it: the longest go-to inside the area, 20 km from edge to
+# edge, at the lowest cruise speed (0.5 m/s) takes 40 000 s, within the 12 h and 25 000
+# knots of one plan (autopilot.guidance.bounds).
+MAX_RANGE_M = 10_000.0
+# Loiter radius range (m), for loiter items and the end loiter of the guidance. 2 m is the
+# default loiter acceptance band (|distance to the centre - radius| <= 2 m counts as on
+# the circle, autopilot.mission.progress): a smaller circle would be reached at its
+# centre; it is also about the REMUS 100's length (1.6 m). 500 m covers every circle the
+# guidance itself needs (the fastest planned speed 2.45 m/s at the smallest acceleration
+# limit, 0.7 x 0.02 m/s^2, turns on 429 m); a lap of it is 3.1 km (35 min at 1.5 m/s):
+# larger patterns are surveys, flown as waypoints.
+LOITER_RADIUS_MIN_M = 2.0
+LOITER_RADIUS_MAX_M = 500.0
 
 _MISSING = object()
 
@@ -184,7 +206,9 @@ class Loiter:
     north_m, east_m : float
         Centre in the local NED frame (m).
     radius_m : float
-        Circle radius (m), > 0. MAVLink param3 is the signed radius (> 0 clockwise).
+        Circle radius (m), within :data:`LOITER_RADIUS_MIN_M` ..
+        :data:`LOITER_RADIUS_MAX_M` (2..500 m). MAVLink param3 is the signed radius
+        (> 0 clockwise).
     clockwise : bool
         Direction seen from above with north up: clockwise is north -> east -> south
         (yaw increasing).
@@ -218,7 +242,12 @@ class Loiter:
     def __post_init__(self) -> None:
         for name in ("north_m", "east_m", "depth_m"):
             object.__setattr__(self, name, _finite(self, name, self.RESULTS))
-        object.__setattr__(self, "radius_m", _positive(self, "radius_m", self.RESULTS))
+        radius = _positive(self, "radius_m", self.RESULTS)
+        if not LOITER_RADIUS_MIN_M <= radius <= LOITER_RADIUS_MAX_M:
+            raise MissionError("radius_m", f"a radius of {LOITER_RADIUS_MIN_M:g}.."
+                               f"{LOITER_RADIUS_MAX_M:g} m", radius,
+                               result=mc.MAV_MISSION_INVALID_PARAM3)
+        object.__setattr__(self, "radius_m", radius)
         if not isinstance(self.clockwise, bool):
             raise MissionError("clockwise", "true or false", self.clockwise,
                                result=mc.MAV_MISSION_INVALID_PARAM3)
@@ -247,6 +276,16 @@ class Loiter:
 MissionItem = Waypoint | SpeedChange | Loiter
 ITEM_TYPES = (Waypoint, SpeedChange, Loiter)
 NAV_TYPES = (Waypoint, Loiter)
+
+
+def _check_range(item: Waypoint | Loiter, index: int) -> None:
+    """Refuse a position farther than :data:`MAX_RANGE_M` from the origin."""
+    distance = math.hypot(item.north_m, item.east_m)
+    if distance > MAX_RANGE_M:
+        raise MissionError(
+            "north_m, east_m", f"a position within the range limit of {MAX_RANGE_M / 1000:g} "
+            f"km of the origin ({distance / 1000:.4g} km away)", (item.north_m, item.east_m),
+            index=index, kind=item.kind, result=mc.MAV_MISSION_INVALID_PARAM5_X)
 
 
 @dataclass(frozen=True)
@@ -300,8 +339,9 @@ class Mission:
     Raises
     ------
     MissionError
-        An item of unknown type; two consecutive waypoints at the same position (closer
-        than 1 mm); an item after an unlimited loiter (it would never be flown).
+        An item of unknown type; a waypoint or loiter farther than :data:`MAX_RANGE_M`
+        from the origin; two consecutive waypoints at the same position (closer than
+        1 mm); an item after an unlimited loiter (it would never be flown).
     """
 
     items: tuple[MissionItem, ...]
@@ -326,6 +366,8 @@ class Mission:
                     item.kind, index=i, kind=item.kind)
             if isinstance(item, Loiter) and item.unlimited:
                 unlimited_at = i
+            if isinstance(item, NAV_TYPES):
+                _check_range(item, i)
             if isinstance(item, Waypoint) and prev is not None \
                     and isinstance(prev[1], Waypoint):
                 d = math.hypot(item.north_m - prev[1].north_m, item.east_m - prev[1].east_m)
@@ -379,6 +421,9 @@ def validated(index: int, kind: str, build):
 __all__ = [
     "DEFAULT_ACCEPTANCE_RADIUS_M",
     "DEFAULT_LOITER_RADIUS_M",
+    "LOITER_RADIUS_MAX_M",
+    "LOITER_RADIUS_MIN_M",
+    "MAX_RANGE_M",
     "GeoOrigin",
     "Loiter",
     "Mission",
