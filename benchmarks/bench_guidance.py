@@ -118,9 +118,13 @@ def bound_cases(limits: GuidanceLimits):
                           for k in range(bounds.MAX_PLAN_NAV_ITEMS)))
     # the most loiters (each entry tries 48 Dubins paths), the rest waypoints
     every = bounds.MAX_PLAN_NAV_ITEMS // bounds.MAX_PLAN_LOITERS
+    def serpentine(k: int) -> tuple[float, float]:
+        col = k % 25 if (k // 25) % 2 == 0 else 24 - k % 25
+        return 40.0 * (k // 25), 40.0 * col
+
     mixed = Mission(tuple(
-        Loiter(40.0 * (k % 25), 40.0 * (k // 25), 2.0 + (k % 7), k % 3 == 0, turns=0.25)
-        if k % every == 0 else Waypoint(40.0 * (k % 25) + 10.0, 40.0 * (k // 25))
+        Loiter(*serpentine(k), 10.0 + (k % 7), k % 3 == 0, turns=0.25)
+        if k % every == 0 else Waypoint(*serpentine(k))
         for k in range(bounds.MAX_PLAN_NAV_ITEMS)))
     # a survey near the knot limit with a jerk limit half its free jerk: re-timing passes
     lanes = lawnmower(200, 500.0, 20.0)

@@ -242,6 +242,19 @@ def test_the_work_budget_bounds_the_retiming_passes(monkeypatch):
         plan_mission(m, start, limited)
 
 
+def test_the_geometry_budget_bounds_the_rebuilds(monkeypatch):
+    m = Mission((Waypoint(60, 0), Waypoint(60, 60), Waypoint(0, 60)))
+    start = StartState(0, 0, 0, 1.5)
+    free = plan_mission(m, start, LIMITS)
+    j = np.linalg.norm(free.spline.evaluate_segments(np.linspace(0, 1, 41), 3), axis=2).max()
+    limited = LIMITS.replace(jerk_max_m_s3=0.5 * j)
+    # 3 waypoints + 16 for the end loiter's entry: one build
+    monkeypatch.setattr(bounds, "MAX_PLAN_GEOMETRY_WORK", 19)
+    assert plan_mission(m, start, LIMITS).iterations == 1
+    with pytest.raises(GuidanceError, match="rebuilt too often \\(2 times, 19 units each"):
+        plan_mission(m, start, limited)
+
+
 def test_knot_count_bounds_make_knots():
     segs = dubins(Pose(0, 0, 0), Pose(-30, 40, 2.0), 15.0, 15.0)
     segs.append(arc_from(segs[-1].end, 10.0, 1, 7.0))
@@ -304,11 +317,28 @@ def test_the_end_loiter_must_be_flyable_with_the_limits():
     LIMITS.replace(accel_max_m_s2=0.02, end_loiter_radius_m=4.5)
 
 
-def test_limits_that_bypassed_validation_still_give_a_guidance_error():
+def test_inputs_that_bypassed_validation_still_give_a_guidance_error():
     bad = LIMITS.replace()
     object.__setattr__(bad, "end_loiter_radius_m", 1e30)
     with pytest.raises(GuidanceError, match="end loiter radius 1e\\+30 m"):
         plan_goto((100.0, 0.0), REST, bad)
+    speed = SpeedChange(1.0)
+    object.__setattr__(speed, "speed_m_s", NAN)
+    with pytest.raises(GuidanceError):
+        plan_mission(Mission((speed, Waypoint(100.0, 0.0))), REST, LIMITS)
+
+
+def test_a_yaw_of_many_turns_is_wrapped():
+    # a heading of many turns is flown as that heading (to rounding: 1e6 rad carries
+    # 1e-10 rad); beyond 2^53 rad a yaw has no direction left, but it still plans
+    for yaw in (700.0, -1e6, 1e17, -1e300):
+        start = StartState(0.0, 0.0, yaw, 1.0)
+        assert abs(start.yaw_rad) <= math.pi
+        ref = plan_goto((100.0, 50.0), start, LIMITS)
+        r = ref.sample(ref.t0)
+        assert math.hypot(r.xd1, r.yd1) == pytest.approx(1.0)
+        if abs(yaw) < 1e7:
+            assert (r.xd1, r.yd1) == pytest.approx((math.cos(yaw), math.sin(yaw)), abs=1e-8)
 
 
 # --------------------------------------------------------------------------- NaN / inf
@@ -423,7 +453,8 @@ def extreme_missions(draw):
 
 start_position = mostly(st.floats(-7000, 7000),
                         st.sampled_from([0.0, 10_000.0, 15_000.0, -20_001.0, 2e5, 1e300]))
-start_state = st.builds(StartState, start_position, start_position, st.floats(-10.0, 10.0),
+start_state = st.builds(StartState, start_position, start_position,
+                        mostly(st.floats(-10.0, 10.0), st.sampled_from([1e9, -1e17, 1e300])),
                         mostly(st.floats(0.0, 3.0), st.sampled_from([0.0, 2.5, 100.0])))
 start_time = mostly(st.one_of(st.just(0.0), st.floats(-1e9, 1e9)),
                     st.sampled_from([1e9, -1e9, 1e12, NAN, INF]))

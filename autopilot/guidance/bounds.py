@@ -13,24 +13,26 @@ no accepted plan exceeds the budget below and every refusal is a
   be outside the area (an overshoot, a current); farther than that its state is not
   credible, and the budget is sized for go-tos starting there.
 - **Loiter radii**: 2..500 m (:data:`LOITER_RADIUS_MIN_M`, :data:`LOITER_RADIUS_MAX_M`).
-- **Size and duration**: at most :data:`MAX_PLAN_NAV_ITEMS` navigation items, of them at most
-  :data:`MAX_PLAN_LOITERS` loiters (the entry into a circle tries 48 Dubins paths, about
-  2 ms: 200 loiters are 0.35 s of geometry); a lower bound
-  of the planned duration (straight lines at the highest planned speed, loiter times) is
-  checked before the geometry is built, the exact duration and the number of knots of
-  every re-timing pass before its knots are made (:func:`check_pass`): at most
-  :data:`MAX_PLAN_DURATION_S` (12 h, about half the REMUS 100's 22 h endurance) and
-  :data:`MAX_PLAN_KNOTS` (25 000: the 12 h at the 2 s knot spacing plus turns), and at most
-  :data:`MAX_PLAN_KNOT_WORK` knots summed over all passes.
+- **Size**: at most :data:`MAX_PLAN_NAV_ITEMS` navigation items (twice the vehicle's default
+  mission size), of them at most :data:`MAX_PLAN_LOITERS` loiters (entering a circle tries
+  48 Dubins paths: 200 loiters are about 0.3 s of geometry).
+- **Duration and knots**: a lower bound of the planned duration (straight lines at the
+  highest planned speed, the loiters' times) is checked before the geometry is built; the
+  exact duration and the number of knots of every re-timing pass before its knots are made
+  (:class:`PlanWork`): at most :data:`MAX_PLAN_DURATION_S` (12 h, about half the REMUS
+  100's 22 h endurance) and :data:`MAX_PLAN_KNOTS` (25 000: 12 h at the 2 s knot spacing,
+  plus turns).
+- **Work**: at most :data:`MAX_PLAN_KNOT_WORK` knots summed over the re-timing passes
+  (three passes at the knot limit; normal missions need one to three), and
+  :data:`MAX_PLAN_GEOMETRY_WORK` units of path building (:class:`PlanWork`).
 - **Times**: the start time ``t0`` within :data:`MAX_T0_S` (1e9 s, 32 years: spline times
   keep a resolution of 1e-7 s).
 
-The budget this gives (``benchmarks/bench_guidance.py`` measures it on the development
-machine, 2 shared cores): one plan holds at most 25 000 knots (about 1.5 kB each while
-planning: <= 40 MB peak), and makes at most 75 000 knots over its re-timing passes (three
-passes at the knot limit; normal missions need one to three): about 1 s at worst, 0.2 -
-0.4 s for a plan at the knot limit in one pass. The 100-waypoint benchmark missions need
-2 500 - 3 800 knots in one pass (about 0.1 s).
+The budget this gives (``benchmarks/bench_guidance.py`` measures the worst cases on the
+development machine, 2 shared cores): one plan holds at most 25 000 knots, about 1.5 kB
+each while planning, so at most about 40 MB of peak memory; it takes at most about 1 s (a
+plan at the knot limit in one pass 0.1 - 0.4 s depending on the load; the 100-waypoint
+benchmark missions, 2 500 - 3 800 knots, about 0.1 s).
 """
 
 from __future__ import annotations
@@ -56,6 +58,8 @@ MAX_PLAN_LOITERS = 200
 MAX_PLAN_DURATION_S = 43_200.0   # 12 h
 MAX_PLAN_KNOTS = 25_000
 MAX_PLAN_KNOT_WORK = 75_000      # knots summed over the re-timing passes of one plan
+GEOMETRY_UNITS_PER_LOITER = 16
+MAX_PLAN_GEOMETRY_WORK = 40_000  # ten builds of the largest mission, 800 waypoints + 200 loiters
 MAX_T0_S = 1e9
 
 
@@ -166,27 +170,51 @@ def check_mission(mission: Mission, north_m: float, east_m: float, limits,
                             f"{_hours(MAX_PLAN_DURATION_S)}")
 
 
-def check_pass(n_knots: float, duration_s: float, work: float) -> float:
-    """Check one re-timing pass before its knots are made: ``n_knots`` knots (an upper
-    bound: :func:`autopilot.guidance.profile.knot_count`), the planned ``duration_s``, and
-    ``work``, the knots of the passes before. Returns the work including this pass."""
-    if not duration_s <= MAX_PLAN_DURATION_S:
-        raise GuidanceError(f"the plan lasts {_hours(duration_s)}: at most "
-                            f"{_hours(MAX_PLAN_DURATION_S)} (shorten the mission or raise the "
-                            f"speed)")
-    if not n_knots <= MAX_PLAN_KNOTS:
-        raise GuidanceError(f"the plan needs {n_knots:.0f} knots: at most {MAX_PLAN_KNOTS} "
-                            f"(shorten the mission, fewer tight turns or loiter laps)")
-    work += n_knots
-    if work > MAX_PLAN_KNOT_WORK:
-        raise GuidanceError(f"re-timing needs more than {MAX_PLAN_KNOT_WORK} knots of work "
-                            f"in all (this pass {n_knots:.0f}): the limits are exceeded in too "
-                            f"many places; shorten the mission or relax the limits")
-    return work
+class PlanWork:
+    """The work of one plan so far, checked against the budget before each step.
+
+    Geometry: every build of the path (once per re-timing pass, more while the run-in or
+    the transition to the end loiter is lengthened) costs one unit per waypoint and 16 per
+    loiter circle entered (the end loiter included: the entry tries 48 Dubins paths),
+    at most :data:`MAX_PLAN_GEOMETRY_WORK` units in all. Knots: every pass is checked
+    before its knots are made (:meth:`knots`).
+    """
+
+    def __init__(self, navs) -> None:
+        loiters = sum(1 for nav in navs if nav.kind == "loiter")
+        self.geometry_units = len(navs) - loiters + GEOMETRY_UNITS_PER_LOITER * (loiters + 1)
+        self.geometry_done = 0
+        self.knots_done = 0.0
+
+    def geometry(self) -> None:
+        """Charge one build of the path (before it is built)."""
+        self.geometry_done += self.geometry_units
+        if self.geometry_done > MAX_PLAN_GEOMETRY_WORK:
+            raise GuidanceError(
+                f"the path was rebuilt too often ({self.geometry_done // self.geometry_units} "
+                f"times, {self.geometry_units} units each; at most {MAX_PLAN_GEOMETRY_WORK} "
+                f"units): the run-in, the end loiter or re-timing did not settle; fewer items "
+                f"or relaxed limits")
+
+    def knots(self, n_knots: float, duration_s: float) -> None:
+        """Charge one re-timing pass before its knots are made: ``n_knots`` knots (an upper
+        bound: :func:`autopilot.guidance.profile.knot_count`) over ``duration_s``."""
+        if not duration_s <= MAX_PLAN_DURATION_S:
+            raise GuidanceError(f"the plan lasts {_hours(duration_s)}: at most "
+                                f"{_hours(MAX_PLAN_DURATION_S)} (shorten the mission or raise "
+                                f"the speed)")
+        if not n_knots <= MAX_PLAN_KNOTS:
+            raise GuidanceError(f"the plan needs {n_knots:.0f} knots: at most {MAX_PLAN_KNOTS} "
+                                f"(shorten the mission, fewer tight turns or loiter laps)")
+        self.knots_done += n_knots
+        if self.knots_done > MAX_PLAN_KNOT_WORK:
+            raise GuidanceError(f"re-timing needs more than {MAX_PLAN_KNOT_WORK} knots of work "
+                                f"in all (this pass {n_knots:.0f}): the limits are exceeded in "
+                                f"too many places; shorten the mission or relax the limits")
 
 
-__all__ = ["LOITER_RADIUS_MAX_M", "LOITER_RADIUS_MIN_M", "MAX_PLAN_DURATION_S",
-           "MAX_PLAN_KNOTS", "MAX_PLAN_KNOT_WORK", "MAX_PLAN_LOITERS", "MAX_PLAN_NAV_ITEMS",
-           "MAX_RANGE_M",
-           "MAX_START_RANGE_M", "MAX_T0_S", "GuidanceError", "check_mission", "check_pass",
+__all__ = ["GEOMETRY_UNITS_PER_LOITER", "LOITER_RADIUS_MAX_M", "LOITER_RADIUS_MIN_M",
+           "MAX_PLAN_DURATION_S", "MAX_PLAN_GEOMETRY_WORK", "MAX_PLAN_KNOTS",
+           "MAX_PLAN_KNOT_WORK", "MAX_PLAN_LOITERS", "MAX_PLAN_NAV_ITEMS", "MAX_RANGE_M",
+           "MAX_START_RANGE_M", "MAX_T0_S", "GuidanceError", "PlanWork", "check_mission",
            "check_radius", "check_start", "check_t0", "check_target"]

@@ -84,6 +84,7 @@ TWO_PI = 2.0 * math.pi
 N_LOITER_CANDIDATES = 16      # entry points tried on a loiter circle
 SETTLE_SWEEP_RAD = math.pi / 2  # circle flown at the loiter speed before the junction
 CHECK_FRACTIONS = np.linspace(0.0, 1.0, 11)[1:]   # dense limit check within each segment
+YAW_WRAP_RAD = 100.0            # start yaws beyond this are wrapped into [-pi, pi]
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,9 @@ class StartState:
                 raise GuidanceError(f"start.{name}: expected a finite number, got {v!r}")
         if self.speed_m_s < 0:
             raise GuidanceError(f"start.speed_m_s: expected >= 0, got {self.speed_m_s!r}")
+        if abs(self.yaw_rad) > YAW_WRAP_RAD:
+            # an unwrapped yaw of many turns: the geometry needs it within a turn
+            object.__setattr__(self, "yaw_rad", math.remainder(self.yaw_rad, TWO_PI))
 
 
 @dataclass(frozen=True)
@@ -563,9 +567,14 @@ _NUMERIC_FAILURES = (ArithmeticError, ValueError, MemoryError, IndexError, Asser
 
 
 def _guarded(plan, *args) -> MissionReference:
-    """``plan(*args)``, with any numerical failure reported as a GuidanceError."""
+    """``plan(*args)``, with any numerical failure reported as a GuidanceError (a plan
+    with a non-finite coefficient included: inputs that bypassed validation)."""
     try:
-        return plan(*args)
+        out = plan(*args)
+        if isinstance(out, MissionReference) and not (
+                np.all(np.isfinite(out.spline.coeffs)) and math.isfinite(out.junction_s)):
+            raise GuidanceError("planning failed numerically (a non-finite reference)")
+        return out
     except GuidanceError:
         raise
     except MissionError as exc:
@@ -652,15 +661,14 @@ def _plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
     run_in = 0.0
     transition = math.pi / 4
     last_error = ""
-    work = 0.0                  # knots made so far (the budget of bounds.check_pass)
+    work = bounds.PlanWork(navs)
     for iteration in range(1, limits.max_iterations + 1):
         geom = _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in,
-                               transition, factors, cache)
+                               transition, factors, cache, work)
         geom, run_in, transition, arrays, caps, accs, b = geom
         ph = phases(arrays.length, caps, accs, b)
-        work = bounds.check_pass(
-            knot_count(arrays, ph, limits.knot_interval_s, limits.knot_angle_rad),
-            float(ph.t_boundary[-1]), work)
+        work.knots(knot_count(arrays, ph, limits.knot_interval_s, limits.knot_angle_rad),
+                   float(ph.t_boundary[-1]))
         required = np.zeros(len(geom.pieces) + 1, dtype=bool)
         required[list(geom.events)] = True
         required[geom.final_entry_boundary] = True
@@ -695,10 +703,11 @@ def _plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
 
 
 def _build_feasible(navs, pose0, v0, limits, final_wp, final_speed, run_in, transition,
-                    factors, cache):
+                    factors, cache, work: bounds.PlanWork):
     """Geometry and profile with a run-in long enough to brake from ``v0`` and a
     transition arc long enough to reach the loiter speed before the settle arc."""
     for _ in range(20):
+        work.geometry()
         geom = _geometry(navs, pose0, final_speed, run_in, limits, final_wp, final_speed,
                          transition, cache, v0)
         arrays = PathArrays.from_segments([p.seg for p in geom.pieces])
