@@ -59,7 +59,9 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -289,7 +291,7 @@ def _clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else (hi if v > hi else v)
 
 
-def _nav_items(mission: Mission, limits: GuidanceLimits, first_item: int):
+def _nav_items(mission: Mission | _Hold, limits: GuidanceLimits, first_item: int):
     """Navigation items from ``first_item`` with the cruise speed in effect for each,
     and the planned-time bookkeeping for speed items (seq -> index of the next nav)."""
     lo, hi = limits.plan_speed_range
@@ -566,7 +568,10 @@ def _describe(geom: _Geometry, piece: int, t: float) -> str:
 _NUMERIC_FAILURES = (ArithmeticError, ValueError, MemoryError, IndexError, AssertionError)
 
 
-def _guarded(plan, *args) -> MissionReference:
+_T = TypeVar("_T")
+
+
+def _guarded(plan: Callable[..., _T], *args: Any) -> _T:
     """``plan(*args)``, with any numerical failure reported as a GuidanceError (a plan
     with a non-finite coefficient included: inputs that bypassed validation)."""
     try:
@@ -635,7 +640,7 @@ def plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
     return _guarded(_plan_mission, mission, start, limits, t0, first_item)
 
 
-def _plan_mission(mission: Mission, start: StartState, limits: GuidanceLimits,
+def _plan_mission(mission: Mission | _Hold, start: StartState, limits: GuidanceLimits,
                   t0: float, first_item: int) -> MissionReference:
     """:func:`plan_mission` after its inputs are checked."""
     navs, speed_items, _ = _nav_items(mission, limits, first_item)
