@@ -91,17 +91,19 @@ def _run(plan):
 
 
 def bench_bound(plan, repeats: int = 3):
-    """Best planning time (s) over ``repeats``, peak traced memory (MB), result, refusal."""
-    times = []
+    """Best wall and CPU planning times (s) over ``repeats`` (CPU time does not count the
+    waits of a loaded machine), peak traced memory (MB), result, refusal."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ref, why = _run(plan)
-        times.append(time.perf_counter() - t0)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     tracemalloc.start()
     _run(plan)
     peak = tracemalloc.get_traced_memory()[1] / 1e6
     tracemalloc.stop()
-    return min(times), peak, ref, why
+    return min(wall), min(cpu), peak, ref, why
 
 
 def bound_cases(limits: GuidanceLimits):
@@ -157,10 +159,10 @@ def bench_bounds(limits: GuidanceLimits) -> None:
           f"{bounds.MAX_START_RANGE_M / 1e3:g} km, <= {bounds.MAX_PLAN_NAV_ITEMS} navigation "
           f"items, <= {bounds.MAX_PLAN_DURATION_S / 3600:g} h, <= {bounds.MAX_PLAN_KNOTS} knots "
           f"a pass, <= {bounds.MAX_PLAN_KNOT_WORK} knots of work")
-    print(f"{'case':46s} {'knots':>6s} {'passes':>6s} {'plan (h)':>8s} {'time (s)':>8s} "
-          f"{'peak (MB)':>9s}  result")
+    print(f"{'case':46s} {'knots':>6s} {'passes':>6s} {'plan (h)':>8s} {'wall (s)':>8s} "
+          f"{'CPU (s)':>7s} {'peak (MB)':>9s}  result")
     for name, plan in bound_cases(limits):
-        t, peak, ref, why = bench_bound(plan)
+        t, c, peak, ref, why = bench_bound(plan)
         if ref is not None:
             cols = (f"{ref.spline.n_segments + 1:6d} {ref.iterations:6d} "
                     f"{ref.mission_time_s / 3600:8.2f}")
@@ -168,7 +170,7 @@ def bench_bounds(limits: GuidanceLimits) -> None:
         else:
             cols = f"{'-':>6s} {'-':>6s} {'-':>8s}"
             result = "refused: " + why[:70]
-        print(f"{name:46s} {cols} {t:8.3f} {peak:9.1f}  {result}")
+        print(f"{name:46s} {cols} {t:8.3f} {c:7.3f} {peak:9.1f}  {result}")
 
 
 def main() -> None:

@@ -28,17 +28,25 @@ no accepted plan exceeds the budget below and every refusal is a
 - **Times**: the start time ``t0`` within :data:`MAX_T0_S` (1e9 s, 32 years: spline times
   keep a resolution of 1e-7 s).
 
-The budget this gives (``benchmarks/bench_guidance.py`` measures the worst cases on the
-development machine, 2 shared cores): one plan holds at most 25 000 knots, about 1.5 kB
-each while planning, so at most about 40 MB of peak memory; it takes at most about 1 s (a
-plan at the knot limit in one pass 0.1 - 0.4 s depending on the load; the 100-waypoint
-benchmark missions, 2 500 - 3 800 knots, about 0.1 s).
+The budget this gives, on the development machine (2 shared cores; CPU time, which the
+load of other processes does not inflate; ``benchmarks/bench_guidance.py`` measures the
+worst cases):
+
+- memory: at most 25 000 knots, about 1.5 kB each while planning: <= 40 MB peak
+  (measured at the limits: 29 - 36 MB);
+- time, by construction: 75 000 knots of passes at about 5.5 us each (0.4 s) and 24 000
+  units of path building (the first build about 75 us a unit, rebuilds 16 us: 0.6 s),
+  so about 1 s of CPU at most; measured at the limits 0.05 - 0.13 s for one-pass go-tos
+  and loiters at the knot limit, 0.33 s for a 3-pass survey near it, 0.47 s for 200
+  loiters and 800 waypoints. The 100-waypoint benchmark missions (2 500 - 3 800 knots)
+  take 0.06 - 0.11 s.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -48,6 +56,7 @@ from autopilot.mission.model import (
     MAX_RANGE_M,
     Loiter,
     Mission,
+    MissionError,
     SpeedChange,
 )
 from autopilot.validation import ParameterError
@@ -59,12 +68,31 @@ MAX_PLAN_DURATION_S = 43_200.0   # 12 h
 MAX_PLAN_KNOTS = 25_000
 MAX_PLAN_KNOT_WORK = 75_000      # knots summed over the re-timing passes of one plan
 GEOMETRY_UNITS_PER_LOITER = 16
-MAX_PLAN_GEOMETRY_WORK = 40_000  # ten builds of the largest mission, 800 waypoints + 200 loiters
+MAX_PLAN_GEOMETRY_WORK = 24_000  # six builds of the largest mission (800 waypoints, 200 loiters)
 MAX_T0_S = 1e9
 
 
 class GuidanceError(ParameterError):
     """A mission cannot be made into a feasible reference; the message says why."""
+
+
+# Numerical failures the boundary turns into GuidanceError (LinAlgError is a ValueError).
+NUMERIC_FAILURES = (ArithmeticError, ValueError, MemoryError, IndexError, AssertionError)
+_T = TypeVar("_T")
+
+
+def guarded(call: Callable[..., _T], *args: Any) -> _T:
+    """``call(*args)`` with a MissionError or a numerical failure (overflow, a singular
+    system, numpy's ValueError, MemoryError) reported as a :class:`GuidanceError`."""
+    try:
+        return call(*args)
+    except GuidanceError:
+        raise
+    except MissionError as exc:
+        raise GuidanceError(str(exc)) from None
+    except NUMERIC_FAILURES as exc:
+        raise GuidanceError(f"planning failed numerically ({type(exc).__name__}: {exc})"
+                            ) from None
 
 
 def _finite(value: Any, what: str) -> float:
@@ -216,5 +244,6 @@ class PlanWork:
 __all__ = ["GEOMETRY_UNITS_PER_LOITER", "LOITER_RADIUS_MAX_M", "LOITER_RADIUS_MIN_M",
            "MAX_PLAN_DURATION_S", "MAX_PLAN_GEOMETRY_WORK", "MAX_PLAN_KNOTS",
            "MAX_PLAN_KNOT_WORK", "MAX_PLAN_LOITERS", "MAX_PLAN_NAV_ITEMS", "MAX_RANGE_M",
-           "MAX_START_RANGE_M", "MAX_T0_S", "GuidanceError", "PlanWork", "check_mission",
-           "check_radius", "check_start", "check_t0", "check_target"]
+           "MAX_START_RANGE_M", "MAX_T0_S", "NUMERIC_FAILURES", "GuidanceError", "PlanWork",
+           "check_mission", "check_radius", "check_start", "check_t0", "check_target",
+           "guarded"]

@@ -59,9 +59,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
 
 import numpy as np
 
@@ -80,7 +78,7 @@ from autopilot.guidance.profile import (
     max_start_speed,
     phases,
 )
-from autopilot.mission.model import Loiter, Mission, MissionError, SpeedChange, Waypoint
+from autopilot.mission.model import Loiter, Mission, SpeedChange, Waypoint
 
 TWO_PI = 2.0 * math.pi
 N_LOITER_CANDIDATES = 16      # entry points tried on a loiter circle
@@ -564,29 +562,7 @@ def _describe(geom: _Geometry, piece: int, t: float) -> str:
     return f"{where} at t = {t:.2f} s"
 
 
-# Numerical failures the boundary turns into GuidanceError (LinAlgError is a ValueError).
-_NUMERIC_FAILURES = (ArithmeticError, ValueError, MemoryError, IndexError, AssertionError)
-
-
-_T = TypeVar("_T")
-
-
-def _guarded(plan: Callable[..., _T], *args: Any) -> _T:
-    """``plan(*args)``, with any numerical failure reported as a GuidanceError (a plan
-    with a non-finite coefficient included: inputs that bypassed validation)."""
-    try:
-        out = plan(*args)
-        if isinstance(out, MissionReference) and not (
-                np.all(np.isfinite(out.spline.coeffs)) and math.isfinite(out.junction_s)):
-            raise GuidanceError("planning failed numerically (a non-finite reference)")
-        return out
-    except GuidanceError:
-        raise
-    except MissionError as exc:
-        raise GuidanceError(str(exc)) from None
-    except _NUMERIC_FAILURES as exc:
-        raise GuidanceError(f"planning failed numerically ({type(exc).__name__}: {exc})"
-                            ) from None
+_guarded = bounds.guarded
 
 
 def _check_call(start: StartState, limits: GuidanceLimits, t0: float) -> float:
@@ -695,6 +671,9 @@ def _plan_mission(mission: Mission | _Hold, start: StartState, limits: GuidanceL
                                  ends[3])
         bad = _violations(spline, limits)
         if not bad:
+            if not (np.all(np.isfinite(spline.coeffs)) and math.isfinite(t_end)):
+                # only inputs that bypassed validation get here
+                raise GuidanceError("planning failed numerically (a non-finite reference)")
             return _reference(mission, geom, ph, spline, circle, t0, first_item, skipped,
                               speed_items, iteration)
         seg, what, value, limit, _ = bad[0]
