@@ -4,6 +4,13 @@
     auv-sim --udp 14550 --lockstep           # deterministic, as fast as the autopilot
     auv-sim --udp 14550 --lockstep --speedup 4   # the same run, at most 4x real time
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
+    auv-sim --udp 14550 --max-peers 8        # relay to at most 8 peers (default 32)
+
+The port is a hub (sim/hub.py): at most --max-peers peers (default 32; a new one
+evicts the least recently heard, never the vehicle), each limited to --peer-rate
+datagrams per second of sim or wall time, whichever is more (default 4000, burst 400:
+never reached by an autopilot, lockstep included), relayed in bounded chunks between
+physics steps.
 """
 
 from __future__ import annotations
@@ -18,12 +25,15 @@ from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from sim.config import SimSettings
 from sim.disturbances import DISTURBANCES, paper_disturbance
+from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
 from sim.plant import Plant
 from sim.server import SimServer
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="auv-sim", description=__doc__.split("\n")[1])
+    ap = argparse.ArgumentParser(prog="auv-sim", description=__doc__.split("\n")[0],
+                                 epilog=__doc__.split("\n\n", 2)[2],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--udp", type=int, default=14550, metavar="PORT",
                     help="UDP port on 127.0.0.1 to own and relay (default 14550)")
     ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
@@ -36,7 +46,17 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run N times faster than real time; with --lockstep: at most N "
                          "times (the same run, slow enough for MAVProxy or QGroundControl)")
     ap.add_argument("--command-timeout", type=float, default=1.0, metavar="S",
-                    help="zero the actuators after S s without a command (default 1)")
+                    help="zero the actuators when the last command is S s of sim time old "
+                         "(lockstep: when a step waited S s of wall time for its command) "
+                         "(default 1)")
+    ap.add_argument("--max-peers", type=int, default=DEFAULT_MAX_PEERS, metavar="N",
+                    help="relay to at most N peers; a new one evicts the least recently "
+                         f"heard, never the vehicle (default {DEFAULT_MAX_PEERS})")
+    ap.add_argument("--peer-rate", type=float, default=DEFAULT_PEER_RATE_HZ, metavar="HZ",
+                    help="per-peer input limit, datagrams per second of sim or wall time, "
+                         f"whichever is more (default {DEFAULT_PEER_RATE_HZ:g})")
+    ap.add_argument("--peer-burst", type=int, default=DEFAULT_PEER_BURST, metavar="N",
+                    help=f"per-peer burst allowance, datagrams (default {DEFAULT_PEER_BURST})")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--initial-yaw-deg", type=float, default=0.0)
@@ -53,6 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--cpu", type=int, default=None, metavar="N",
                     help="pin the process to CPU N (lockstep runs fastest with sim and "
                          "autopilot on the same CPU)")
+    ap.add_argument("--timing", action="store_true",
+                    help="at exit, print the real-time steps' lateness and intervals")
     ap.add_argument("--quiet", action="store_true", help="no status lines on stderr")
     return ap
 
@@ -67,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             port=args.udp, rate_hz=args.rate_hz, substeps=args.substeps, clock=clock,
             speedup=args.speedup if clock == "speedup" else 1.0,
             max_speedup=args.speedup if clock == "lockstep" else None,
-            command_timeout_s=args.command_timeout,
+            command_timeout_s=args.command_timeout, max_peers=args.max_peers,
+            peer_rate_hz=args.peer_rate, peer_burst=args.peer_burst,
             origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1],
             initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
             initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,
@@ -80,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     log = (lambda text: None) if args.quiet else (lambda text: print(text, file=sys.stderr,
                                                                        flush=True))
     try:
-        server = SimServer(settings, plant, log=log)
+        server = SimServer(settings, plant, log=log, timing=args.timing)
     except OSError as exc:
         print(f"auv-sim: error: cannot bind 127.0.0.1:{args.udp}: {exc.strerror}",
               file=sys.stderr)
@@ -102,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
         server.close()
     log(f"auv-sim: stopped at t = {server.t:.3f} s after {stats.steps} steps, "
         f"{stats.commands} commands, {stats.rx_datagrams} datagrams received")
+    log(f"auv-sim: hub: {stats.relayed} relayed sends, {stats.rate_limited} rate-limited, "
+        f"{stats.relay_dropped} dropped from the relay queue, {stats.evicted} peers evicted, "
+        f"{stats.refused} refused, at most {stats.max_peers_seen} peers")
+    if args.timing:
+        print(server.timing_report(), file=sys.stderr, flush=True)
     if server.lockstep_wall is not None and server.lockstep_steps:
         wall = server.lockstep_wall
         log(f"auv-sim: lockstep {server.lockstep_steps} steps in {wall:.3f} s wall: "

@@ -6,8 +6,14 @@ import math
 from dataclasses import dataclass
 
 from autopilot.validation import ParameterError, fail, require_finite, require_positive
+from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
 
 CLOCK_MODES = ("realtime", "speedup", "lockstep")
+MAX_PEERS_LIMIT = 1024
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -26,11 +32,21 @@ class SimSettings:
         'realtime', 'speedup' (``speedup`` times real time) or 'lockstep' (step k is
         integrated only after the command for step k arrived).
     command_timeout_s : float
-        Wall-clock time without an actuator command after which the actuators are
-        zeroed and a STATUSTEXT sent; in lockstep, how long a step waits for its command
-        before the sim free-runs in real time until commands return.
+        Real time and speed-up: sim time for which the last actuator command acts (counted
+        from the step at which it arrived); then the actuators are zeroed and a STATUSTEXT
+        sent. Lockstep: wall time a step waits for its own command before the sim
+        free-runs in real time with zero actuators until commands return. At least one
+        step (``1 / rate_hz``).
     peer_timeout_s : float
         A peer that sent nothing for this long (wall clock) is no longer relayed to.
+    max_peers : int
+        Most peers relayed to at once (default 32); a new peer beyond it evicts the least
+        recently heard one, never the vehicle (see :mod:`sim.hub`).
+    peer_rate_hz, peer_burst : float, int
+        Per-peer input rate limit: a token bucket of ``peer_burst`` datagrams (default
+        400) refilled at ``peer_rate_hz`` datagrams per second of sim time or wall time,
+        whichever advanced more (default 4000, twice what a 1 kHz autopilot sends, so a
+        lockstep autopilot is never limited at any speed). Input over it is dropped.
     origin_lat_deg, origin_lon_deg : float
         Geodetic origin of the local NED frame (for GLOBAL_POSITION_INT).
     position_noise_m, yaw_noise_rad : float
@@ -54,6 +70,9 @@ class SimSettings:
     speedup: float = 1.0
     command_timeout_s: float = 1.0
     peer_timeout_s: float = 10.0
+    max_peers: int = DEFAULT_MAX_PEERS
+    peer_rate_hz: float = DEFAULT_PEER_RATE_HZ
+    peer_burst: int = DEFAULT_PEER_BURST
     origin_lat_deg: float = 41.5265
     origin_lon_deg: float = -70.6731
     initial_x_m: float = 0.0
@@ -70,7 +89,13 @@ class SimSettings:
     def __post_init__(self) -> None:
         if not (isinstance(self.port, int) and 0 < self.port < 65536):
             fail("port", "an integer in 1..65535", self.port)
-        require_positive(self, "rate_hz", "speedup", "command_timeout_s", "peer_timeout_s")
+        require_positive(self, "rate_hz", "speedup", "command_timeout_s", "peer_timeout_s",
+                         "peer_rate_hz")
+        if not (_is_int(self.max_peers) and 2 <= self.max_peers <= MAX_PEERS_LIMIT):
+            fail("max_peers", f"an integer in 2..{MAX_PEERS_LIMIT} (the vehicle and at least "
+                 "one ground station)", self.max_peers)
+        if not (_is_int(self.peer_burst) and self.peer_burst >= 1):
+            fail("peer_burst", "an integer >= 1 (datagrams)", self.peer_burst)
         if not isinstance(self.substeps, int) or self.substeps < 1:
             fail("substeps", "an integer >= 1", self.substeps)
         if self.clock not in CLOCK_MODES:
@@ -96,6 +121,9 @@ class SimSettings:
         if self.rate_hz > 1000:
             fail("rate_hz", "at most 1000 (state timestamps are whole milliseconds)",
                  self.rate_hz)
+        if self.command_timeout_s * self.rate_hz < 1.0 - 1e-9:
+            fail("command_timeout_s", f"at least one step ({1.0 / self.rate_hz:g} s)",
+                 self.command_timeout_s)
 
     @property
     def dt(self) -> float:

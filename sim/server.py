@@ -2,7 +2,12 @@
 
 Network: the sim binds 127.0.0.1:<port>. Every datagram it receives is relayed unchanged
 to every other peer heard from within ``peer_timeout_s`` (a MAVLink hub), so the
-autopilot and any number of ground stations share one network by sending to this port.
+autopilot and ground stations share one network by sending to this port. The hub
+(:mod:`sim.hub`) registers at most ``max_peers`` peers (default 32; a new one evicts the
+least recently heard, never the vehicle), limits each peer's input to ``peer_rate_hz``
+datagrams per second of sim or wall time (burst ``peer_burst``), and relays from a bounded
+queue in bounded chunks between physics steps, so no burst of traffic delays a step by
+more than one chunk.
 
 Per step the sim sends one datagram with LOCAL_POSITION_NED and ATTITUDE (time_boot_ms =
 sim time) to every peer; GLOBAL_POSITION_INT at 10 Hz and SYSTEM_TIME at 1 Hz of sim time;
@@ -14,17 +19,24 @@ Clock modes: real time; ``speedup`` N (the same loop paced N times faster); lock
 (step k is integrated only after the command whose ``time_usec`` is the sim time of step
 k arrived; before the first command the sim holds step 0 and re-sends it every 0.1 s),
 optionally also paced to at most ``max_speedup`` times real time.
-No command for ``command_timeout_s``: actuators zeroed, a STATUSTEXT, and (lockstep) the
-sim free-runs in real time until a command for the current step arrives.
+Command timeout: in real time and ``speedup``, the last command acts for at most
+``command_timeout_s`` of sim time (counted in steps from the step at which it arrived), so
+a dead autopilot's command acts equally long at any speed-up; then the actuators are
+zeroed and a STATUSTEXT sent. In lockstep no step ever uses a stale command: a step waits
+up to ``command_timeout_s`` of wall time (sim time stands still while it waits) for its own
+command, then the sim free-runs in real time with zero actuators until a command for the
+current step arrives.
 """
 
 from __future__ import annotations
 
 import math
 import random
+import select
 import socket
 import sys
 import time
+from array import array
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -35,6 +47,7 @@ from autopilot.link.hil import decode_controls, sim_time_usec
 from autopilot.link.udp import set_buffers, wait_readable
 from autopilot.model.dynamics import State
 from sim.config import SimSettings
+from sim.hub import RELAY_CHUNK, Hub, HubStats
 from sim.plant import Plant
 
 MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
@@ -42,10 +55,10 @@ HOLD_RESEND_S = 0.1
 
 
 @dataclass
-class SimStats:
+class SimStats(HubStats):
+    """The hub's counters (:class:`sim.hub.HubStats`) and the sim's own."""
+
     steps: int = 0
-    rx_datagrams: int = 0
-    relayed: int = 0
     commands: int = 0
     bad_frames: int = 0
     rejected_commands: int = 0
@@ -66,12 +79,18 @@ def _peek_msgid(data: bytes) -> int:
 
 
 class SimServer:
-    """The simulator loop. ``run()`` blocks until ``stop()`` or the configured duration."""
+    """The simulator loop. ``run()`` blocks until ``stop()`` or the configured duration.
 
-    def __init__(self, settings: SimSettings, plant: Plant, log=None) -> None:
+    ``clock`` is the wall clock (s, monotonic); ``timing`` records the wall time of every
+    real-time step for :meth:`timing_report`.
+    """
+
+    def __init__(self, settings: SimSettings, plant: Plant, log=None,
+                 clock=time.monotonic, timing: bool = False) -> None:
         self.s = settings
         self.plant = plant
         self.log = log if log is not None else (lambda text: print(text, file=sys.stderr))
+        self.clock = clock
         self.dt = settings.dt
         self.x: State = (settings.initial_x_m, settings.initial_y_m,
                          math.radians(settings.initial_yaw_deg), 0.0, 0.0, 0.0)
@@ -80,20 +99,26 @@ class SimServer:
         set_buffers(self.sock)
         self.sock.bind((ids.LOOPBACK, settings.port))
         self.sock.setblocking(False)
-        self.peers: dict[tuple[str, int], float] = {}
         self.mav = mavlink2.MAVLink(None, srcSystem=ids.SIM_SYSID, srcComponent=ids.SIM_COMPID)
         self.parser = mavlink2.MAVLink(None)
         self.parser.robust_parsing = True
         self.rng = random.Random(settings.seed)
         self.stats = SimStats()
+        self.hub = Hub(self.sock, self.dt, max_peers=settings.max_peers,
+                       peer_timeout_s=settings.peer_timeout_s, rate_hz=settings.peer_rate_hz,
+                       burst=settings.peer_burst, clock=clock, log=self.log, stats=self.stats)
+        self.peers = self.hub.peers
+        self._send_all = self.hub.send_all    # the sim's own datagrams, to every peer
         self.cmd = (0.0, 0.0)
         self.cmd_step: int | None = None      # step whose command is held in self.cmd
-        self.last_cmd_wall: float | None = None
+        self.last_cmd_k: int | None = None    # step at which the last command arrived
         self.commands_lost = False
         self.synced = False                   # lockstep: received a command for a step
         self._running = False
         self.lockstep_wall: float | None = None   # wall time from first to last synced step
         self.lockstep_steps = 0
+        self.step_due = array("d") if timing else None    # real time: scheduled wall time
+        self.step_wall = array("d") if timing else None   # and actual wall time of a step
         self._next_hb = 0.0
         self._next_gpi_k = 0
         self._next_systime_k = 0
@@ -104,48 +129,38 @@ class SimServer:
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
-    def _send_all(self, data: bytes, exclude=None) -> None:
-        for addr in self.peers:
-            if addr != exclude:
-                try:
-                    self.sock.sendto(data, addr)
-                except OSError:
-                    pass
-
-    def _expire_peers(self, now: float) -> None:
-        dead = [a for a, seen in self.peers.items() if now - seen > self.s.peer_timeout_s]
-        for a in dead:
-            del self.peers[a]
-
     def service(self, timeout: float, spin_s: float = 0.0) -> None:
-        """Receive and relay every waiting datagram, waiting up to ``timeout`` s (the first
-        ``spin_s`` of it polling)."""
+        """Relay queued datagrams, receive waiting ones (applying actuator commands) and
+        queue them for relaying, waiting up to ``timeout`` s for one (the first ``spin_s``
+        of it polling). Bounded work: at least one relay chunk while the queue is not
+        empty and the step's relay budget lasts, more only while nothing is waiting to be
+        read and time remains, then at most one receive batch (:mod:`sim.hub`)."""
+        hub = self.hub
+        if hub.queue:
+            clock = self.clock
+            end = clock() + timeout
+            if hub.relay(RELAY_CHUNK):
+                poll = select.select
+                sock = (self.sock,)
+                while (hub.queue and clock() < end and not poll(sock, (), (), 0.0)[0]
+                       and hub.relay(RELAY_CHUNK)):
+                    pass
+            timeout = end - clock()
         if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
             return
-        now = time.monotonic()
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return
-            except ConnectionResetError:
-                continue
-            self.stats.rx_datagrams += 1
-            if addr not in self.peers and addr[0] != ids.LOOPBACK:
-                continue  # only loopback peers exist on this network
-            self.peers[addr] = now
-            self._send_all(data, exclude=addr)
-            self.stats.relayed += max(0, len(self.peers) - 1)
-            msgid = _peek_msgid(data)
-            if msgid == MSG_HIL_ACTUATOR_CONTROLS:
-                fast = fastcodec.decode_hil(data)
-                if fast is not None:
-                    if fast[0] == ids.VEHICLE_SYSID:
-                        self._apply_command(fast[1], fast[2], now)
-                else:
-                    self._handle_command_datagram(data, now)
+        hub.receive(self.k, self._on_datagram)
 
-    def _handle_command_datagram(self, data: bytes, now: float) -> None:
+    def _on_datagram(self, data: bytes, addr) -> None:
+        """An accepted datagram: apply it if it is the vehicle's actuator command."""
+        if _peek_msgid(data) == MSG_HIL_ACTUATOR_CONTROLS:
+            fast = fastcodec.decode_hil(data)
+            if fast is not None:
+                if fast[0] == ids.VEHICLE_SYSID:
+                    self._apply_command(fast[1], fast[2], addr)
+            else:
+                self._handle_command_datagram(data, addr)
+
+    def _handle_command_datagram(self, data: bytes, addr) -> None:
         """Slow path: pymavlink decodes a datagram the fast codec did not take."""
         try:
             msgs = self.parser.parse_buffer(data) or []
@@ -160,9 +175,9 @@ class SimServer:
                     self.stats.bad_frames += 1
                 continue
             if m.get_srcSystem() == ids.VEHICLE_SYSID:
-                self._apply_command(m.time_usec, m.controls, now)
+                self._apply_command(m.time_usec, m.controls, addr)
 
-    def _apply_command(self, time_usec: int, controls, now: float) -> None:
+    def _apply_command(self, time_usec: int, controls, addr) -> None:
         tau_u, tau_r, ok = decode_controls(controls)
         if not ok:
             self.stats.rejected_commands += 1
@@ -174,7 +189,8 @@ class SimServer:
         # The autopilot only knows sim time to the millisecond (time_boot_ms), so the
         # command belongs to the step whose time is nearest (exact for rates <= 1 kHz).
         self.cmd_step = round(time_usec * self.s.rate_hz / 1e6)
-        self.last_cmd_wall = now
+        self.last_cmd_k = self.k
+        self.hub.pinned = addr        # the vehicle: never evicted by the peer limit
         if self.commands_lost and self.s.clock != "lockstep":
             self.commands_lost = False
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "sim: actuator commands resumed")
@@ -250,12 +266,15 @@ class SimServer:
         self.x = x
         self.k += 1
         self.stats.steps += 1
+        self.hub.new_step()
         self.emit_state()
 
-    def _command_for_realtime(self, now: float) -> tuple[float, float]:
-        if self.last_cmd_wall is None:
+    def _command_for_realtime(self) -> tuple[float, float]:
+        """The command for step k (real time, speed-up): the last one received, if step k
+        ends within ``command_timeout_s`` of sim time of the step it arrived at."""
+        if self.last_cmd_k is None:
             return (0.0, 0.0)
-        if now - self.last_cmd_wall > self.s.command_timeout_s:
+        if (self.k + 1 - self.last_cmd_k) * self.dt > self.s.command_timeout_s + 1e-9:
             self._lose_commands()
             return (0.0, 0.0)
         return self.cmd
@@ -265,8 +284,9 @@ class SimServer:
             self.commands_lost = True
             self.stats.command_losses += 1
             self._statustext(mavlink2.MAV_SEVERITY_WARNING,
-                             f"sim: no actuator command for {self.s.command_timeout_s:g} s,"
-                             " actuators zeroed")
+                             f"sim: no actuator command for {self.s.command_timeout_s:g} s"
+                             + (" (wall)" if self.s.clock == "lockstep" else " of sim time")
+                             + ", actuators zeroed")
 
     def stop(self) -> None:
         self._running = False
@@ -286,16 +306,17 @@ class SimServer:
         spin = s.spin_us * 1e-6
         period = self.dt / (s.speedup if s.clock == "speedup" else 1.0)
         paced = self.dt / s.max_speedup if lockstep and s.max_speedup else None
+        clock = self.clock
         self.emit_state()
-        next_step = time.monotonic() + period
-        last_hold_send = time.monotonic()
-        wait_start = first_sync = next_paced = time.monotonic()
+        next_step = clock() + period
+        last_hold_send = clock()
+        wait_start = first_sync = next_paced = clock()
         while self._running and not self._done():
-            now = time.monotonic()
+            now = clock()
             if now >= self._next_hb:
                 self._next_hb = now + 1.0
+                self.hub.expire(now)
                 self._heartbeat()
-                self._expire_peers(now)
             if lockstep:
                 if self.cmd_step == self.k:
                     if paced is not None and self.synced and now < next_paced:
@@ -313,7 +334,7 @@ class SimServer:
                             next_paced = now + paced
                     self.step(self.cmd)
                     self.lockstep_steps += 1
-                    wait_start = time.monotonic()
+                    wait_start = clock()
                     self.lockstep_wall = wait_start - first_sync
                     continue
                 if not self.synced:
@@ -332,7 +353,10 @@ class SimServer:
                     next_step = now
             # Real-time pacing (also lockstep free-run without commands).
             if now >= next_step:
-                tau = (0.0, 0.0) if lockstep else self._command_for_realtime(now)
+                if self.step_due is not None:
+                    self.step_due.append(next_step)
+                    self.step_wall.append(now)
+                tau = (0.0, 0.0) if lockstep else self._command_for_realtime()
                 self.step(tau)
                 next_step += period
                 if now - next_step > 0.5:        # fell far behind: don't try to catch up
@@ -345,13 +369,31 @@ class SimServer:
     def _serve_until(self, deadline: float) -> None:
         """Relay datagrams until the monotonic time ``deadline`` (s), sleeping in select()
         but for the last millisecond, which is busy-waited for low jitter."""
-        wait = deadline - time.monotonic()
+        clock = self.clock
+        wait = deadline - clock()
         if wait > 0.002:
             self.service(wait - 0.001)
         else:
             self.service(0.0)
-            while time.monotonic() < deadline:
-                pass
+            hub = self.hub
+            while clock() < deadline:
+                if hub.queue:
+                    hub.relay(RELAY_CHUNK)
+
+    def timing_report(self) -> str:
+        """Real-time step statistics: lateness of each step after its scheduled wall time
+        and the wall time between consecutive steps (ms)."""
+        due, wall = self.step_due, self.step_wall
+        if due is None or len(wall) < 3:
+            return "timing: too few real-time steps"
+        late = sorted(w - d for w, d in zip(wall, due, strict=True))
+        gaps = sorted(b - a for a, b in zip(wall, wall[1:], strict=False))
+
+        def pct(values, q):
+            return values[min(len(values) - 1, int(q * len(values)))] * 1e3
+        return (f"timing: {len(wall)} steps, lateness p50 {pct(late, 0.5):.3f} ms, "
+                f"p99 {pct(late, 0.99):.3f} ms, max {late[-1] * 1e3:.3f} ms; "
+                f"interval p99 {pct(gaps, 0.99):.3f} ms, max {gaps[-1] * 1e3:.3f} ms")
 
     def close(self) -> None:
         self.sock.close()

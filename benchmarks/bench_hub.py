@@ -1,0 +1,263 @@
+"""Benchmark: the sim's hub under 200 registered idle peers and a 1,000-datagram burst.
+
+    python benchmarks/bench_hub.py                    # this tree's sim
+    python benchmarks/bench_hub.py --sim-root DIR     # another tree's sim/ (e.g. the old one)
+    python benchmarks/bench_hub.py --repeats 1 --no-lockstep
+
+Real time (auv-sim at 200 Hz, no autopilot): a reader process joins as the vehicle (it
+sends zero commands, so the hub never evicts it) and records when each state datagram
+arrives; 200 sockets of this process register with one datagram each and then stay idle
+(they are read only after the measurement, from their 4 MB buffers, to count what reached
+them); then a 1,000-datagram burst, either from one peer or 5 from each of the 200.
+A baseline run (the reader alone, no burst) shows the machine's own scheduling noise.
+Printed per case:
+- the sim's own step timing (``--timing``: lateness of each real-time step after its
+  scheduled wall time, p50/p99/max, and the longest interval between steps); the
+  acceptance figure is the p99 lateness, target < 5 ms (one step period);
+- the reader's view: the longest gap between state arrivals and the p99 arrival lateness
+  (relative to the earliest), which also works for a sim without ``--timing``;
+- datagrams of the burst that left the sim (counted at the 201 receivers) against the
+  bound the peer limit allows, 1,000 x max_peers, and the hub's own counters.
+Lockstep (auv-sim --lockstep with auv-autopilot flying the paper's line, 60 s of sim time):
+times real time with no other peer and with 200 idle peers registered before the run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+from autopilot.link import fastcodec, hil, ids  # noqa: E402
+from autopilot.link.udp import set_buffers  # noqa: E402
+
+PEERS = 200
+BURST = 1000
+DEFAULT_MAX_PEERS = 32
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _socket() -> socket.socket:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    set_buffers(s)
+    s.bind(("127.0.0.1", 0))
+    s.setblocking(False)
+    return s
+
+
+def _drain(s: socket.socket) -> list[bytes]:
+    out = []
+    while True:
+        try:
+            out.append(s.recv(65535))
+        except BlockingIOError:
+            return out
+
+
+def _join(s: socket.socket, dst, first: bytes = b"join", timeout: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        s.sendto(first, dst)
+        time.sleep(0.05)
+        if _drain(s):
+            return
+    raise RuntimeError("the sim did not answer")
+
+
+def _zero_command() -> bytes:
+    return fastcodec.encode_hil(0, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, 0,
+                                hil.encode_controls(0.0, 0.0), 0, hil.FLAG_LOCKSTEP)
+
+
+def _pct(values: list[float], q: float) -> float:
+    return values[min(len(values) - 1, int(q * len(values)))]
+
+
+def reader(port: int, seconds: float) -> None:
+    """Child mode: join as the vehicle, record state arrivals for ``seconds``, print JSON."""
+    dst = ("127.0.0.1", port)
+    s = _socket()
+    _join(s, dst, _zero_command())
+    arrivals: list[tuple[float, int]] = []
+    burst = 0
+    end = time.monotonic() + seconds
+    next_cmd = 0.0
+    while (now := time.monotonic()) < end:
+        if now >= next_cmd:               # a vehicle that keeps commanding zero: pinned
+            s.sendto(_zero_command(), dst)
+            next_cmd = now + 0.05
+        for d in _drain(s):
+            state = fastcodec.decode_state(d, ids.SIM_SYSID)
+            if state is not None:
+                arrivals.append((time.monotonic(), state[0]))
+            elif d.startswith(b"burst"):
+                burst += 1
+        time.sleep(0.0002)
+    s.close()
+    offset = min(a - t / 1000.0 for a, t in arrivals)
+    late = sorted(a - t / 1000.0 - offset for a, t in arrivals)
+    gaps = [b[0] - a[0] for a, b in zip(arrivals, arrivals[1:], strict=False)]
+    print(json.dumps({"states": len(arrivals), "late_p99_ms": _pct(late, 0.99) * 1e3,
+                      "late_max_ms": late[-1] * 1e3, "gap_max_ms": max(gaps) * 1e3,
+                      "burst": burst}), flush=True)
+
+
+def _sim(sim_root: str, port: int, *args: str, nice: int = 0) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([sim_root, ROOT]), PYTHONUNBUFFERED="1")
+    return subprocess.Popen([sys.executable, "-m", "sim.cli", "--udp", str(port), *args],
+                            cwd=sim_root, env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=(lambda: os.nice(nice)) if nice else None)
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+    try:
+        _, err = proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, err = proc.communicate()
+    return err
+
+
+def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> dict:
+    """One real-time run with 200 idle peers and a burst from ``senders`` ('one' or 'all'),
+    or ('none') the reader alone: the baseline of the machine's own scheduling noise."""
+    port = _free_port()
+    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), nice=nice)
+    peers = [_socket() for _ in range(PEERS if senders != "none" else 1)]
+    burster = _socket()
+    try:
+        dst = ("127.0.0.1", port)
+        _join(peers[0], dst)
+        rd = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--reader",
+                               str(port), "4.0"], stdout=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        for s in peers[1:]:
+            s.sendto(b"join", dst)
+        if senders == "one":
+            burster.sendto(b"join", dst)
+        time.sleep(0.8)
+        for s in peers:                    # what the joins brought; count from here on
+            _drain(s)
+        _drain(burster)
+        if senders == "one":
+            for i in range(BURST):
+                burster.sendto(b"burst %d" % i, dst)
+        elif senders == "all":
+            for k in range(BURST // PEERS):
+                for i, s in enumerate(peers):
+                    s.sendto(b"burst %d %d" % (i, k), dst)
+        out, _ = rd.communicate(timeout=30)
+        view = json.loads(out.strip().splitlines()[-1])
+        time.sleep(0.5)
+        copies = view["burst"]
+        for s in [*peers, burster]:
+            copies += sum(1 for d in _drain(s) if d.startswith(b"burst"))
+    finally:
+        for s in [*peers, burster]:
+            s.close()
+        err = _stop(sim)
+    timing = re.search(r"timing: .*", err)
+    hub = re.search(r"hub: .*", err)
+    late = re.search(r"lateness p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms; "
+                     r"interval p99 ([\d.]+) ms, max ([\d.]+) ms", err)
+    return {"senders": senders, "view": view, "copies": copies,
+            "timing": timing.group(0) if timing else "timing: (not reported by this sim)",
+            "late_p99_ms": float(late.group(2)) if late else None,
+            "hub": hub.group(0) if hub else "hub: (no counters in this sim)"}
+
+
+def lockstep_speed(sim_root: str, idle_peers: int, duration_s: float = 60.0) -> float:
+    """Times real time of a lockstep run of the paper's line with ``idle_peers`` peers
+    registered (one datagram each) before the autopilot starts."""
+    port = _free_port()
+    sim = _sim(sim_root, port, "--lockstep", "--duration", str(duration_s))
+    peers = [_socket() for _ in range(idle_peers)]
+    ap = None
+    try:
+        probe = _socket()
+        _join(probe, ("127.0.0.1", port))
+        probe.close()
+        for s in peers:
+            s.sendto(b"join", ("127.0.0.1", port))
+        time.sleep(0.2)
+        ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
+                               f"127.0.0.1:{port}", "--reference", "line", "--autostart",
+                               "--quiet"], cwd=ROOT, stderr=subprocess.DEVNULL)
+        sim.wait(timeout=300)
+    finally:
+        if ap is not None:
+            ap.terminate()
+            ap.wait(10)
+        for s in peers:
+            s.close()
+        err = _stop(sim)
+    m = re.search(r"([\d.]+)x real time", err)
+    if not m:
+        raise RuntimeError(f"no lockstep figure from auv-sim:\n{err}")
+    return float(m.group(1))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sim-root", default=ROOT,
+                    help="directory holding the sim/ package to run (default: this tree)")
+    ap.add_argument("--repeats", type=int, default=3, help="runs per figure")
+    ap.add_argument("--no-lockstep", action="store_true", help="skip the lockstep runs")
+    ap.add_argument("--nice", type=int, default=0, metavar="N",
+                    help="real-time runs: start the sim at this niceness (e.g. -10, as root) "
+                         "to tell the hub's own cost from a shared machine's load")
+    ap.add_argument("--reader", nargs=2, metavar=("PORT", "SECONDS"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.reader:
+        reader(int(args.reader[0]), float(args.reader[1]))
+        return
+    root = os.path.abspath(args.sim_root)
+    has_timing = "--timing" in subprocess.run(
+        [sys.executable, "-m", "sim.cli", "--help"], cwd=root, capture_output=True, text=True,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join([root, ROOT]))).stdout
+    print(f"sim from {root}; {PEERS} idle peers, a {BURST}-datagram burst; "
+          f"bound on burst copies out = {BURST} x max_peers ({DEFAULT_MAX_PEERS}) "
+          f"= {BURST * DEFAULT_MAX_PEERS}")
+    p99s = []
+    for senders in ("none", "one", "all"):
+        for _ in range(args.repeats):
+            r = realtime_case(root, senders, has_timing, args.nice)
+            v = r["view"]
+            who = {"none": "baseline: reader only, no burst",
+                   "one": f"{PEERS} idle peers, burst from 1 sender",
+                   "all": f"{PEERS} idle peers, burst from all {PEERS}"}[senders]
+            print(f"real time, {who}: {r['timing']}")
+            print(f"  reader: {v['states']} states, longest gap {v['gap_max_ms']:.1f} ms, "
+                  f"arrival lateness p99 {v['late_p99_ms']:.1f} ms, max "
+                  f"{v['late_max_ms']:.1f} ms; burst copies out {r['copies']} "
+                  f"(bound {BURST * DEFAULT_MAX_PEERS})", flush=True)
+            print(f"  {r['hub']}", flush=True)
+            if r["late_p99_ms"] is not None and senders != "none":
+                p99s.append(r["late_p99_ms"])
+    if p99s:
+        print(f"acceptance: worst p99 step lateness {max(p99s):.3f} ms [target < 5 ms]")
+    if not args.no_lockstep:
+        for n in (0, PEERS):
+            runs = sorted(lockstep_speed(root, n) for _ in range(args.repeats))
+            print(f"lockstep, {n:3} idle peers: {statistics.median(runs):5.1f}x real time "
+                  f"(median; runs {', '.join(f'{x:.1f}' for x in runs)})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
