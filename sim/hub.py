@@ -51,7 +51,7 @@ RELAY_CHUNK = 64              # sends per relay call (~0.2 ms of sendto here)
 RELAY_PER_STEP = 256          # sends per sim step (or per step period of wall time)
 QUEUE_DATAGRAMS = 1024        # relay queue bound, datagrams
 QUEUE_BYTES = 1 << 20         # relay queue bound, bytes of payload
-LOG_HOLDOFF_S = 10.0          # at most one eviction / rate-limit log line per peer this often
+LOG_HOLDOFF_S = 10.0          # at most one eviction and one rate-limit log line this often
 
 Addr = tuple[str, int]
 
@@ -71,14 +71,13 @@ class HubStats:
 
 
 class _Peer:
-    __slots__ = ("heard", "tokens", "t_wall", "k", "warned")
+    __slots__ = ("heard", "tokens", "t_wall", "k")
 
     def __init__(self, now: float, k: int, tokens: float) -> None:
         self.heard = now       # wall time (s) of the last datagram
         self.tokens = tokens   # rate-limit bucket, datagrams
         self.t_wall = now      # wall time (s) and sim step of the last refill
         self.k = k
-        self.warned = -LOG_HOLDOFF_S - 1.0
 
 
 class Hub:
@@ -108,8 +107,8 @@ class Hub:
         self.queue: collections.deque[tuple[bytes, Addr]] = collections.deque()
         self.queued_bytes = 0
         self.budget = RELAY_PER_STEP            # relay sends left in this step
-        self._budget_wall = clock()             # wall time of the last refill
-        self._evict_logged = -LOG_HOLDOFF_S - 1.0
+        self._budget_wall = self._now = clock()  # wall time of the last refill / receive
+        self._evict_logged = self._limit_logged = -LOG_HOLDOFF_S - 1.0
 
     # -- peers ---------------------------------------------------------------------------
     def _admit(self, addr: Addr, now: float, k: int) -> _Peer | None:
@@ -140,9 +139,10 @@ class Hub:
         senders, apply the rate limit, queue the accepted ones for relaying and pass each
         to ``handle(data, sender)`` at once (so a command pins its sender before the next
         datagram can evict it). Returns the number accepted."""
-        now = self.clock()
+        now = self._now = self.clock()
         peers = self.peers
         stats = self.stats
+        queue = self.queue
         recvfrom = self.sock.recvfrom
         rate, burst, dt = self.rate_hz, self.burst, self.dt
         accepted = 0
@@ -176,33 +176,36 @@ class Hub:
             if tokens < 1.0:
                 p.tokens = tokens
                 stats.rate_limited += 1
-                if now - p.warned > LOG_HOLDOFF_S:
-                    p.warned = now
+                if now - self._limit_logged > LOG_HOLDOFF_S:
+                    self._limit_logged = now
                     self.log(f"sim: {addr[0]}:{addr[1]} over its rate limit "
                              f"({rate:g} datagrams/s, burst {burst:g}): input dropped")
                 continue
             p.tokens = tokens - 1.0
-            if len(peers) > 1:
-                self._enqueue(data, addr)
+            if len(peers) > 1:          # queue for relaying (inline: the lockstep hot path)
+                queue.append((data, addr))
+                self.queued_bytes += len(data)
+                if len(queue) > QUEUE_DATAGRAMS or self.queued_bytes > QUEUE_BYTES:
+                    self._trim()
             accepted += 1
             handle(data, addr)
         if len(peers) > stats.max_peers_seen:
             stats.max_peers_seen = len(peers)
         return accepted
 
-    def _enqueue(self, data: bytes, src: Addr) -> None:
+    def _trim(self) -> None:
+        """Drop the oldest queued datagrams until the queue is within its bounds."""
         q = self.queue
-        q.append((data, src))
-        self.queued_bytes += len(data)
         while len(q) > QUEUE_DATAGRAMS or self.queued_bytes > QUEUE_BYTES:
             old, _ = q.popleft()
             self.queued_bytes -= len(old)
             self.stats.relay_dropped += 1
 
     def new_step(self) -> None:
-        """The sim stepped: a new relay budget of :data:`RELAY_PER_STEP` sends."""
+        """The sim stepped: a new relay budget of :data:`RELAY_PER_STEP` sends (stamped
+        with the wall time of the last receive, which saves a clock read per step)."""
         self.budget = RELAY_PER_STEP
-        self._budget_wall = self.clock()
+        self._budget_wall = self._now
 
     def relay(self, max_sends: int = RELAY_CHUNK) -> int:
         """Relay queued datagrams, oldest first, each to every registered peer but its
