@@ -18,6 +18,8 @@ Printed per case:
   (relative to the earliest), which also works for a sim without ``--timing``;
 - datagrams of the burst that left the sim (counted at the 201 receivers) against the
   bound the peer limit allows, 1,000 x max_peers, and the hub's own counters.
+Then the same burst (from all 200) with auv-autopilot flying the paper's line in real time:
+how often the autopilot's state failsafe (no state for 0.5 s of wall time) tripped.
 Lockstep (auv-sim --lockstep with auv-autopilot flying the paper's line, 60 s of sim time):
 times real time with no other peer and with 200 idle peers registered before the run.
 """
@@ -182,6 +184,40 @@ def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> d
             "hub": hub.group(0) if hub else "hub: (no counters in this sim)"}
 
 
+def autopilot_case(sim_root: str, has_timing: bool) -> dict:
+    """Real time with auv-autopilot flying the paper's line: 200 idle peers, then 5 datagrams
+    from each. Counts the autopilot's state failsafes (no state for 0.5 s wall)."""
+    port = _free_port()
+    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []))
+    peers = [_socket() for _ in range(PEERS)]
+    ap = None
+    try:
+        dst = ("127.0.0.1", port)
+        _join(peers[0], dst)
+        ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
+                               f"127.0.0.1:{port}", "--reference", "line", "--autostart"],
+                              cwd=ROOT, stderr=subprocess.PIPE, text=True)
+        time.sleep(3.0)
+        for s in peers[1:]:
+            s.sendto(b"join", dst)
+        time.sleep(0.5)
+        for k in range(BURST // PEERS):
+            for i, s in enumerate(peers):
+                s.sendto(b"burst %d %d" % (i, k), dst)
+        time.sleep(3.0)
+    finally:
+        ap_err = ""
+        if ap is not None:
+            ap.terminate()
+            _, ap_err = ap.communicate(timeout=10)
+        for s in peers:
+            s.close()
+        err = _stop(sim)
+    timing = re.search(r"timing: .*", err)
+    return {"failsafes": len(re.findall(r"failsafe: no vehicle state", ap_err)),
+            "timing": timing.group(0) if timing else "timing: (not reported by this sim)"}
+
+
 def lockstep_speed(sim_root: str, idle_peers: int, duration_s: float = 60.0) -> float:
     """Times real time of a lockstep run of the paper's line with ``idle_peers`` peers
     registered (one datagram each) before the autopilot starts."""
@@ -252,6 +288,10 @@ def main() -> None:
                 p99s.append(r["late_p99_ms"])
     if p99s:
         print(f"acceptance: worst p99 step lateness {max(p99s):.3f} ms [target < 5 ms]")
+    for _ in range(args.repeats):
+        r = autopilot_case(root, has_timing)
+        print(f"real time with auv-autopilot, burst from all {PEERS}: autopilot state "
+              f"failsafes {r['failsafes']}; sim {r['timing']}", flush=True)
     if not args.no_lockstep:
         for n in (0, PEERS):
             runs = sorted(lockstep_speed(root, n) for _ in range(args.repeats))

@@ -6,7 +6,7 @@ A peer registers by sending anything from a loopback address and is forgotten af
 from stalling the physics step (measured before them: 200 registered sockets turned 1,000
 datagrams into 199,000 sends and held the physics 0.56 s):
 
-- Peer limit (``max_peers``, default :data:`DEFAULT_MAX_PEERS`): a new peer beyond it
+- Peer limit (``max_peers``, default 32, :data:`DEFAULT_MAX_PEERS`): a new peer beyond it
   evicts the least recently heard peer, except the peer the actuator commands come from
   (the vehicle, ``pinned``), whose state stream must not stop. The sim's own emission
   therefore costs at most ``max_peers`` sends per step and a relayed datagram at most
@@ -26,11 +26,12 @@ datagrams into 199,000 sends and held the physics 0.56 s):
   datagrams and :data:`QUEUE_BYTES` bytes; when full the oldest is dropped and counted) and
   sent in chunks of at most :data:`RELAY_CHUNK` sends between physics steps, at most
   :data:`RELAY_PER_STEP` sends per sim step or per step period of wall time, whichever
-  comes first (51,200 sends a second at 200 Hz real time, some 15 % of a CPU here; a
-  legitimate lockstep run with a few ground stations relays about 10 per step). One receive
-  call reads at most :data:`RX_BATCH` datagrams. No loop iteration of the sim does more
-  than one chunk and one batch of network work before it checks whether a step is due,
-  and a burst is spread over the following steps instead of being sent at once.
+  comes first (51,200 sends a second at 200 Hz real time, at 3.6-5 us a send here a fifth
+  of a CPU; a legitimate lockstep run with a few ground stations relays about 10 per
+  step). One receive call reads at most :data:`RX_BATCH` datagrams. No loop iteration of
+  the sim does more than one chunk and one batch of network work before it checks whether
+  a step is due, and a burst is spread over the following steps instead of being sent at
+  once.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ DEFAULT_MAX_PEERS = 32
 DEFAULT_PEER_RATE_HZ = 4000.0
 DEFAULT_PEER_BURST = 400
 RX_BATCH = 64                 # datagrams read per receive call
-RELAY_CHUNK = 64              # sends per relay call (~0.2 ms of sendto here)
+RELAY_CHUNK = 64              # sends per relay call (0.2-0.3 ms of sendto here)
 RELAY_PER_STEP = 256          # sends per sim step (or per step period of wall time)
 QUEUE_DATAGRAMS = 1024        # relay queue bound, datagrams
 QUEUE_BYTES = 1 << 20         # relay queue bound, bytes of payload

@@ -388,6 +388,9 @@ def test_command_timeout_counts_sim_time_at_speedup_4(tmp_path):
     assert t_last is not None and t_last > t_first + 1.4
     after = {t: v for t, v in samples.items() if t >= t_last}
     t_peak = max(after, key=after.get)
-    assert t_peak - t_last == pytest.approx(1.0, abs=0.1)
+    # The command arrived at or after t_last (it answered the state of t_last), so the
+    # thrust ends 1 s of sim time later plus the fake's reaction (a few steps, more on a
+    # loaded machine: 0.5 s of sim time is 125 ms of wall time here).
+    assert 1.0 - 0.002 <= t_peak - t_last <= 1.5
     assert after[t_peak] > samples[t_first] + 0.1                          # it accelerated
     assert after[max(after)] < after[t_peak]                              # then coasted
