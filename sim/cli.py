@@ -46,9 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run N times faster than real time; with --lockstep: at most N "
                          "times (the same run, slow enough for MAVProxy or QGroundControl)")
     ap.add_argument("--command-timeout", type=float, default=1.0, metavar="S",
-                    help="zero the actuators when the last command is S s of sim time old "
-                         "(lockstep: when a step waited S s of wall time for its command) "
-                         "(default 1)")
+                    help="zero the actuators when the last command is S s of sim time old, "
+                         "so at --speedup N after S/N s of wall time (lockstep: when a step "
+                         "waited S s of wall time for its command) (default 1)")
     ap.add_argument("--max-peers", type=int, default=DEFAULT_MAX_PEERS, metavar="N",
                     help="relay to at most N peers; a new one evicts the least recently "
                          f"heard, never the vehicle (default {DEFAULT_MAX_PEERS})")
