@@ -184,11 +184,11 @@ def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> d
             "hub": hub.group(0) if hub else "hub: (no counters in this sim)"}
 
 
-def autopilot_case(sim_root: str, has_timing: bool) -> dict:
+def autopilot_case(sim_root: str, has_timing: bool, nice: int) -> dict:
     """Real time with auv-autopilot flying the paper's line: 200 idle peers, then 5 datagrams
     from each. Counts the autopilot's state failsafes (no state for 0.5 s wall)."""
     port = _free_port()
-    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []))
+    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), nice=nice)
     peers = [_socket() for _ in range(PEERS)]
     ap = None
     try:
@@ -289,7 +289,7 @@ def main() -> None:
     if p99s:
         print(f"acceptance: worst p99 step lateness {max(p99s):.3f} ms [target < 5 ms]")
     for _ in range(args.repeats):
-        r = autopilot_case(root, has_timing)
+        r = autopilot_case(root, has_timing, args.nice)
         print(f"real time with auv-autopilot, burst from all {PEERS}: autopilot state "
               f"failsafes {r['failsafes']}; sim {r['timing']}", flush=True)
     if not args.no_lockstep:
