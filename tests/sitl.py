@@ -57,15 +57,35 @@ def module_cmd(module: str, *args: str) -> list[str]:
     return [sys.executable, "-m", module, *args]
 
 
+def wait_port_bound(port: int, proc: Proc, timeout_s: float = 15.0) -> None:
+    """Return once a process has bound UDP ``port`` on 127.0.0.1 (our own bind fails);
+    a loaded machine can take a second to start a Python process."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.alive():
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                return
+        time.sleep(0.02)
+    raise RuntimeError(f"port {port} not bound within {timeout_s} s: {proc.output()[-2000:]}")
+
+
 @contextlib.contextmanager
 def processes(*specs: tuple[str, list[str]], tmp_path, settle_s: float = 0.3
               ) -> Iterator[list[Proc]]:
-    """Start each (module, args) in order; stop all of them on exit, also on failure."""
+    """Start each (module, args) in order; stop all of them on exit, also on failure.
+
+    After starting the sim (``sim.cli --udp PORT``) wait until it has bound its port, so
+    that what the test sends first is not lost on a slow start."""
     procs: list[Proc] = []
     try:
         for i, (module, args) in enumerate(specs):
             procs.append(Proc(module_cmd(module, *args),
                               tmp_path / f"{i}-{module.split('.')[0]}.log"))
+            if module == "sim.cli" and "--udp" in args:
+                wait_port_bound(int(args[args.index("--udp") + 1].rsplit(":", 1)[-1]),
+                                procs[-1])
             time.sleep(settle_s)
         yield procs
     finally:
