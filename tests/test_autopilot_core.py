@@ -229,6 +229,29 @@ def test_state_failsafe_and_recovery():
     assert not h.core.state_failsafe and h.core.mode is Mode.AUTO
 
 
+@pytest.mark.parametrize("sim_gap_ms, replanned", [(5, False), (2000, True)])
+def test_state_recovery_replans_only_when_sim_time_went_on(sim_gap_ms, replanned):
+    # A lockstep run whose processes stall for a second of wall time: sim time stands still,
+    # the next state is one step on, and the reference must stay (the run stays the same).
+    # Real time: two seconds of sim time passed uncontrolled, so plan from where it is.
+    h = Harness(state_timeout_s=0.5)
+    h.state()
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    h.state()
+    h.state()
+    nav = h.core.nav
+    h.core.tick(h.wall + 1.0)
+    assert h.core.state_failsafe
+    h.wall += 1.0
+    h.t_ms += sim_gap_ms - 5
+    h.state()
+    assert not h.core.state_failsafe
+    assert (h.core.nav is not nav) == replanned
+    if replanned:
+        assert h.core.nav.t0 == pytest.approx((h.t_ms - 5) / 1000.0)
+
+
 def test_gcs_heartbeat_loss_loiter_requires_planner_else_standby():
     h = Harness(gcs_failsafe="standby", gcs_timeout_s=2.0)
     h.state()

@@ -241,7 +241,13 @@ class AutopilotCore:
         if self.state_failsafe:
             self.state_failsafe = False
             self.statustext("vehicle state recovered", mav.MAV_SEVERITY_NOTICE)
-            if self.armed and self.mode is not Mode.STANDBY:
+            # Re-plan only if sim time went on without us (real time: the vehicle drifted
+            # under zero thrust). A wall-clock stall of a lockstep run (sim time stood
+            # still, the next state is one step on) keeps the reference, so the run stays
+            # the same run.
+            gap = t - self.t if self.t is not None else math.inf
+            if self.armed and self.mode is not Mode.STANDBY \
+                    and not 0.0 <= gap <= self.settings.state_timeout_s:
                 self._activate(self.mode, x_now=x, t_now=t)
         if self._last_cmd_t is not None and t == self._last_cmd_t:
             # The same state again (lockstep hold): answer with the same command.
