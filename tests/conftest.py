@@ -7,3 +7,16 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.load_profile("ci")
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("fuzz", "tests/test_fuzz.py")
+    group.addoption("--fuzz-seed", type=int, default=1, help="seed of the fuzz stream")
+    group.addoption("--fuzz-seconds", type=float, default=25.0,
+                    help="seconds of fuzzing (default 25)")
+    group.addoption("--fuzz-rate", type=float, default=250.0,
+                    help="fuzz datagrams per second (default 250)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "sitl: starts auv-sim and auv-autopilot processes")
