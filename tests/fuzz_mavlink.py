@@ -9,9 +9,10 @@ names a stream (``python tests/fuzz_mavlink.py --seed 3 --dump 40`` prints it):
   each integer type (0, max, -1 for signed), empty, full-length and non-ASCII char[N]
   strings, arrays filled with extremes; target_system/target_component aimed at the vehicle
   (1/1) or broadcast (0) most of the time;
-- COMMAND_LONG / COMMAND_INT with every common MAV_CMD number, weighted towards the
-  commands the vehicle handles, each parameter either extreme or plausible for it (a
-  plausible value reaches the code behind the first check);
+- COMMAND_LONG / COMMAND_INT: half of them the commands the vehicle handles (weighted),
+  most of the rest every common MAV_CMD number in a shuffled cycle, a few random numbers;
+  each parameter either extreme or plausible for its command (a plausible value reaches
+  the code behind the first check);
 - the mission protocol: MISSION_COUNT (small and huge counts) whose items are generated at
   once and served by :meth:`MavlinkFuzzer.answer` when the vehicle requests them, items with
   extreme parameters and positions (near, 1000 km away, int32 limits), stray items, request,
@@ -22,7 +23,9 @@ names a stream (``python tests/fuzz_mavlink.py --seed 3 --dump 40`` prints it):
 - garbage datagrams: random bytes, truncated frames, bad CRCs, MAVLink 1 frames (good and
   bad), bad headers (signed flag without signature, wrong length, unknown incompat flags),
   magic-byte storms, several frames per datagram, empty and oversized datagrams up to
-  65507 bytes (the largest UDP/IPv4 payload).
+  65507 bytes (the largest UDP/IPv4 payload). (Random bytes may hold frames of unknown
+  message ids, whose CRC nobody can check; a random frame that passes a known CRC is a
+  one-in-65536 event per candidate and not avoided.)
 
 Every frame is sent as a ground station: system 255, component 190. The sim's ids (250/191)
 and the vehicle's (1/1) are never used: spoofing them is a different attack (issue 12,
@@ -43,6 +46,7 @@ import collections
 import functools
 import math
 import random
+import select
 import socket
 import struct
 import sys
@@ -51,6 +55,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mav
+
+from autopilot.link.udp import is_lockstep_traffic, set_buffers
 
 GCS_SRC = (255, 190)
 VEHICLE = (1, 1)
@@ -179,6 +185,7 @@ class MavlinkFuzzer:
         self.mav = mav.MAVLink(None, srcSystem=src[0], srcComponent=src[1])
         self.types = sorted(mav.mavlink_map.values(), key=lambda cls: cls.id)
         self._cycle: list = []
+        self._cmd_cycle: list[int] = []
         self.index = 0
         self.sent_families: collections.Counter = collections.Counter()
         self.sent_kinds: collections.Counter = collections.Counter()
@@ -221,7 +228,7 @@ class MavlinkFuzzer:
             return b"\x00" * n
         if kind == 6 and self.param_names:
             return r.choice(self.param_names).encode()[:n]
-        return b"%s%n\\x00../" [:n]
+        return (b"%s%n\\x00../" * n)[:n]                    # format and path tricks
 
     def _value(self, cls, name: str, ftype: str, length: int):
         r = self.rng
@@ -286,7 +293,7 @@ class MavlinkFuzzer:
     def _any_type(self) -> FuzzDatagram:
         return self._datagram("any_type", self.message(self._next_type()))
 
-    def _param_value(self, name: str, index: int) -> float:
+    def _param_value(self) -> float:
         pools = (0.0, 1.0, -1.0, 2.0, 3.0, 5.0, 0.5, 0.001, 1e-6, 100.0, -100.0, 1e6, 1e30)
         return self.rng.choice(pools) if self.rng.random() < 0.5 else self._float()
 
@@ -329,8 +336,11 @@ class MavlinkFuzzer:
         if x < 0.5:
             cmds, w = zip(*HANDLED_COMMANDS.items(), strict=True)
             return r.choices(cmds, weights=w)[0]
-        if x < 0.95:
-            return r.choice(ALL_COMMANDS)
+        if x < 0.95:                        # every common MAV_CMD once per shuffled cycle
+            if not self._cmd_cycle:
+                self._cmd_cycle = list(ALL_COMMANDS)
+                r.shuffle(self._cmd_cycle)
+            return self._cmd_cycle.pop()
         return r.randrange(2 ** 16)
 
     def _target(self) -> tuple[int, int]:
@@ -378,7 +388,7 @@ class MavlinkFuzzer:
         name = r.choice(names).encode() if r.random() < 0.9 else self._chars(16)
         if x < 0.6:
             ptype = mav.MAV_PARAM_TYPE_REAL32 if r.random() < 0.8 else self._int("uint8_t")
-            msg = mav.MAVLink_param_set_message(ts, tc, name, self._param_value(name, 0), ptype)
+            msg = mav.MAVLink_param_set_message(ts, tc, name, self._param_value(), ptype)
         elif x < 0.8:
             index = r.choice((-1, -1, 0, 1, len(names) - 1, len(names), 32767, -32768,
                               r.randrange(-32768, 32768)))
@@ -389,9 +399,8 @@ class MavlinkFuzzer:
             cls = r.choice((mav.MAVLink_param_ext_set_message,
                             mav.MAVLink_param_ext_request_read_message,
                             mav.MAVLink_param_ext_request_list_message))
-            msg = self.message(cls, target_system=ts, target_component=tc)
-            if hasattr(msg, "_param_id_raw"):
-                msg = self.message(cls, target_system=ts, target_component=tc, param_id=name)
+            fixed = {"param_id": name} if "param_id" in cls.fieldnames else {}
+            msg = self.message(cls, target_system=ts, target_component=tc, **fixed)
         return self._datagram("param", msg)
 
     def _guided(self) -> FuzzDatagram:
@@ -652,6 +661,7 @@ class FuzzReport:
     heartbeat_gaps: list[tuple[float, float]] = field(default_factory=list)  # (t, gap) > limit
     probes: list[Probe] = field(default_factory=list)
     hdl_err: list[tuple[float, str, float]] = field(default_factory=list)
+    hdl_err_final: float | None = None     # a reading after the stream stopped
     exits: dict[str, tuple[float, int]] = field(default_factory=dict)
     rss_kb: dict[str, list[int | None]] = field(default_factory=dict)   # start, end, peak
     aborted: str | None = None
@@ -694,15 +704,6 @@ def _result(code: int) -> str:
     return entry.name.replace("MAV_RESULT_", "") if entry is not None else str(code)
 
 
-def _is_loop_traffic(data: bytes) -> bool:
-    # The sim's per-step state and the per-step HIL_ACTUATOR_CONTROLS (see
-    # autopilot.link.udp.is_lockstep_traffic): skipped undecoded.
-    if len(data) < 10 or data[0] != 0xFD:
-        return False
-    msgid = data[7] | (data[8] << 8) | (data[9] << 16)
-    return (msgid == 32 and data[5] == 250) or msgid == 93
-
-
 class FuzzSession:
     """Send a fuzzer's stream to the sim's hub at ``rate_hz`` for ``duration_s`` of wall
     time and watch the vehicle (see :class:`FuzzReport`).
@@ -733,8 +734,7 @@ class FuzzSession:
         self.sample_s = sample_s
         self.log = log or (lambda text: None)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        for opt in (socket.SO_RCVBUF, socket.SO_SNDBUF):
-            self.sock.setsockopt(socket.SOL_SOCKET, opt, 4 << 20)
+        set_buffers(self.sock)
         try:
             self.sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
             self.kernel_stamps = True
@@ -768,7 +768,6 @@ class FuzzSession:
 
     def _recv(self, timeout: float) -> None:
         """Receive (up to ``timeout`` s for the first datagram) and handle what waits."""
-        import select
         if timeout > 0 and not select.select((self.sock,), (), (), timeout)[0]:
             return
         while True:
@@ -783,7 +782,7 @@ class FuzzSession:
                 if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
                     sec, nsec = struct.unpack("qq", payload[:16])
                     stamp = sec + nsec * 1e-9
-            if _is_loop_traffic(data):
+            if is_lockstep_traffic(data):     # the sim's per-step state, HIL_ACTUATOR_CONTROLS
                 continue
             try:
                 msgs = self.parser.parse_buffer(data) or []
@@ -912,15 +911,24 @@ class FuzzSession:
             else:
                 wait = max(0.0, min(phase_until, end) - mono())
             self._recv(min(wait, 0.02))
-        # The stream stopped: one last probe, answered within the probe timeout.
+        # The stream stopped: one last probe, answered within the probe timeout; the
+        # NAMED_VALUE_FLOAT stream back to its default (the fuzz may have turned it off), and
+        # one more hdl_err reading if the vehicle sends them.
         if rep.aborted is None:
             deadline = mono() + self.drain_s
             while mono() < deadline:
                 self._recv(0.02)
+            self._send_msg(mav.MAVLink_command_long_message(
+                VEHICLE[0], VEHICLE[1], mav.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, 0, 0, 0, 0, 0, 0))
+            readings = len(rep.hdl_err)
             self._start_probe(time.time())
             deadline = mono() + self.probe_timeout_s
-            while mono() < deadline and self._probe.answered_s is None:
+            while mono() < deadline and (self._probe.answered_s is None
+                                         or (rep.hdl_err and len(rep.hdl_err) == readings)):
                 self._recv(0.02)
+            if len(rep.hdl_err) > readings:
+                rep.hdl_err_final = rep.hdl_err[-1][2]
         if self._last_hb is not None:     # the silence after the last heartbeat counts too
             self._gap(time.time() - self._last_hb, time.time() - self._t0)
         self._sample(final=True)

@@ -162,8 +162,11 @@ def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
             assert gcs.wait_vehicle(15) is not None, procs[1].output()
             names = list(gcs.param_list(timeout=10))
             assert len(names) > 20, names
-            result = upload_blocking(gcs.link, load_items(MISSION), timeout_s=30)
-            assert result.ok, result
+            for _ in range(3):       # the setup, not under test: a loaded machine may be slow
+                result = upload_blocking(gcs.link, load_items(MISSION), timeout_s=30)
+                if result.ok:
+                    break
+            assert result.ok, result.message
             assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
             assert gcs.command(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
         finally:
@@ -189,6 +192,9 @@ def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
     bad_counts = [(t, n, v) for t, n, v in report.hdl_err if v != 0]
     if bad_counts:
         failures.append(f"handler-exception count not zero: {bad_counts[:5]}")
+    if report.hdl_err and report.hdl_err_final is None and not report.exits:
+        failures.append("no hdl_err reading after the fuzz stopped (the vehicle sent them "
+                        "before)")
     if report.heartbeats == 0:
         failures.append("no vehicle heartbeat during the fuzz")
     if report.heartbeat_gaps:
