@@ -752,6 +752,8 @@ class FuzzSession:
         self._t0 = 0.0
         self._probe: Probe | None = None
         self._probe_match: tuple[str, int] | None = None
+        self._param_values: collections.deque = collections.deque(maxlen=2000)
+        self._candidates: list[float] = []
 
     # -- network ---------------------------------------------------------------------
     def _send(self, data: bytes) -> None:
@@ -770,7 +772,8 @@ class FuzzSession:
         """Receive (up to ``timeout`` s for the first datagram) and handle what waits."""
         if timeout > 0 and not select.select((self.sock,), (), (), timeout)[0]:
             return
-        while True:
+        budget = time.monotonic() + 0.02      # a flooding vehicle must not stall the session
+        while time.monotonic() < budget:
             try:
                 data, anc, _flags, _addr = self.sock.recvmsg(65535, 64)
             except (BlockingIOError, InterruptedError):
@@ -813,11 +816,13 @@ class FuzzSession:
             name = m.name if isinstance(m.name, str) else m.name.decode(errors="replace")
             if name.startswith("hdl_err"):
                 rep.hdl_err.append((t, name, m.value))
-        elif mtype == "PARAM_VALUE" and self._probe is not None \
-                and self._probe.answered_s is None and self._probe_match is not None:
-            name, index = self._probe_match
-            if m.param_id == name and (index < 0 or m.param_index == index):
-                self._probe.answered_s = t - self._probe.t
+        elif mtype == "PARAM_VALUE":
+            self._param_values.append((stamp, m.param_id))
+            probe = self._probe
+            if probe is not None and probe.answered_s is None and self._probe_match is not None:
+                name, index = self._probe_match
+                if m.param_id == name and (index < 0 or m.param_index == index):
+                    self._candidates.append(stamp)
         elif mtype in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             for d in self.fuzzer.answer(m, time.monotonic()):
                 self._send(d.data)
@@ -847,6 +852,27 @@ class FuzzSession:
                 rep.exits[name] = (time.time() - self._t0, p.returncode)
                 rep.aborted = rep.aborted or f"{name} exited ({p.returncode})"
 
+    def _check_probe(self, now_wall: float) -> None:
+        """Take a matching PARAM_VALUE as the probe's answer if it came alone: at most two
+        other parameters within ``ISOLATION_S`` of it. A PARAM_REQUEST_LIST answer holds
+        every parameter in one burst, so a vehicle still working off a backlog of the fuzz's
+        list requests does not pass the probe with one of those."""
+        probe = self._probe
+        keep = []
+        for stamp in self._candidates:
+            if probe is None or probe.answered_s is not None:
+                break
+            if now_wall < stamp + self.ISOLATION_S:
+                keep.append(stamp)
+                continue
+            others = sum(1 for t, _ in self._param_values
+                         if abs(t - stamp) <= self.ISOLATION_S) - 1
+            if others <= 2:
+                probe.answered_s = stamp - self._t0 - probe.t
+        self._candidates = keep if probe is not None and probe.answered_s is None else []
+
+    ISOLATION_S = 0.05
+
     def _start_probe(self, now_wall: float) -> None:
         r = self.probe_rng
         names = self.fuzzer.param_names or ("CTRL_SCHEME",)
@@ -857,6 +883,7 @@ class FuzzSession:
             name = names[index]
         self._probe = Probe(now_wall - self._t0, f"{name}" + (f" #{index}" if index >= 0 else ""))
         self._probe_match = (name, index)
+        self._candidates = []
         self.report.probes.append(self._probe)
         self._send_msg(mav.MAVLink_param_request_read_message(
             VEHICLE[0], VEHICLE[1], name.encode() if index < 0 else b"", index))
@@ -870,6 +897,7 @@ class FuzzSession:
         rep = self.report
         self.heartbeat()
         self._t0 = time.time()
+        self._last_hb = self._t0          # the wait for the first heartbeat counts as a gap
         self._sample()
         mono = time.monotonic
         start = mono()
@@ -911,6 +939,7 @@ class FuzzSession:
             else:
                 wait = max(0.0, min(phase_until, end) - mono())
             self._recv(min(wait, 0.02))
+            self._check_probe(time.time())
         # The stream stopped: one last probe, answered within the probe timeout; the
         # NAMED_VALUE_FLOAT stream back to its default (the fuzz may have turned it off), and
         # one more hdl_err reading if the vehicle sends them.
@@ -927,10 +956,10 @@ class FuzzSession:
             while mono() < deadline and (self._probe.answered_s is None
                                          or (rep.hdl_err and len(rep.hdl_err) == readings)):
                 self._recv(0.02)
+                self._check_probe(time.time())
             if len(rep.hdl_err) > readings:
                 rep.hdl_err_final = rep.hdl_err[-1][2]
-        if self._last_hb is not None:     # the silence after the last heartbeat counts too
-            self._gap(time.time() - self._last_hb, time.time() - self._t0)
+        self._gap(time.time() - self._last_hb, time.time() - self._t0)   # and the last one
         self._sample(final=True)
         rep.duration_s = time.time() - self._t0
         rep.fuzz_summary = self.fuzzer.summary()
