@@ -743,8 +743,6 @@ class FuzzSession:
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
         self.hub = ("127.0.0.1", port)
-        self.parser = mav.MAVLink(None)
-        self.parser.robust_parsing = True
         self.own = mav.MAVLink(None, srcSystem=fuzzer.src[0], srcComponent=fuzzer.src[1])
         self.report = FuzzReport(fuzzer.seed, duration_s, rate_hz)
         self.probe_rng = random.Random(fuzzer.seed ^ 0x5EED)
@@ -787,11 +785,11 @@ class FuzzSession:
                     stamp = sec + nsec * 1e-9
             if is_lockstep_traffic(data):     # the sim's per-step state, HIL_ACTUATOR_CONTROLS
                 continue
+            parser = mav.MAVLink(None)        # one per datagram: no state across datagrams
+            parser.robust_parsing = True
             try:
-                msgs = self.parser.parse_buffer(data) or []
+                msgs = parser.parse_buffer(data) or []
             except Exception:
-                self.parser = mav.MAVLink(None)
-                self.parser.robust_parsing = True
                 continue
             for m in msgs:
                 self._on_message(m, stamp)

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import collections
 import math
+import socket
+import threading
 import time
 from pathlib import Path
 
@@ -216,3 +218,72 @@ def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
                                *list(report.history)[-25:],
                                "--- vehicle STATUSTEXT (last) ---", *list(report.texts)[-15:],
                                *tails]), pytrace=False)
+
+
+class _FakeVehicle(threading.Thread):
+    """A stand-in for the hub and the vehicle on one socket: heartbeats every 0.25 s (none
+    from ``pause[0]`` to ``pause[1]`` s), a PARAM_VALUE for each PARAM_REQUEST_READ, or, with
+    ``burst``, every parameter at once (as a PARAM_REQUEST_LIST answer)."""
+
+    def __init__(self, pause=(None, None), burst=False):
+        super().__init__(daemon=True)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.05)
+        self.port = self.sock.getsockname()[1]
+        self.pause, self.burst = pause, burst
+        self.mav = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.stop = threading.Event()
+
+    def _values(self, names):
+        return b"".join(mav.MAVLink_param_value_message(n.encode(), 1.0, 9, len(NAMES),
+                                                        NAMES.index(n)).pack(self.mav)
+                        for n in names)
+
+    def run(self):
+        peer, t0, next_hb = None, time.monotonic(), 0.0
+        while not self.stop.is_set():
+            try:
+                data, peer = self.sock.recvfrom(65535)
+                msgs = _parse(data)        # a fresh parser per datagram, as UDP wants
+            except (TimeoutError, OSError, mav.MAVError):
+                msgs = []
+            for m in msgs:
+                if m.get_type() != "PARAM_REQUEST_READ":
+                    continue
+                i = m.param_index
+                name = m.param_id if i < 0 else NAMES[i] if i < len(NAMES) else None
+                if name in NAMES:
+                    self.sock.sendto(self._values(NAMES if self.burst else [name]), peer)
+            t = time.monotonic() - t0
+            paused = self.pause[0] is not None and self.pause[0] <= t < self.pause[1]
+            if peer is not None and t >= next_hb and not paused:
+                next_hb = t + 0.25
+                self.sock.sendto(mav.MAVLink_heartbeat_message(
+                    mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 0, 0, 3, 3)
+                    .pack(self.mav), peer)
+
+
+def _fake_session(fake, seconds=4.0):
+    fake.start()
+    try:
+        return FuzzSession(fake.port, MavlinkFuzzer(4, NAMES, weights={"garbage": 1}), {},
+                           duration_s=seconds, rate_hz=50, probe_every_s=0.8,
+                           probe_timeout_s=0.6).run()
+    finally:
+        fake.stop.set()
+        fake.join(2)
+        fake.sock.close()
+
+
+def test_fuzz_session_sees_a_heartbeat_pause_and_answered_probes():
+    rep = _fake_session(_FakeVehicle(pause=(1.5, 4.0)))
+    assert rep.heartbeats >= 4
+    assert len(rep.heartbeat_gaps) == 1 and rep.heartbeat_gaps[0][1] >= 2.0
+    assert rep.probes and not rep.unanswered()
+
+
+def test_fuzz_session_does_not_take_a_parameter_burst_for_the_probe_answer():
+    rep = _fake_session(_FakeVehicle(burst=True), seconds=2.5)
+    assert rep.probes and len(rep.unanswered()) == len(rep.probes)
+    assert not rep.heartbeat_gaps
