@@ -965,6 +965,13 @@ class FuzzSession:
         return rep
 
 
+def vehicle_param_names() -> list[str]:
+    """The parameter ids a default ``auv-autopilot`` lists, in PARAM_REQUEST_LIST order."""
+    from autopilot.vehicle.cli import build_core, build_parser
+    core = build_core(build_parser().parse_args([]), lambda msg: None, lambda text: None)
+    return [spec.name for spec in core.params.specs]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Print a seed's fuzz stream (what the test "
                                              "sends, datagram by datagram).")
@@ -972,9 +979,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dump", type=int, default=40, metavar="N", help="datagrams to print")
     ap.add_argument("--start", type=int, default=0, metavar="K",
                     help="print from datagram K on (the failure report's #K)")
-    ap.add_argument("--params", default="", help="comma-separated parameter names")
+    ap.add_argument("--params", default=None,
+                    help="comma-separated parameter names (default: those a default "
+                         "auv-autopilot lists, in its order, as the test fetches them)")
     args = ap.parse_args(argv)
-    fz = MavlinkFuzzer(args.seed, [p for p in args.params.split(",") if p])
+    if args.params is None:
+        names = vehicle_param_names()
+    else:
+        names = [p for p in args.params.split(",") if p]
+    fz = MavlinkFuzzer(args.seed, names)
     for _ in range(args.start):
         fz.next()
     for _ in range(args.dump):

@@ -1,13 +1,21 @@
 """The fuzzer (tests/fuzz_mavlink.py) and a bounded, seeded fuzz run against the real processes.
 
-The first tests check the fuzzer itself against pymavlink's own parser: its frames are
-well-formed, from a ground station, seeded, and cover the common dialect. The last one
-(marked ``sitl``) starts ``auv-sim`` and ``auv-autopilot`` on a free loopback port, flies the
-square mission and sends the fuzz stream to the sim's hub (which relays it to the vehicle)
-for ``--fuzz-seconds`` (default 25) at ``--fuzz-rate`` datagrams per second (default 250)
-from seed ``--fuzz-seed`` (default 1)::
+The first tests check the fuzzer against pymavlink's own parser (its frames are well-formed,
+from a ground station, seeded, and cover the common dialect) and the session's checks
+against a fake vehicle. The last one (marked ``sitl``) starts ``auv-sim`` and
+``auv-autopilot`` on a free loopback port, flies the square mission and sends the fuzz
+stream to the sim's hub (which relays it to the vehicle) for ``--fuzz-seconds`` (default
+25) at ``--fuzz-rate`` datagrams per second (default 250) from seed ``--fuzz-seed``
+(default 1)::
 
     python -m pytest tests/test_fuzz.py -s --fuzz-seed 7 --fuzz-seconds 60
+
+It fails if a process exits, any process prints a traceback or the vehicle's ``hdl_err``
+count is not zero, a vehicle heartbeat gap exceeds 1.5 s (kernel receive times), a
+PARAM_REQUEST_READ probe (every 3 s, the stream paused) goes unanswered for 2 s, or a
+process's RSS grows by 50 MB or more (growth past 1 GB stops the run at once). A failure
+prints the summary, the last datagrams sent (``python tests/fuzz_mavlink.py --seed S
+--start K`` prints datagram K of seed S and on) and the tails of both processes' output.
 
 The sim runs in real time, not lockstep: the vehicle's deadlines (a control step per state at
 200 Hz, the state-age failsafe, the 1 Hz heartbeat) are wall-clock deadlines on a real
@@ -32,6 +40,7 @@ from fuzz_mavlink import (
     MAX_UDP_PAYLOAD,
     FuzzSession,
     MavlinkFuzzer,
+    vehicle_param_names,
 )
 from pymavlink.dialects.v20 import common as mav
 from sitl import Gcs, free_udp_port, processes
@@ -213,8 +222,10 @@ def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
     if failures:
         tails = [f"--- {name} output (tail) ---\n" + "\n".join(text.splitlines()[-40:])
                  for name, text in outputs.items()]
+        params = "" if names == vehicle_param_names() else " --params " + ",".join(names)
         pytest.fail("\n".join([f"seed {seed}: " + "; ".join(failures), *lines,
-                               "--- last datagrams sent (t, #index, what) ---",
+                               "--- last datagrams sent (t, #index, what); the stream: "
+                               f"python tests/fuzz_mavlink.py --seed {seed} --start K{params}",
                                *list(report.history)[-25:],
                                "--- vehicle STATUSTEXT (last) ---", *list(report.texts)[-15:],
                                *tails]), pytrace=False)
