@@ -44,7 +44,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.geo import ned_to_latlon
 from autopilot.link import fastcodec, ids
 from autopilot.link.hil import decode_controls, sim_time_usec
-from autopilot.link.udp import set_buffers, wait_readable
+from autopilot.link.udp import new_parser, parse_datagram, set_buffers, wait_readable
 from autopilot.model.dynamics import State
 from sim.config import SimSettings
 from sim.hub import RELAY_CHUNK, Hub, HubStats
@@ -100,8 +100,7 @@ class SimServer:
         self.sock.bind((ids.LOOPBACK, settings.port))
         self.sock.setblocking(False)
         self.mav = mavlink2.MAVLink(None, srcSystem=ids.SIM_SYSID, srcComponent=ids.SIM_COMPID)
-        self.parser = mavlink2.MAVLink(None)
-        self.parser.robust_parsing = True
+        self.parser = new_parser()
         self.rng = random.Random(settings.seed)
         self.stats = SimStats()
         self.hub = Hub(self.sock, self.dt, max_peers=settings.max_peers,
@@ -162,17 +161,10 @@ class SimServer:
 
     def _handle_command_datagram(self, data: bytes, addr) -> None:
         """Slow path: pymavlink decodes a datagram the fast codec did not take."""
-        try:
-            msgs = self.parser.parse_buffer(data) or []
-        except Exception:
-            self.stats.bad_frames += 1
-            self.parser = mavlink2.MAVLink(None)
-            self.parser.robust_parsing = True
-            return
+        msgs, bad = parse_datagram(self.parser, data)
+        self.stats.bad_frames += bad
         for m in msgs:
             if m.get_type() != "HIL_ACTUATOR_CONTROLS":
-                if m.get_type() == "BAD_DATA":
-                    self.stats.bad_frames += 1
                 continue
             if m.get_srcSystem() == ids.VEHICLE_SYSID:
                 self._apply_command(m.time_usec, m.controls, addr)
@@ -353,7 +345,7 @@ class SimServer:
                     next_step = now
             # Real-time pacing (also lockstep free-run without commands).
             if now >= next_step:
-                if self.step_due is not None:
+                if self.step_due is not None and self.step_wall is not None:
                     self.step_due.append(next_step)
                     self.step_wall.append(now)
                 tau = (0.0, 0.0) if lockstep else self._command_for_realtime()
@@ -384,7 +376,7 @@ class SimServer:
         """Real-time step statistics: lateness of each step after its scheduled wall time
         and the wall time between consecutive steps (ms)."""
         due, wall = self.step_due, self.step_wall
-        if due is None or len(wall) < 3:
+        if due is None or wall is None or len(wall) < 3:
             return "timing: too few real-time steps"
         late = sorted(w - d for w, d in zip(wall, due, strict=True))
         gaps = sorted(b - a for a, b in zip(wall, wall[1:], strict=False))

@@ -4,8 +4,15 @@ import socket
 import threading
 
 import pytest
+from pymavlink.dialects.v20 import common as mav
 
-from autopilot.link.udp import check_loopback, parse_endpoint, wait_readable
+from autopilot.link.udp import (
+    check_loopback,
+    new_parser,
+    parse_datagram,
+    parse_endpoint,
+    wait_readable,
+)
 from autopilot.validation import ParameterError
 from autopilot.vehicle.cli import main as autopilot_main
 from sim.config import SimSettings
@@ -139,3 +146,21 @@ def test_vehicle_link_drops_the_lockstep_loop_undecoded_by_default(skip):
     finally:
         link.close()
         hub.close()
+
+
+def test_a_truncated_frame_does_not_swallow_the_next_datagram():
+    # Found by the fuzzer: pymavlink keeps unparsed bytes between calls, so a datagram that
+    # ends in a truncated frame ate the start of the next one (0 of 10 requests answered).
+    enc = mav.MAVLink(None, 255, 190)
+    good = enc.param_request_read_encode(1, 1, b"TSMC_W1", -1).pack(enc)
+    parser = new_parser()
+    answered = 0
+    for k in range(10):
+        msgs, bad = parse_datagram(parser, good[:12 - k % 3])     # a truncated frame
+        assert msgs == [] and bad == 1
+        msgs, bad = parse_datagram(parser, good)
+        answered += [m.get_type() for m in msgs] == ["PARAM_REQUEST_READ"] and bad == 0
+    assert answered == 10
+    # garbage around whole frames: the frames still come out, the garbage is counted
+    msgs, bad = parse_datagram(parser, b"\x01\x02" + good + good)
+    assert [m.param_id for m in msgs] == ["TSMC_W1", "TSMC_W1"] and bad >= 1

@@ -98,6 +98,44 @@ def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> b
     return timeout > 0.0 and bool(select.select((sock,), (), (), timeout)[0])
 
 
+def new_parser() -> mavlink2.MAVLink:
+    """A pymavlink parser that skips bad bytes instead of raising (robust parsing)."""
+    parser = mavlink2.MAVLink(None)
+    parser.robust_parsing = True
+    return parser
+
+
+def parse_datagram(parser: mavlink2.MAVLink, data: bytes) -> tuple[list, int]:
+    """(messages, bad frames) of one datagram.
+
+    A UDP datagram carries whole frames: what is left in the parser at the end (a
+    truncated frame) is dropped, so that it cannot swallow the start of the next datagram
+    (pymavlink keeps unparsed bytes across calls). Exceptions pymavlink raises on some
+    malformed input, despite robust parsing, count as one bad frame.
+    """
+    try:
+        msgs = parser.parse_buffer(data) or []
+    except Exception:
+        msgs, bad = [], 1
+    else:
+        bad = 0
+    if not bad and parser.buf_len():
+        bad = 1
+    if bad:
+        # pymavlink's own initial state (MAVLink.__init__): nothing buffered
+        parser.buf = bytearray()
+        parser.buf_index = 0
+        parser.expected_length = mavlink2.HEADER_LEN_V1 + 2
+        parser.have_prefix_error = False
+    good = []
+    for m in msgs:
+        if m.get_type() == BAD_DATA:
+            bad += 1
+        else:
+            good.append(m)
+    return good, bad
+
+
 class MavUdp:
     """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
 
@@ -115,8 +153,7 @@ class MavUdp:
         self.sock.setblocking(False)
         self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
-        self.parser = mavlink2.MAVLink(None)
-        self.parser.robust_parsing = True
+        self.parser = new_parser()
         self.bad_frames = 0
         self.rx_datagrams = 0
         self.skip = None
@@ -154,20 +191,9 @@ class MavUdp:
 
     def decode(self, data: bytes) -> list:
         """Decode every frame of one datagram; bad frames are counted and dropped."""
-        try:
-            msgs = self.parser.parse_buffer(data) or []
-        except Exception:  # pymavlink raises on some malformed input despite robust mode
-            self.bad_frames += 1
-            self.parser = mavlink2.MAVLink(None)
-            self.parser.robust_parsing = True
-            return []
-        good = []
-        for m in msgs:
-            if m.get_type() == BAD_DATA:
-                self.bad_frames += 1
-            else:
-                good.append(m)
-        return good
+        msgs, bad = parse_datagram(self.parser, data)
+        self.bad_frames += bad
+        return msgs
 
     def recv(self, timeout: float = 0.0) -> list:
         """Decoded messages of all waiting datagrams (waits up to ``timeout`` s).
