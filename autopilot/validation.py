@@ -14,6 +14,7 @@ import math
 import types
 import typing
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -155,3 +156,27 @@ def load_dataclass(cls: type[T], path: Path, section: str | None = None) -> T:
         return from_mapping(cls, data)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
+
+
+def shipped_names(package: str, folder: str) -> list[str]:
+    """Stems of the ``*.yaml`` files shipped in ``package``'s ``folder`` (vehicle sets)."""
+    base = resources.files(package) / folder
+    return sorted(p.name[:-5] for p in base.iterdir() if p.name.endswith(".yaml"))
+
+
+def shipped_path(name_or_path: str | Path, package: str, folder: str, what: str) -> Path:
+    """A YAML file path as given, or the shipped file of that name.
+
+    Raises
+    ------
+    ParameterError
+        Neither exists; the message lists the shipped names.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    base = resources.files(package) / folder / f"{name_or_path}.yaml"
+    if not base.is_file():
+        raise ParameterError(f"{name_or_path}: no such {what} file; shipped: "
+                             f"{shipped_names(package, folder)}")
+    return Path(str(base))

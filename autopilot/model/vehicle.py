@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,8 @@ from autopilot.validation import (
     load_dataclass,
     require_finite,
     require_positive,
+    shipped_names,
+    shipped_path,
 )
 
 VEHICLE_DIR = "vehicles"
@@ -114,8 +115,7 @@ class VehicleParams:
 
 def vehicle_names() -> list[str]:
     """Names of the vehicle files shipped with the package."""
-    base = resources.files("autopilot.model") / VEHICLE_DIR
-    return sorted(p.name[:-5] for p in base.iterdir() if p.name.endswith(".yaml"))
+    return shipped_names("autopilot.model", VEHICLE_DIR)
 
 
 def load_vehicle(name_or_path: str | Path) -> VehicleParams:
@@ -127,15 +127,8 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         The file is missing, unreadable, or a field is missing, unknown or non-physical;
         the message names the file and the field.
     """
-    path = Path(name_or_path)
-    if not path.is_file():
-        base = resources.files("autopilot.model") / VEHICLE_DIR / f"{name_or_path}.yaml"
-        if not base.is_file():
-            raise ParameterError(
-                f"{name_or_path}: no such vehicle file; shipped vehicles: {vehicle_names()}"
-            )
-        path = Path(str(base))
-    return load_dataclass(VehicleParams, path)
+    return load_dataclass(VehicleParams, shipped_path(name_or_path, "autopilot.model",
+                                                      VEHICLE_DIR, "vehicle"))
 
 
 __all__ = ["ActuatorParams", "ParameterError", "VehicleParams", "load_vehicle", "vehicle_names"]

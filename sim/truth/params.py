@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 from autopilot.validation import (
@@ -29,6 +28,8 @@ from autopilot.validation import (
     load_dataclass,
     require_finite,
     require_positive,
+    shipped_names,
+    shipped_path,
 )
 
 VEHICLE_DIR = "vehicles"
@@ -333,8 +334,7 @@ class TruthVehicle:
 
 def truth_names() -> list[str]:
     """Names of the truth-model files shipped in ``sim/vehicles``."""
-    base = resources.files("sim") / VEHICLE_DIR
-    return sorted(p.name[:-5] for p in base.iterdir() if p.name.endswith(".yaml"))
+    return shipped_names("sim", VEHICLE_DIR)
 
 
 def load_truth(name_or_path: str | Path) -> TruthVehicle:
@@ -346,14 +346,8 @@ def load_truth(name_or_path: str | Path) -> TruthVehicle:
         The file is missing, unreadable, or a field is missing, unknown or non-physical;
         the message names the file and the field.
     """
-    path = Path(name_or_path)
-    if not path.is_file():
-        base = resources.files("sim") / VEHICLE_DIR / f"{name_or_path}.yaml"
-        if not base.is_file():
-            raise ParameterError(
-                f"{name_or_path}: no such truth vehicle file; shipped: {truth_names()}")
-        path = Path(str(base))
-    return load_dataclass(TruthVehicle, path)
+    return load_dataclass(TruthVehicle, shipped_path(name_or_path, "sim", VEHICLE_DIR,
+                                                     "truth vehicle"))
 
 
 __all__ = [
