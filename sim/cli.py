@@ -5,6 +5,12 @@
     auv-sim --udp 14550 --lockstep --speedup 4   # the same run, at most 4x real time
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
     auv-sim --udp 14550 --max-peers 8        # relay to at most 8 peers (default 32)
+    auv-sim --udp 14550 --lockstep --vehicle remus100-prestero-2001 --current 0.3 90
+
+--vehicle picks the plant: a truth model of sim/vehicles first (rudder and propeller,
+ocean current, sensor errors: the options of sim/options.py), else a force-input vehicle
+(the paper's model; --disturbance). The HEARTBEAT announces which (autopilot/link/hil.py);
+commands for the other interface are refused.
 
 The port is a hub (sim/hub.py): at most --max-peers peers (default 32; a new one
 evicts the least recently heard, never the vehicle), each limited to --peer-rate
@@ -21,12 +27,12 @@ import os
 import signal
 import sys
 
-from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from sim.config import SimSettings
-from sim.disturbances import DISTURBANCES, paper_disturbance
+from sim.disturbances import DISTURBANCES
 from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
-from sim.plant import Plant
+from sim.options import add_environment_args, current_from_args, sensors_from_args
+from sim.plants import make_plant
 from sim.server import SimServer
 
 
@@ -36,8 +42,15 @@ def build_parser() -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--udp", type=int, default=14550, metavar="PORT",
                     help="UDP port on 127.0.0.1 to own and relay (default 14550)")
-    ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
-    ap.add_argument("--disturbance", choices=DISTURBANCES, default="none")
+    ap.add_argument("--vehicle", default="remus100-paper",
+                    help="the plant: a truth model (remus100-prestero-2001, "
+                         "remus100-fossen-2021; sim/vehicles), a force-input vehicle "
+                         "(remus100-paper, remus100-prestero) or a YAML path")
+    ap.add_argument("--disturbance", choices=DISTURBANCES, default="none",
+                    help="the paper's disturbance, eqs. (62)-(64) (force-input plants)")
+    ap.add_argument("--actuator-report-steps", type=int, default=4, metavar="K",
+                    help="truth models: ACTUATOR_OUTPUT_STATUS (shaft rpm, rudder deg) "
+                         "every K steps (default 4)")
     ap.add_argument("--rate-hz", type=float, default=200.0, help="step rate (default 200)")
     ap.add_argument("--substeps", type=int, default=4, help="RK4 steps per sim step")
     ap.add_argument("--lockstep", action="store_true",
@@ -76,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--timing", action="store_true",
                     help="at exit, print the real-time steps' lateness and intervals")
     ap.add_argument("--quiet", action="store_true", help="no status lines on stderr")
+    add_environment_args(ap)
     return ap
 
 
@@ -95,15 +109,19 @@ def main(argv: list[str] | None = None) -> int:
             initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
             initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,
             yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration,
-            spin_us=args.spin_us)
-        plant = Plant(load_vehicle(args.vehicle), paper_disturbance(args.disturbance))
+            spin_us=args.spin_us, actuator_report_steps=args.actuator_report_steps)
+        plant = make_plant(args.vehicle, current_from_args(args), args.disturbance)
+        sensors = sensors_from_args(args)
+        if sensors is not None and (args.position_noise_m > 0 or args.yaw_noise_rad > 0):
+            raise ParameterError("sensor errors: give either --position-noise-m/--yaw-noise-rad "
+                                 "or the sensor model's options, not both")
     except ParameterError as exc:
         print(f"auv-sim: error: {exc}", file=sys.stderr)
         return 2
     log = (lambda text: None) if args.quiet else (lambda text: print(text, file=sys.stderr,
                                                                        flush=True))
     try:
-        server = SimServer(settings, plant, log=log, timing=args.timing)
+        server = SimServer(settings, plant, log=log, timing=args.timing, sensors=sensors)
     except OSError as exc:
         print(f"auv-sim: error: cannot bind 127.0.0.1:{args.udp}: {exc.strerror}",
               file=sys.stderr)

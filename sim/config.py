@@ -61,6 +61,9 @@ class SimSettings:
         (None: as fast as the autopilot answers). The run is the same; only the wall
         clock differs, so ground stations that cannot read a free-running lockstep
         (MAVProxy, QGroundControl) can join a deterministic run.
+    actuator_report_steps : int
+        A truth model's ACTUATOR_OUTPUT_STATUS (actual shaft speed and rudder angle) every
+        this many steps (default 4: 50 Hz at 200 Hz, 2.5 samples per rudder time constant).
     """
 
     port: int = 14550
@@ -85,6 +88,7 @@ class SimSettings:
     duration_s: float | None = None
     spin_us: float = 200.0
     max_speedup: float | None = None
+    actuator_report_steps: int = 4
 
     def __post_init__(self) -> None:
         if not (isinstance(self.port, int) and 0 < self.port < 65536):
@@ -98,6 +102,8 @@ class SimSettings:
             fail("peer_burst", "an integer >= 1 (datagrams)", self.peer_burst)
         if not isinstance(self.substeps, int) or self.substeps < 1:
             fail("substeps", "an integer >= 1", self.substeps)
+        if not _is_int(self.actuator_report_steps) or self.actuator_report_steps < 1:
+            fail("actuator_report_steps", "an integer >= 1", self.actuator_report_steps)
         if self.clock not in CLOCK_MODES:
             fail("clock", f"one of {list(CLOCK_MODES)}", self.clock)
         require_finite(self, "origin_lat_deg", "origin_lon_deg", "initial_x_m", "initial_y_m",

@@ -11,9 +11,17 @@ more than one chunk.
 
 Per step the sim sends one datagram with LOCAL_POSITION_NED and ATTITUDE (time_boot_ms =
 sim time) to every peer; GLOBAL_POSITION_INT at 10 Hz and SYSTEM_TIME at 1 Hz of sim time;
-HEARTBEAT at 1 Hz wall time, as MAV_TYPE_ONBOARD_CONTROLLER / MAV_AUTOPILOT_INVALID so no
-ground station takes the sim for the vehicle. It applies HIL_ACTUATOR_CONTROLS (mapping in
-:mod:`autopilot.link.hil`).
+HEARTBEAT at 1 Hz wall time (and at once to a new peer), as MAV_TYPE_ONBOARD_CONTROLLER /
+MAV_AUTOPILOT_INVALID so no ground station takes the sim for the vehicle, its
+``custom_mode`` announcing the plant's actuator interface. It applies HIL_ACTUATOR_CONTROLS
+(the wire contract of :mod:`autopilot.link.hil`): forces for a force plant
+(:class:`sim.plant.Plant`), shaft and rudder fractions for a truth model
+(:class:`sim.truth.ActuatorPlant`); a command whose interface marker is not the plant's is
+refused (actuators kept as they were, a STATUSTEXT saying why), never flown. A truth model
+also reports its actual shaft speed and rudder angle in ACTUATOR_OUTPUT_STATUS every
+``actuator_report_steps`` steps. With sensor errors (:class:`sim.truth.SensorModel`) the
+emitted position, heading, body velocity (as NED velocity rotated by the emitted heading)
+and yaw rate are the measurement; without, the truth.
 
 Clock modes: real time; ``speedup`` N (the same loop paced N times faster); lockstep
 (step k is integrated only after the command whose ``time_usec`` is the sim time of step
@@ -42,13 +50,13 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.geo import ned_to_latlon
-from autopilot.link import fastcodec, ids
-from autopilot.link.hil import decode_controls, sim_time_usec
+from autopilot.link import fastcodec, hil, ids, statustext
+from autopilot.link.hil import decode_actuator_controls, decode_controls, sim_time_usec
 from autopilot.link.udp import new_parser, parse_datagram, set_buffers, wait_readable
-from autopilot.model.dynamics import State
 from sim.config import SimSettings
 from sim.hub import RELAY_CHUNK, Hub, HubStats
-from sim.plant import Plant
+from sim.plants import AnyPlant, initial_state, plant_name
+from sim.truth import ActuatorPlant, SensorModel, SensorParams
 
 MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 HOLD_RESEND_S = 0.1
@@ -85,15 +93,27 @@ class SimServer:
     real-time step for :meth:`timing_report`.
     """
 
-    def __init__(self, settings: SimSettings, plant: Plant, log=None,
-                 clock=time.monotonic, timing: bool = False) -> None:
+    def __init__(self, settings: SimSettings, plant: AnyPlant, log=None,
+                 clock=time.monotonic, timing: bool = False,
+                 sensors: SensorParams | None = None) -> None:
         self.s = settings
         self.plant = plant
         self.log = log if log is not None else (lambda text: print(text, file=sys.stderr))
         self.clock = clock
         self.dt = settings.dt
-        self.x: State = (settings.initial_x_m, settings.initial_y_m,
-                         math.radians(settings.initial_yaw_deg), 0.0, 0.0, 0.0)
+        self.x: tuple[float, ...] = initial_state(plant, (
+            settings.initial_x_m, settings.initial_y_m, math.radians(settings.initial_yaw_deg),
+            0.0, 0.0, 0.0))
+        self.interface = plant.interface
+        self.actuated = isinstance(plant, ActuatorPlant)
+        self.sensors = SensorModel(sensors) if sensors is not None and not sensors.exact \
+            else None
+        if self.sensors is not None and (settings.position_noise_m > 0
+                                         or settings.yaw_noise_rad > 0):
+            raise ValueError("sensor errors: give either the sensor model's options or "
+                             "position_noise_m / yaw_noise_rad, not both")
+        self._refusal_said = False
+        self._text_ids = statustext.TextIds()
         self.k = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         set_buffers(self.sock)
@@ -147,7 +167,10 @@ class SimServer:
             timeout = end - clock()
         if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
             return
+        n_peers = len(self.peers)
         hub.receive(self.k, self._on_datagram)
+        if len(self.peers) > n_peers:
+            self._heartbeat()     # a new peer learns the plant's interface at once
 
     def _on_datagram(self, data: bytes, addr) -> None:
         """An accepted datagram: apply it if it is the vehicle's actuator command."""
@@ -170,14 +193,26 @@ class SimServer:
                 self._apply_command(m.time_usec, m.controls, addr)
 
     def _apply_command(self, time_usec: int, controls, addr) -> None:
-        tau_u, tau_r, ok = decode_controls(controls)
+        err = hil.pairing_error(hil.controls_interface(controls), self.interface)
+        if err is not None:
+            # Never flown: the actuators keep their command, lockstep does not advance.
+            self.stats.rejected_commands += 1
+            if not self._refusal_said:
+                self._refusal_said = True
+                self.log(f"sim: refused HIL_ACTUATOR_CONTROLS: {err}")
+                self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, "sim: " + err)
+            return
+        if self.actuated:
+            a, b, ok = decode_actuator_controls(controls)
+        else:
+            a, b, ok = decode_controls(controls)
         if not ok:
             self.stats.rejected_commands += 1
             self._statustext(mavlink2.MAV_SEVERITY_WARNING,
                              "sim: non-finite actuator command ignored")
             return
         self.stats.commands += 1
-        self.cmd = (tau_u, tau_r)
+        self.cmd = (a, b)
         # The autopilot only knows sim time to the millisecond (time_boot_ms), so the
         # command belongs to the step whose time is nearest (exact for rates <= 1 kHz).
         self.cmd_step = round(time_usec * self.s.rate_hz / 1e6)
@@ -195,13 +230,15 @@ class SimServer:
         return data
 
     def _statustext(self, severity: int, text: str) -> None:
-        msg = self.mav.statustext_encode(severity, text.encode()[:50])
-        self._send_all(self._pack(msg))
+        # chunked as the spec says (a refusal's reason is longer than one frame's 50 bytes)
+        for msg in statustext.encode(text, severity, self._text_ids):
+            self._send_all(self._pack(msg))
         self.log(text)
 
     def _heartbeat(self) -> None:
         msg = self.mav.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
-                                        mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                        mavlink2.MAV_AUTOPILOT_INVALID, 0,
+                                        hil.sim_custom_mode(self.interface),
                                         mavlink2.MAV_STATE_ACTIVE)
         self._send_all(self._pack(msg))
 
@@ -217,9 +254,13 @@ class SimServer:
 
     def emit_state(self) -> None:
         """LOCAL_POSITION_NED + ATTITUDE of the current step, one datagram to every peer."""
-        _, _, psi_true, u, v, r = self.x
-        x, y, psi = self.measured()
-        c, s = math.cos(psi_true), math.sin(psi_true)
+        if self.sensors is not None:
+            x, y, psi, u, v, r = self.sensors.measure(self.t, self.x)
+            psi_v = psi            # the body velocity as the vehicle measures it
+        else:
+            _, _, psi_v, u, v, r = self.x[:6]
+            x, y, psi = self.measured()
+        c, s = math.cos(psi_v), math.sin(psi_v)
         vx, vy = u * c - v * s, u * s + v * c
         tms = int(round(self.k * self.dt * 1000.0))
         mav = self.mav
@@ -240,6 +281,11 @@ class SimServer:
             self._next_systime_k = self.k + max(1, round(self.s.rate_hz))
             unix_us = int(self.start_unix * 1e6) + sim_time_usec(self.k * self.dt)
             extra += self._pack(mav.system_time_encode(unix_us, tms))
+        if self.actuated and self.k % self.s.actuator_report_steps == 0:
+            plant = self.plant
+            assert isinstance(plant, ActuatorPlant)
+            extra += self._pack(mav.actuator_output_status_encode(*hil.encode_actuator_status(
+                self.t, plant.shaft_rpm(self.x), plant.rudder_deg(self.x))))
         if extra:   # separate datagram: the state datagram stays on the fast path
             self._send_all(extra)
 
@@ -251,10 +297,10 @@ class SimServer:
     def step(self, tau: tuple[float, float]) -> None:
         """Integrate step k with ``tau`` held, advance to k + 1 and emit the new state."""
         x = self.plant.step(self.t, self.x, tau[0], tau[1], self.dt, self.s.substeps)
-        if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5]):  # NaN/inf propagate
+        if not math.isfinite(sum(x)):  # NaN/inf propagate
             self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
                              "sim: non-finite state, vehicle stopped")
-            x = (self.x[0], self.x[1], self.x[2], 0.0, 0.0, 0.0)
+            x = (self.x[0], self.x[1], self.x[2], 0.0, 0.0, 0.0) + (0.0,) * (len(x) - 6)
         self.x = x
         self.k += 1
         self.stats.steps += 1
@@ -292,7 +338,7 @@ class SimServer:
         s = self.s
         speed = f" x{s.speedup:g}" if s.clock == "speedup" else (
             f" at most x{s.max_speedup:g}" if s.max_speedup else "")
-        self.log(f"auv-sim: {self.plant.vehicle.name} on 127.0.0.1:{self.port}, "
+        self.log(f"auv-sim: {plant_name(self.plant)} ({self.interface}) on 127.0.0.1:{self.port}, "
                  f"{s.clock}{speed}, {s.rate_hz:g} Hz")
         lockstep = s.clock == "lockstep"
         spin = s.spin_us * 1e-6

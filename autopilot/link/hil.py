@@ -187,8 +187,7 @@ def pairing_error(autopilot: str | None, sim: str | None) -> str | None:
     def what(side: str | None) -> str:
         return _WHAT[side] if side in _WHAT else "an unknown actuator interface"
     return (f"actuator interface mismatch: the autopilot sends {what(autopilot)}, the sim's "
-            f"vehicle takes {what(sim)}; refused (pair an actuator vehicle with an "
-            "actuator sim, a force vehicle with a force sim)")
+            f"vehicle takes {what(sim)}; refused")
 
 
 # ------------------------------------------------------------------------- actuator report
