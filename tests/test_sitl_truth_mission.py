@@ -1,0 +1,86 @@
+"""End to end on the realistic vehicle: auv-sim --vehicle remus100-prestero-2001 (truth model,
+rudder and propeller) in lockstep with auv-autopilot on its nominal fit and the shipped
+gains, a mission uploaded over the mission protocol; every item reached in order, the
+tracking error at the same instants within 1 % of the offline run's, the same arrivals.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mav
+
+from experiments.mission_run import MissionCase, run_mission
+from gcs_tools.mission.client import upload_blocking
+from gcs_tools.mission.files import load_items
+from tests.sitl import Gcs, free_udp_port, processes
+from tests.test_sitl_mission import fly
+
+pytestmark = pytest.mark.sitl
+
+VEHICLE = "remus100-prestero-2001"
+GAINS = "autopilot/control/gains-remus100-prestero-2001.yaml"
+
+
+# (Missions that start at rest: the sim starts the vehicle at rest, the hairpin at speed.)
+@pytest.mark.parametrize("mission, scheme", [("survey", "ftsmc"), ("square", "ntsmc"),
+                                             ("loiter", "tsmc")])
+def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
+    port = free_udp_port()
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE])
+    ap = ("autopilot.vehicle.cli",
+          ["--connect", f"127.0.0.1:{port}", "--scheme", scheme, "--quiet",
+           "--vehicle", VEHICLE, "--gains", GAINS])
+    items = load_items(f"missions/{mission}.yaml")
+    with processes(sim, ap, tmp_path=tmp_path):
+        gcs = Gcs(port)
+        try:
+            assert gcs.wait_vehicle(10) is not None
+            assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                               mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+                               5000) == mav.MAV_RESULT_ACCEPTED
+            result = upload_blocking(gcs.link, items, timeout_s=30)
+            assert result.ok, result.message
+            reached, item_msgs, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=240)
+        finally:
+            gcs.close()
+    n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
+                                                    mav.MAV_CMD_NAV_LOITER_TURNS,
+                                                    mav.MAV_CMD_NAV_LOITER_TIME,
+                                                    mav.MAV_CMD_NAV_LOITER_UNLIM))
+    assert len(reached) == n_nav and reached == sorted(reached), (reached, texts)
+    assert item_msgs == reached
+    assert not any("fallback" in t for t in texts), texts
+    keys = sorted(k for k in ref if k in truth)
+    assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5
+    pos = np.array([truth[k] for k in keys])
+    assert np.isfinite(pos).all()
+    run = run_mission(MissionCase(mission, scheme=scheme, vehicle=VEHICLE, gains=GAINS))
+    r = run.result
+    xd, yd = r["xd_m"], r["yd_m"]
+    head = keys[:50]
+
+    def mismatch(start_ms: int) -> float:
+        return max(math.hypot(ref[k][0] - xd[(k - start_ms) // 5],
+                              ref[k][1] - yd[(k - start_ms) // 5]) for k in head)
+
+    start_ms = min(range(keys[0] - 2000, keys[0] + 5, 5), key=mismatch)
+    assert mismatch(start_ms) < 1e-3          # float32 on the wire: the references coincide
+    # the same instants: those of the offline run (the SITL flies on in an unlimited loiter)
+    keys = [k for k in keys if (k - start_ms) // 5 < len(xd)]
+    idx = np.array([(k - start_ms) // 5 for k in keys])
+    off = np.hypot(r["x_m"][idx] - xd[idx], r["y_m"][idx] - yd[idx])
+    offline_rms = float(np.sqrt(np.mean(off ** 2)))
+    err = np.array([math.hypot(truth[k][0] - ref[k][0], truth[k][1] - ref[k][1]) for k in keys])
+    sitl_rms = float(np.sqrt(np.mean(err ** 2)))
+    assert sitl_rms == pytest.approx(offline_rms, rel=0.01), (sitl_rms, offline_rms)
+    # The same arrivals: the offline run reaches the same items; at each arrival time the
+    # SITL's truth is within the item's acceptance radius (seen in the positions received).
+    offline = [it["seq"] for it in run.summary["items"] if it["reached"]]
+    assert offline == reached
+    for it in run.summary["items"]:
+        k = start_ms + int(round(it["arrival_s"] * 1000 / 5)) * 5
+        near = [truth[j] for j in range(k - 25, k + 30, 5) if j in truth]
+        assert near, it
+        d = min(math.hypot(p[0] - it["north_m"], p[1] - it["east_m"]) for p in near)
+        assert d <= it["acceptance_radius_m"] + 0.05, (it, d)
