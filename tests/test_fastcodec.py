@@ -257,14 +257,35 @@ def test_wrong_sender_or_mismatched_times_are_refused():
     assert fastcodec.decode_state(lpn, 250) is None
 
 
-def test_signed_and_mavlink1_frames_are_left_to_pymavlink():
+def test_signed_frames_decode_as_their_unsigned_form_signature_unchecked():
+    """Signed by pymavlink: the fast decoders skip the 13-byte signature (the link
+    verifies before them); a flag other than signed is left to pymavlink."""
     controls = [0.5] * 16
     link = pymav(1, 1)
     link.signing.secret_key = bytes(range(32))
     link.signing.sign_outgoing = True
     signed = pymav_pack(link, mav.MAVLink_hil_actuator_controls_message(7, controls, 0, 1), 3)
     assert signed[2] & mav.MAVLINK_IFLAG_SIGNED
-    assert fastcodec.decode_hil(signed) is None
+    unsigned = pymav_hil(3, 1, 1, 7, controls, 0, 1)
+    assert fastcodec.decode_hil(signed) == fastcodec.decode_hil(unsigned) is not None
+    assert fastcodec.decode_hil(signed[:-1]) is None              # signature cut short
+    assert fastcodec.decode_hil(signed + signed) is None          # not exactly one frame
+    sim = pymav(250, 191)
+    sim.signing.secret_key = bytes(range(32))
+    sim.signing.sign_outgoing = True
+    msgs = (mav.MAVLink_local_position_ned_message(5, *[0.5] * 6),
+            mav.MAVLink_attitude_message(5, *[0.25] * 6))
+    signed_state = b"".join(pymav_pack(sim, m, k) for k, m in enumerate(msgs))
+    plain_state = b"".join(pymav_pack(pymav(250, 191), m, k) for k, m in enumerate(msgs))
+    assert fastcodec.decode_state(signed_state, 250) == \
+        fastcodec.decode_state(plain_state, 250) is not None
+    other_flag = bytearray(unsigned)
+    other_flag[2] = 0x02
+    assert fastcodec.decode_hil(bytes(other_flag)) is None
+
+
+def test_mavlink1_frames_are_left_to_pymavlink():
+    controls = [0.5] * 16
     v1 = pymav_hil(3, 1, 1, 7, controls, 0, 1, force_mavlink1=True)
     assert v1[0] == 0xFE
     assert fastcodec.decode_hil(v1) is None

@@ -5,8 +5,11 @@ moves three messages per step (LOCAL_POSITION_NED and ATTITUDE one way,
 HIL_ACTUATOR_CONTROLS the other), so that alone would cap the two processes at a few
 thousand steps per second. This module frames and checks those three with ``struct`` and
 the CRC-16/MCRF4XX (``fastcrc``, which pymavlink itself uses), using pymavlink's own
-message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (unsigned,
-payload zero-truncated as the spec prescribes); anything else is left to pymavlink.
+message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (payload
+zero-truncated as the spec prescribes); the encoders write unsigned frames, which the link
+signs when it has a key (:mod:`autopilot.link.signing`); the decoders also take signed
+frames, skipping their 13-byte signature without checking it: whoever has a key verifies
+a datagram before it gets here. Anything else is left to pymavlink.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mav
+
+from autopilot.link.signing import IFLAG_SIGNED, SIGNATURE_LEN, Signer
 
 try:
     from fastcrc.crc16 import mcrf4xx as _mcrf4xx
@@ -48,33 +53,43 @@ _CRC_EXTRA = {LPN.id: LPN.crc_extra, ATT.id: ATT.crc_extra, HIL.id: HIL.crc_extr
 _FULL_LEN = {LPN.id: 28, ATT.id: 28, HIL.id: 81}
 
 
-def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int) -> bytes:
-    """A MAVLink 2 frame of ``payload`` (already packed in wire order)."""
+def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int,
+          signer: Signer | None = None) -> bytes:
+    """A MAVLink 2 frame of ``payload`` (already packed in wire order); signed by
+    ``signer`` if given (the signed flag set before the CRC is computed, then
+    :meth:`Signer.seal`: the same bytes as ``signer.sign`` of the unsigned frame)."""
     payload = payload.rstrip(b"\0") or b"\0"
-    header = _HEADER.pack(STX2, len(payload), 0, 0, seq & 0xFF, sysid, compid,
-                          msgid & 0xFFFF, msgid >> 16)
+    header = _HEADER.pack(STX2, len(payload), 0 if signer is None else IFLAG_SIGNED, 0,
+                          seq & 0xFF, sysid, compid, msgid & 0xFFFF, msgid >> 16)
     crc = _mcrf4xx(header[1:] + payload)
     crc = _mcrf4xx(bytes((_CRC_EXTRA[msgid],)), crc)
-    return header + payload + _CRC.pack(crc)
+    if signer is None:
+        return header + payload + _CRC.pack(crc)
+    return signer.seal(header + payload + _CRC.pack(crc))
 
 
 def encode_state(seq: int, sysid: int, compid: int, time_boot_ms: int, x: float, y: float,
-                 z: float, vx: float, vy: float, yaw: float, yawspeed: float) -> bytes:
-    """LOCAL_POSITION_NED followed by ATTITUDE (seq and seq + 1), one datagram."""
-    return (frame(LPN.id, _F7.pack(time_boot_ms, x, y, z, vx, vy, 0.0), seq, sysid, compid)
+                 z: float, vx: float, vy: float, yaw: float, yawspeed: float,
+                 signer: Signer | None = None) -> bytes:
+    """LOCAL_POSITION_NED followed by ATTITUDE (seq and seq + 1), one datagram (each frame
+    signed by ``signer`` if given)."""
+    return (frame(LPN.id, _F7.pack(time_boot_ms, x, y, z, vx, vy, 0.0), seq, sysid, compid,
+                  signer)
             + frame(ATT.id, _F7.pack(time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, yawspeed),
-                    seq + 1, sysid, compid))
+                    seq + 1, sysid, compid, signer))
 
 
 def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls: Sequence[float],
-               mode: int, flags: int) -> bytes:
-    """HIL_ACTUATOR_CONTROLS frame."""
-    return frame(HIL.id, _HIL_STRUCT.pack(time_usec, flags, *controls, mode), seq, sysid, compid)
+               mode: int, flags: int, signer: Signer | None = None) -> bytes:
+    """HIL_ACTUATOR_CONTROLS frame (signed by ``signer`` if given)."""
+    return frame(HIL.id, _HIL_STRUCT.pack(time_usec, flags, *controls, mode), seq, sysid, compid,
+                 signer)
 
 
 def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
     """Yield ``(msgid, sysid, compid, padded_payload)`` for every MAVLink 2 frame in
-    ``data`` whose message is one of the three above and whose CRC is good.
+    ``data`` whose message is one of the three above and whose CRC is good (unsigned, or
+    signed: the signature is skipped, not checked).
 
     Returns early (yielding nothing more) at the first frame that is not one of them
     or is damaged: the caller then hands the whole datagram to pymavlink.
@@ -84,12 +99,17 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
         if data[i] != STX2 or i + 12 > n:
             raise ValueError("not a fast frame")
         plen = data[i + 1]
-        if data[i + 2] != 0:                       # signed or unknown incompat flags
-            raise ValueError("not a fast frame")
+        flags = data[i + 2]
+        if flags:
+            if flags != IFLAG_SIGNED:             # unknown incompat flags
+                raise ValueError("not a fast frame")
+            tail = SIGNATURE_LEN
+        else:
+            tail = 0
         msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
         extra = _CRC_EXTRA.get(msgid)
         end = i + 10 + plen
-        if extra is None or end + 2 > n:
+        if extra is None or end + 2 + tail > n:
             raise ValueError("not a fast frame")
         crc = _mcrf4xx(data[i + 1:end])
         crc = _mcrf4xx(bytes((extra,)), crc)
@@ -102,7 +122,7 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
         elif plen > full:
             raise ValueError("payload too long")
         yield msgid, data[i + 5], data[i + 6], payload
-        i = end + 2
+        i = end + 2 + tail
 
 
 def decode_state(data: bytes, sysid: int

@@ -62,7 +62,7 @@ _V2_OVERHEAD = 12        # header 10 + CRC 2
 _V1_OVERHEAD = 8         # header 6 + CRC 2
 _SIG_ONLY = 6
 _CRC_LINK_TS = struct.Struct("<HBIH")      # CRC, link id, timestamp low 32 and high 16 bits
-_LINK_TS_SIG = struct.Struct("<BIH6s")     # the signature block
+_LINK_TS = struct.Struct("<BIH")           # link id, timestamp low 32 and high 16 bits
 
 
 class KeyFileError(ValueError):
@@ -368,18 +368,51 @@ class Signer:
         h.update(body)
         return body + h.digest()[:_SIG_ONLY]
 
+    def seal(self, frame: bytes) -> bytes:
+        """Append link id, timestamp and signature to a MAVLink 2 frame that was built
+        with the signed flag already set and its CRC computed over that header (an
+        encoder that signs as it frames; :func:`autopilot.link.fastcodec.frame`). The
+        frame is not checked: :meth:`sign` is for frames from elsewhere."""
+        ts = self._clock_next()
+        if ts > TIMESTAMP_MAX:
+            raise OverflowError("signing timestamp exceeds 48 bits")
+        tail = _LINK_TS.pack(self._link, ts & 0xFFFFFFFF, ts >> 32)
+        h = self._keyed.copy()
+        h.update(frame)
+        h.update(tail)
+        return b"".join((frame, tail, h.digest()[:_SIG_ONLY]))
+
     def sign_datagram(self, data: bytes) -> bytes:
-        """A datagram of whole unsigned MAVLink 2 frames with every frame signed."""
+        """A datagram of whole unsigned MAVLink 2 frames with every frame signed (each as
+        :meth:`sign` does; ValueError if the datagram is anything else).
+
+        Inlined per frame (no :meth:`sign` call, one join): in lockstep the sim signs a
+        two-frame state datagram every step."""
         n = len(data)
-        out = []
+        if n >= _V2_OVERHEAD and n == data[1] + _V2_OVERHEAD:
+            return self.sign(data)                      # one frame: the common case
+        keyed_copy = self._keyed.copy
+        clock_next = self._clock_next
+        pack = _CRC_LINK_TS.pack
+        link = self._link
+        parts = []
         i = 0
         while i < n:
             end = i + data[i + 1] + _V2_OVERHEAD if i + 1 < n else n + 1
-            if end > n:
-                raise ValueError("datagram does not hold whole MAVLink 2 frames")
-            out.append(self.sign(data[i:end]))
+            if end > n or data[i] != STX_V2 or data[i + 2]:
+                raise ValueError("datagram does not hold whole unsigned MAVLink 2 frames")
+            ts = clock_next()
+            if ts > TIMESTAMP_MAX:
+                raise OverflowError("signing timestamp exceeds 48 bits")
+            body = b"".join((data[i:i + 2], b"\x01", data[i + 3:end - 2],
+                             pack((data[end - 2] | data[end - 1] << 8) ^ _CRC_DELTA[data[i + 1]],
+                                  link, ts & 0xFFFFFFFF, ts >> 32)))
+            h = keyed_copy()
+            h.update(body)
+            parts.append(body)
+            parts.append(h.digest()[:_SIG_ONLY])
             i = end
-        return out[0] if len(out) == 1 else b"".join(out)
+        return b"".join(parts)
 
 
 class Verdict(enum.IntEnum):
@@ -402,6 +435,8 @@ _REJECT_WORDS = {
 }
 REPORT_INTERVAL_S = 10.0
 """Shortest time between two :meth:`Verifier.report` texts."""
+_ACCEPTED = Verdict.ACCEPTED            # a module global: faster than the enum's attribute
+_compare_digest = hmac.compare_digest
 
 
 class Verifier:
@@ -433,51 +468,71 @@ class Verifier:
 
     def check(self, frame: bytes) -> Verdict:
         """The verdict on one frame; rejections are counted for :meth:`report`."""
+        return self._check(frame, self._now())
+
+    def _check(self, frame: bytes, now: int) -> Verdict:
+        """:meth:`check` with the receiver's timestamp ``now`` (``clock.now()``)."""
         n = len(frame)
         if n < _V2_OVERHEAD + SIGNATURE_LEN or frame[0] != STX_V2 \
                 or not frame[2] & IFLAG_SIGNED:
             return self._reject(frame, _unsigned_or_malformed(frame))
         if n != frame[1] + 25:
             return self._reject(frame, Verdict.MALFORMED)
-        link, ts_low, ts_high, signature = _LINK_TS_SIG.unpack_from(frame, n - SIGNATURE_LEN)
         h = self._keyed.copy()
         h.update(frame[:-_SIG_ONLY])
-        if not hmac.compare_digest(h.digest()[:_SIG_ONLY], signature):
+        if not _compare_digest(h.digest()[:_SIG_ONLY], frame[-_SIG_ONLY:]):
             return self._reject(frame, Verdict.BAD_SIGNATURE)
-        ts = ts_high << 32 | ts_low
-        stream = frame[5] << 16 | frame[6] << 8 | link
-        if ts <= self._streams.get(stream, -1):
+        ts = int.from_bytes(frame[-12:-_SIG_ONLY], "little")
+        stream = frame[5] << 16 | frame[6] << 8 | frame[-SIGNATURE_LEN]
+        streams = self._streams
+        if ts <= streams.get(stream, -1):
             return self._reject(frame, Verdict.REPLAYED)
-        if ts + WINDOW_TICKS < self._now():
+        if ts + WINDOW_TICKS < now:
             return self._reject(frame, Verdict.TOO_OLD)
-        self._streams[stream] = ts
+        streams[stream] = ts
         self._observe(ts)
         self._totals[0] += 1
-        return Verdict.ACCEPTED
+        return _ACCEPTED
 
     def accept(self, frame: bytes) -> bool:
         """True if :meth:`check` accepts ``frame``."""
         return self.check(frame) is Verdict.ACCEPTED
 
     def filter(self, data: bytes) -> bytes:
-        """The accepted frames of a datagram, concatenated in order (b"" if none);
-        bytes after the last whole frame count as one malformed frame."""
-        check = self.check
+        """The accepted frames of a datagram, concatenated in order (b"" if none; ``data``
+        itself if all are accepted); bytes after the last whole frame count as one
+        malformed frame. One and two signed frames (the lockstep loop's datagrams) take
+        a short path; the verdicts are the same."""
         n = len(data)
+        if n >= 3 and data[0] == STX_V2 and data[2] & IFLAG_SIGNED:
+            first = data[1] + 25
+            if first == n:
+                return data if self._check(data, self._now()) is _ACCEPTED else b""
+            if n > first + 2 and data[first] == STX_V2 and data[first + 2] & IFLAG_SIGNED \
+                    and n == first + data[first + 1] + 25:
+                a, b = data[:first], data[first:]
+                ok_a = self._check(a, self._now()) is _ACCEPTED
+                ok_b = self._check(b, self._now()) is _ACCEPTED   # after a raised the clock
+                if ok_a and ok_b:
+                    return data
+                return a if ok_a else (b if ok_b else b"")
+        check = self.check
         i = 0
         kept = []
+        whole = True
         while i < n:
             flen = frame_length(data, i)
             if flen == 0 or i + flen > n:
                 self._reject(data[i:], Verdict.MALFORMED)
+                whole = False
                 break
-            if flen == n:                            # one frame: the common case
-                return data if check(data) is Verdict.ACCEPTED else b""
             frame = data[i:i + flen]
             if check(frame) is Verdict.ACCEPTED:
                 kept.append(frame)
+            else:
+                whole = False
             i += flen
-        return b"".join(kept)
+        return data if whole else b"".join(kept)
 
     def _reject(self, frame: bytes, verdict: Verdict) -> Verdict:
         self._totals[verdict] += 1

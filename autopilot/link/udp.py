@@ -1,21 +1,30 @@
-"""UDP MAVLink endpoint on loopback.
+"""UDP MAVLink endpoint on loopback, optionally signed (MAVLink 2 message signing).
 
 The sim owns the port (default 127.0.0.1:14550) and relays every datagram to every other
 peer that has sent it something recently; a client joins by sending (its heartbeat) to that
-port from its own ephemeral port. This module only ever talks to loopback addresses: a
-non-loopback target is refused.
+port from its own ephemeral port. :class:`MavUdp` only ever talks to loopback addresses: a
+non-loopback target is refused. The sim alone may listen on another address
+(:func:`listen_policy`: only with a signing key, or explicitly insecure).
+
+With a signing key (:mod:`autopilot.link.signing`) an endpoint signs every frame it sends
+and, unless told not to (the logger and the live bridge record everything), passes on only
+the frames whose signature verifies and whose timestamp is new: the rest is dropped and
+counted, for a report at most every 10 s (:meth:`MavUdp.signing_report`).
 """
 
 from __future__ import annotations
 
 import ipaddress
 import os
+import secrets
 import select
 import socket
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.link.signing import Signer, SigningClock, Verifier
 
 BAD_DATA = "BAD_DATA"
 
@@ -49,6 +58,62 @@ def parse_endpoint(text: str, default_port: int) -> tuple[str, int]:
     if not 0 < port < 65536:
         raise ValueError(f"endpoint {text!r}: port {port} outside 1..65535")
     return check_loopback(host), port
+
+
+def parse_listen(text: str, default_port: int) -> tuple[str, int]:
+    """'HOST:PORT', ':PORT', 'PORT' or 'HOST' -> (host, port) for the sim to bind: any IPv4
+    address ('0.0.0.0' = every interface; 'localhost' = 127.0.0.1). Raises ValueError.
+    Whether the address may be bound is :func:`listen_policy`'s decision."""
+    if ":" in text:
+        host, port_s = text.rsplit(":", 1)
+    elif text.isdigit():
+        host, port_s = "", text
+    else:
+        host, port_s = text, str(default_port)
+    host = host or "127.0.0.1"
+    if host == "localhost":
+        host = "127.0.0.1"
+    try:
+        addr = ipaddress.ip_address(host)
+    except ValueError:
+        raise ValueError(f"listen address {text!r}: expected an IPv4 address such as "
+                         "127.0.0.1 or 0.0.0.0") from None
+    if addr.version != 4:
+        raise ValueError(f"listen address {text!r}: only IPv4 is supported")
+    try:
+        port = int(port_s)
+    except ValueError:
+        raise ValueError(f"listen address {text!r}: port {port_s!r} is not a number") from None
+    if not 0 < port < 65536:
+        raise ValueError(f"listen address {text!r}: port {port} outside 1..65535")
+    return str(addr), port
+
+
+def is_loopback(host: str) -> bool:
+    """True for an IPv4 loopback address (127.0.0.0/8)."""
+    try:
+        addr = ipaddress.ip_address(host)
+    except ValueError:
+        return False
+    return addr.version == 4 and addr.is_loopback
+
+
+def listen_policy(host: str, signed: bool, insecure: bool) -> str | None:
+    """Whether the sim may bind ``host``: decided before any socket exists.
+
+    A loopback address is always allowed (None). Any other address (another interface, or
+    0.0.0.0 = all of them) lets other machines command the vehicle and drive the plant, so
+    it is allowed only with a signing key (None) or with ``insecure``, for which the
+    warning to print and broadcast is returned; otherwise ValueError says what to do.
+    """
+    if is_loopback(host) or signed:
+        return None
+    if insecure:
+        return (f"WARNING: listening on {host} without signing: anyone who can reach "
+                "this address can command the vehicle")
+    raise ValueError(f"listen address {host} is not loopback: other machines could command "
+                     "the vehicle. Give --signing-key FILE (make one with auv-gcs keygen), "
+                     "or --insecure to accept that")
 
 
 SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
@@ -136,17 +201,45 @@ def parse_datagram(parser: mavlink2.MAVLink, data: bytes) -> tuple[list, int]:
     return good, bad
 
 
+def new_link_id() -> int:
+    """A random signing link id (0..255) for one endpoint.
+
+    Replay protection keeps one timestamp per (system, component, link id). Processes
+    that share ids (two ``auv-gcs`` commands at once, the logger and the live bridge) each
+    sign with their own clock; with a link id of their own their streams do not interleave
+    (a frame stamped a moment before another one's, but sent after it, would be taken for
+    a replay). Two endpoints draw the same id with probability 1/256.
+    """
+    return secrets.randbelow(256)
+
+
 class MavUdp:
     """A MAVLink 2 endpoint on an ephemeral loopback port, talking to one remote port.
 
     ``send(msg)`` packs with this endpoint's system/component ids; ``recv(timeout)``
     returns the decoded messages of the datagrams waiting (bad frames are dropped and
     counted in ``bad_frames``).
+
+    With ``key`` (32 bytes, :func:`autopilot.link.signing.load_key`) every frame sent is
+    signed (link id ``link_id``, default :func:`new_link_id`; timestamps from
+    ``wall_time_s``, Unix seconds). With ``verify`` as well (the default), received
+    datagrams keep only the frames whose signature verifies and whose timestamp is new
+    (:class:`autopilot.link.signing.Verifier`); a datagram left with none is dropped. The
+    rejected frames are counted for :meth:`signing_report`.
     """
 
     def __init__(self, remote: tuple[str, int], sysid: int, compid: int,
-                 bind_port: int = 0) -> None:
+                 bind_port: int = 0, *, key: bytes | None = None, verify: bool = True,
+                 link_id: int | None = None,
+                 wall_time_s: Callable[[], float] = time.time) -> None:
         self.remote = (check_loopback(remote[0]), int(remote[1]))
+        self.signer: Signer | None = None
+        self.verifier: Verifier | None = None
+        if key is not None:
+            clock = SigningClock(wall_time_s)
+            self.signer = Signer(key, clock, new_link_id() if link_id is None else link_id)
+            if verify:
+                self.verifier = Verifier(key, clock)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         set_buffers(self.sock)
         self.sock.bind(("127.0.0.1", bind_port))
@@ -156,7 +249,7 @@ class MavUdp:
         self.parser = new_parser()
         self.bad_frames = 0
         self.rx_datagrams = 0
-        self.skip = None
+        self.skip: Callable[[bytes], bool] | None = None
 
     @property
     def local_port(self) -> int:
@@ -169,6 +262,15 @@ class MavUdp:
         self.send_bytes(data)
 
     def send_bytes(self, data: bytes) -> None:
+        """Send a datagram of whole unsigned MAVLink 2 frames, each signed first if this
+        endpoint has a key (drops silently if refused)."""
+        if self.signer is not None:
+            data = self.signer.sign_datagram(data)
+        self.send_raw(data)
+
+    def send_raw(self, data: bytes) -> None:
+        """Send a datagram as it is (already signed, e.g. by an encoder given
+        ``self.signer``; drops silently if refused)."""
         try:
             self.sock.sendto(data, self.remote)
         except OSError:
@@ -176,9 +278,15 @@ class MavUdp:
 
     def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0) -> Iterator[bytes]:
         """Yield waiting datagrams, waiting up to ``timeout`` s for the first one (the first
-        ``spin_s`` of it polling, see :func:`wait_readable`)."""
+        ``spin_s`` of it polling, see :func:`wait_readable`).
+
+        Datagrams for which ``self.skip(data)`` is true are dropped undecoded (a ground
+        station that does not need the sim's 200 Hz state can save most of its CPU); with
+        a verifier, what remains is reduced to its accepted frames (see the class)."""
         if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
             return
+        skip = self.skip
+        verify = self.verifier.filter if self.verifier is not None else None
         while True:
             try:
                 data, _addr = self.sock.recvfrom(65535)
@@ -187,7 +295,18 @@ class MavUdp:
             except ConnectionRefusedError:
                 continue
             self.rx_datagrams += 1
+            if skip is not None and skip(data):
+                continue
+            if verify is not None:
+                data = verify(data)
+                if not data:
+                    continue
             yield data
+
+    def signing_report(self, now_s: float) -> str | None:
+        """What the verifier rejected since its last report, at most every 10 s (see
+        :meth:`autopilot.link.signing.Verifier.report`); None without a verifier."""
+        return self.verifier.report(now_s) if self.verifier is not None else None
 
     def decode(self, data: bytes) -> list:
         """Decode every frame of one datagram; bad frames are counted and dropped."""
@@ -196,15 +315,10 @@ class MavUdp:
         return msgs
 
     def recv(self, timeout: float = 0.0) -> list:
-        """Decoded messages of all waiting datagrams (waits up to ``timeout`` s).
-
-        Datagrams for which ``self.skip(data)`` is true are dropped undecoded (a ground
-        station that does not need the sim's 200 Hz state can save most of its CPU)."""
+        """Decoded messages of all waiting datagrams (waits up to ``timeout`` s), of those
+        :meth:`datagrams` passes on."""
         out: list = []
-        skip = self.skip
         for data in self.datagrams(timeout):
-            if skip is not None and skip(data):
-                continue
             out.extend(self.decode(data))
         return out
 
