@@ -5,12 +5,16 @@
     auv-sim --udp 14550 --lockstep --speedup 4   # the same run, at most 4x real time
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
     auv-sim --udp 14550 --max-peers 8        # relay to at most 8 peers (default 32)
+    auv-sim --udp 14550 --signing-key run.key    # signed MAVLink 2 (docs/signing.md)
+    auv-sim --listen 0.0.0.0:14550 --signing-key run.key   # other machines may join
 
 The port is a hub (sim/hub.py): at most --max-peers peers (default 32; a new one
 evicts the least recently heard, never the vehicle), each limited to --peer-rate
 datagrams per second of sim or wall time, whichever is more (default 4000, burst 400:
 never reached by an autopilot, lockstep included), relayed in bounded chunks between
-physics steps.
+physics steps. With --signing-key the sim signs what it sends and integrates only signed
+actuator commands; it binds an address other than loopback (--listen) only with a key,
+or with --insecure.
 """
 
 from __future__ import annotations
@@ -20,7 +24,11 @@ import math
 import os
 import signal
 import sys
+from pathlib import Path
 
+from autopilot.link import ids
+from autopilot.link.signing import KeyFileError, load_key
+from autopilot.link.udp import listen_policy, parse_listen
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from sim.config import SimSettings
@@ -34,8 +42,18 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="auv-sim", description=__doc__.split("\n")[0],
                                  epilog=__doc__.split("\n\n", 2)[2],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--udp", type=int, default=14550, metavar="PORT",
-                    help="UDP port on 127.0.0.1 to own and relay (default 14550)")
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--udp", type=int, default=14550, metavar="PORT",
+                       help="UDP port on 127.0.0.1 to own and relay (default 14550)")
+    where.add_argument("--listen", default=None, metavar="HOST:PORT",
+                       help="bind this IPv4 address instead (0.0.0.0: every interface); "
+                            "one other than loopback needs --signing-key (or --insecure)")
+    ap.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                    help="MAVLink 2 signing key file (auv-gcs keygen): sign everything sent, "
+                         "integrate only signed actuator commands")
+    ap.add_argument("--insecure", action="store_true",
+                    help="allow --listen on a non-loopback address without a signing key "
+                         "(warned about at every start)")
     ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
     ap.add_argument("--disturbance", choices=DISTURBANCES, default="none")
     ap.add_argument("--rate-hz", type=float, default=200.0, help="step rate (default 200)")
@@ -81,12 +99,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # Key and address first: a refusal comes before any socket exists.
+    try:
+        host, port = (parse_listen(args.listen, ids.DEFAULT_PORT) if args.listen is not None
+                      else (ids.LOOPBACK, args.udp))
+        key = load_key(args.signing_key) if args.signing_key is not None else None
+        warning = listen_policy(host, key is not None, args.insecure)
+    except (ValueError, KeyFileError) as exc:
+        print(f"auv-sim: error: {exc}", file=sys.stderr)
+        return 2
+    if warning is not None:
+        print(f"auv-sim: {warning}", file=sys.stderr, flush=True)
     clock = "lockstep" if args.lockstep else ("speedup" if args.speedup else "realtime")
     try:
         if args.speedup is not None and not (math.isfinite(args.speedup) and args.speedup > 0):
             raise ParameterError(f"--speedup: expected a positive factor, got {args.speedup:g}")
         settings = SimSettings(
-            port=args.udp, rate_hz=args.rate_hz, substeps=args.substeps, clock=clock,
+            port=port, rate_hz=args.rate_hz, substeps=args.substeps, clock=clock,
             speedup=args.speedup if clock == "speedup" else 1.0,
             max_speedup=args.speedup if clock == "lockstep" else None,
             command_timeout_s=args.command_timeout, max_peers=args.max_peers,
@@ -103,10 +132,10 @@ def main(argv: list[str] | None = None) -> int:
     log = (lambda text: None) if args.quiet else (lambda text: print(text, file=sys.stderr,
                                                                        flush=True))
     try:
-        server = SimServer(settings, plant, log=log, timing=args.timing)
+        server = SimServer(settings, plant, log=log, timing=args.timing, key=key, host=host,
+                           insecure=args.insecure)
     except OSError as exc:
-        print(f"auv-sim: error: cannot bind 127.0.0.1:{args.udp}: {exc.strerror}",
-              file=sys.stderr)
+        print(f"auv-sim: error: cannot bind {host}:{port}: {exc.strerror}", file=sys.stderr)
         return 2
 
     if args.cpu is not None:

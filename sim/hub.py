@@ -1,7 +1,8 @@
 """The sim's MAVLink hub: who is relayed to, how much each peer may send, bounded relaying.
 
 Every datagram the sim's port receives is relayed unchanged to every other registered peer.
-A peer registers by sending anything from a loopback address and is forgotten after
+A peer registers by sending anything from a loopback address (from any address when the
+sim listens beyond loopback, ``loopback_only=False``) and is forgotten after
 ``peer_timeout_s`` of silence (wall clock). Three limits keep a careless or hostile peer
 from stalling the physics step (measured before them: 200 registered sockets turned 1,000
 datagrams into 199,000 sends and held the physics 0.56 s):
@@ -62,7 +63,7 @@ class HubStats:
     """Counters of the hub (datagrams unless said otherwise)."""
 
     rx_datagrams: int = 0      # received from the socket, all of them
-    foreign: int = 0           # from a non-loopback address: ignored
+    foreign: int = 0           # from a non-loopback address (loopback_only): ignored
     rate_limited: int = 0      # over a peer's rate limit: dropped
     refused: int = 0           # from a new peer while every slot is pinned: dropped
     relayed: int = 0           # sends of relayed datagrams (one per destination)
@@ -93,8 +94,9 @@ class Hub:
                  peer_timeout_s: float = 10.0, rate_hz: float = DEFAULT_PEER_RATE_HZ,
                  burst: int = DEFAULT_PEER_BURST, clock: Callable[[], float] = time.monotonic,
                  log: Callable[[str], None] = lambda text: None,
-                 stats: HubStats | None = None) -> None:
+                 stats: HubStats | None = None, loopback_only: bool = True) -> None:
         self.sock = sock
+        self.loopback_only = loopback_only
         self.dt = dt
         self.max_peers = max_peers
         self.peer_timeout_s = peer_timeout_s
@@ -157,7 +159,7 @@ class Hub:
             stats.rx_datagrams += 1
             p = peers.pop(addr, None)
             if p is None:
-                if addr[0] != ids.LOOPBACK:
+                if addr[0] != ids.LOOPBACK and self.loopback_only:
                     stats.foreign += 1   # only loopback peers exist on this network
                     continue
                 p = self._admit(addr, now, k)

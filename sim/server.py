@@ -15,6 +15,13 @@ HEARTBEAT at 1 Hz wall time, as MAV_TYPE_ONBOARD_CONTROLLER / MAV_AUTOPILOT_INVA
 ground station takes the sim for the vehicle. It applies HIL_ACTUATOR_CONTROLS (mapping in
 :mod:`autopilot.link.hil`).
 
+Signing (``key``, :mod:`autopilot.link.signing`): the sim signs every frame it emits,
+integrates only HIL_ACTUATOR_CONTROLS whose signature verifies with a new timestamp, and
+reports the rejected ones in a STATUSTEXT at most every 10 s; it still relays every
+datagram unchanged (the receivers verify). It binds ``host`` (default 127.0.0.1); another
+address only as :func:`autopilot.link.udp.listen_policy` allows (a key, or ``insecure``,
+whose warning is then repeated every :data:`INSECURE_WARNING_S`).
+
 Clock modes: real time; ``speedup`` N (the same loop paced N times faster); lockstep
 (step k is integrated only after the command whose ``time_usec`` is the sim time of step
 k arrived; before the first command the sim holds step 0 and re-sends it every 0.1 s),
@@ -42,9 +49,18 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.geo import ned_to_latlon
-from autopilot.link import fastcodec, ids
+from autopilot.link import fastcodec, ids, statustext
 from autopilot.link.hil import decode_controls, sim_time_usec
-from autopilot.link.udp import new_parser, parse_datagram, set_buffers, wait_readable
+from autopilot.link.signing import Signer, SigningClock, Verifier
+from autopilot.link.udp import (
+    is_loopback,
+    listen_policy,
+    new_link_id,
+    new_parser,
+    parse_datagram,
+    set_buffers,
+    wait_readable,
+)
 from autopilot.model.dynamics import State
 from sim.config import SimSettings
 from sim.hub import RELAY_CHUNK, Hub, HubStats
@@ -52,6 +68,8 @@ from sim.plant import Plant
 
 MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 HOLD_RESEND_S = 0.1
+INSECURE_WARNING_S = 30.0
+"""How often (wall s) an unsigned sim on a non-loopback address repeats its warning."""
 
 
 @dataclass
@@ -82,11 +100,15 @@ class SimServer:
     """The simulator loop. ``run()`` blocks until ``stop()`` or the configured duration.
 
     ``clock`` is the wall clock (s, monotonic); ``timing`` records the wall time of every
-    real-time step for :meth:`timing_report`.
+    real-time step for :meth:`timing_report`. ``key`` signs the link (see the module);
+    ``host`` is the address bound, refused (ValueError, before any socket exists) unless
+    loopback, signed or ``insecure``.
     """
 
     def __init__(self, settings: SimSettings, plant: Plant, log=None,
-                 clock=time.monotonic, timing: bool = False) -> None:
+                 clock=time.monotonic, timing: bool = False, key: bytes | None = None,
+                 host: str = ids.LOOPBACK, insecure: bool = False) -> None:
+        self.insecure_warning = listen_policy(host, key is not None, insecure)
         self.s = settings
         self.plant = plant
         self.log = log if log is not None else (lambda text: print(text, file=sys.stderr))
@@ -97,17 +119,29 @@ class SimServer:
         self.k = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         set_buffers(self.sock)
-        self.sock.bind((ids.LOOPBACK, settings.port))
+        self.sock.bind((host, settings.port))
         self.sock.setblocking(False)
+        self.host = host
         self.mav = mavlink2.MAVLink(None, srcSystem=ids.SIM_SYSID, srcComponent=ids.SIM_COMPID)
         self.parser = new_parser()
+        self.text_ids = statustext.TextIds()
         self.rng = random.Random(settings.seed)
         self.stats = SimStats()
         self.hub = Hub(self.sock, self.dt, max_peers=settings.max_peers,
                        peer_timeout_s=settings.peer_timeout_s, rate_hz=settings.peer_rate_hz,
-                       burst=settings.peer_burst, clock=clock, log=self.log, stats=self.stats)
+                       burst=settings.peer_burst, clock=clock, log=self.log, stats=self.stats,
+                       loopback_only=is_loopback(host))
         self.peers = self.hub.peers
         self._send_all = self.hub.send_all    # the sim's own datagrams, to every peer
+        self.signer: Signer | None = None
+        self.verifier: Verifier | None = None
+        if key is not None:
+            signing_clock = SigningClock(time.time)
+            self.signer = Signer(key, signing_clock, new_link_id())
+            self.verifier = Verifier(key, signing_clock)
+            sign, send_all = self.signer.sign_datagram, self.hub.send_all
+            self._send_all = lambda data: send_all(sign(data))
+        self._next_insecure_warning = 0.0
         self.cmd = (0.0, 0.0)
         self.cmd_step: int | None = None      # step whose command is held in self.cmd
         self.last_cmd_k: int | None = None    # step at which the last command arrived
@@ -150,8 +184,13 @@ class SimServer:
         hub.receive(self.k, self._on_datagram)
 
     def _on_datagram(self, data: bytes, addr) -> None:
-        """An accepted datagram: apply it if it is the vehicle's actuator command."""
+        """An accepted datagram: apply it if it is the vehicle's actuator command (with a
+        key: only its frames that verify)."""
         if _peek_msgid(data) == MSG_HIL_ACTUATOR_CONTROLS:
+            if self.verifier is not None:
+                data = self.verifier.filter(data)
+                if not data:
+                    return
             fast = fastcodec.decode_hil(data)
             if fast is not None:
                 if fast[0] == ids.VEHICLE_SYSID:
@@ -195,9 +234,21 @@ class SimServer:
         return data
 
     def _statustext(self, severity: int, text: str) -> None:
-        msg = self.mav.statustext_encode(severity, text.encode()[:50])
-        self._send_all(self._pack(msg))
+        """STATUSTEXT to every peer (in chunks if longer than 50 characters), and the log."""
+        for msg in statustext.encode(text, severity, self.text_ids):
+            self._send_all(self._pack(msg))
         self.log(text)
+
+    def _signing_duties(self, now: float) -> None:
+        """Once a second: report rejected commands (at most every 10 s, the verifier's
+        rule) and repeat the insecure-listening warning every :data:`INSECURE_WARNING_S`."""
+        if self.verifier is not None:
+            text = self.verifier.report(now)
+            if text is not None:
+                self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"sim: {text}")
+        if self.insecure_warning is not None and now >= self._next_insecure_warning:
+            self._next_insecure_warning = now + INSECURE_WARNING_S
+            self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, f"sim: {self.insecure_warning}")
 
     def _heartbeat(self) -> None:
         msg = self.mav.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
@@ -224,9 +275,9 @@ class SimServer:
         tms = int(round(self.k * self.dt * 1000.0))
         mav = self.mav
         buf = fastcodec.encode_state(mav.seq, ids.SIM_SYSID, ids.SIM_COMPID, tms, x, y,
-                                     self.s.depth_m, vx, vy, _wrap(psi), r)
+                                     self.s.depth_m, vx, vy, _wrap(psi), r, self.signer)
         mav.seq = (mav.seq + 2) % 256
-        self._send_all(buf)
+        self.hub.send_all(buf)          # signed as it was encoded
         extra = b""
         if self.k >= self._next_gpi_k:
             self._next_gpi_k = self.k + max(1, round(self.s.rate_hz / 10.0))
@@ -292,8 +343,9 @@ class SimServer:
         s = self.s
         speed = f" x{s.speedup:g}" if s.clock == "speedup" else (
             f" at most x{s.max_speedup:g}" if s.max_speedup else "")
-        self.log(f"auv-sim: {self.plant.vehicle.name} on 127.0.0.1:{self.port}, "
-                 f"{s.clock}{speed}, {s.rate_hz:g} Hz")
+        self.log(f"auv-sim: {self.plant.vehicle.name} on {self.host}:{self.port}, "
+                 f"{s.clock}{speed}, {s.rate_hz:g} Hz"
+                 + (", signed" if self.verifier is not None else ""))
         lockstep = s.clock == "lockstep"
         spin = s.spin_us * 1e-6
         period = self.dt / (s.speedup if s.clock == "speedup" else 1.0)
@@ -309,6 +361,7 @@ class SimServer:
                 self._next_hb = now + 1.0
                 self.hub.expire(now)
                 self._heartbeat()
+                self._signing_duties(now)
             if lockstep:
                 if self.cmd_step == self.k:
                     if paced is not None and self.synced and now < next_paced:
