@@ -2,6 +2,7 @@
 
     auv-autopilot --scheme tsmc                    # join 127.0.0.1:14550, wait for a mission
     auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
+    auv-autopilot --signing-key run.key            # signed MAVLink 2 (docs/signing.md)
 """
 
 from __future__ import annotations
@@ -14,9 +15,12 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink2
+
 from autopilot.control.gains import SCHEMES, load_gains
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
+from autopilot.link.signing import KeyFileError, load_key
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
@@ -30,6 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
     ap.add_argument("--connect", default="127.0.0.1:14550", metavar="HOST:PORT",
                     help="the sim's UDP port to join (loopback only; default 127.0.0.1:14550)")
+    ap.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                    help="MAVLink 2 signing key file (auv-gcs keygen): sign everything sent, "
+                         "accept only messages signed with it (docs/signing.md)")
     ap.add_argument("--vehicle", default="remus100-paper",
                     help="nominal model: vehicle name or YAML path")
     ap.add_argument("--gains", type=Path, default=None, metavar="YAML",
@@ -85,17 +92,21 @@ def main(argv: list[str] | None = None) -> int:
         lambda text: print(f"auv-autopilot: {text}", file=sys.stderr, flush=True))
     try:
         host, port = parse_endpoint(args.connect, ids.DEFAULT_PORT)
-    except ValueError as exc:
+        key = load_key(args.signing_key) if args.signing_key is not None else None
+    except (ValueError, KeyFileError) as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         return 2
-    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, key=key)
     out = FrameBatcher(link)
     mav = link.mav
 
+    signer = link.signer
+
     def send_hil(time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
-        # Alone and at once (not batched): the sim's lockstep waits for it.
-        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
-                                             time_usec, controls, mode, flags))
+        # Alone and at once (not batched): the sim's lockstep waits for it. Signed (with a
+        # key) as it is encoded.
+        link.send_raw(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                           time_usec, controls, mode, flags, signer))
         mav.seq = (mav.seq + 1) % 256
     try:
         core = build_core(args, out.add, log, send_hil)
@@ -116,13 +127,22 @@ def main(argv: list[str] | None = None) -> int:
         running = False
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}")
+    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}"
+        + (", signed" if key is not None else ""))
     mono = time.monotonic
     spin_s, spin = args.spin_us * 1e-6, 0.0
     last_state = -1.0
+    handle = core.handle if key is None else signed_handler(core)
+    next_report = 0.0 if key is not None else float("inf")
     try:
         while running:
-            core.tick(mono())
+            now = mono()
+            core.tick(now)
+            if now >= next_report:      # rejected messages: a text at most every 10 s
+                next_report = now + 1.0
+                report = link.signing_report(now)
+                if report is not None:
+                    core.statustext(report, mavlink2.MAV_SEVERITY_WARNING)
             for data in link.datagrams(timeout=0.02, spin_s=spin):
                 state = fastcodec.decode_state(data, ids.SIM_SYSID)
                 if state is not None:
@@ -137,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
                         stamps.append(now)
                 else:
                     for msg in link.decode(data):
-                        core.handle(msg, mono())
+                        handle(msg, mono())
                 out.flush()
             out.flush()
     finally:
@@ -148,6 +168,22 @@ def main(argv: list[str] | None = None) -> int:
 
 
 LOCKSTEP_GAP_S = 1e-3
+SETUP_SIGNING_REFUSED = ("SETUP_SIGNING refused: the signing key is set only at start "
+                         "(--signing-key)")
+
+
+def signed_handler(core: AutopilotCore):
+    """``core.handle`` for a signed link (whose messages all verified): SETUP_SIGNING for
+    this vehicle is refused with a STATUSTEXT, never applied. A new key from the air would
+    cut the vehicle off the sim and the tools that share the key file, and the all-zero
+    key would turn signing off (docs/signing.md)."""
+    def handle(msg, wall: float) -> None:
+        if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
+            if msg.target_system in (0, ids.VEHICLE_SYSID):
+                core.statustext(SETUP_SIGNING_REFUSED, mavlink2.MAV_SEVERITY_WARNING)
+            return
+        core.handle(msg, wall)
+    return handle
 
 
 class FrameBatcher:
