@@ -13,6 +13,10 @@ provides ``register(subparsers)``, which adds its subparser(s) with
 reports expected failures by raising :class:`CommandError` (printed without a traceback).
 Modules should import heavy dependencies inside their run functions so that ``--help``
 stays fast.
+
+Every subcommand that joins the network (those with ``--udp``) also takes
+``--signing-key FILE`` (added here, :func:`add_signing_option`); the key is loaded before
+the subcommand runs and passed as ``args.key`` (None without the option).
 """
 
 from __future__ import annotations
@@ -21,7 +25,13 @@ import argparse
 import importlib
 import sys
 
-from gcs_tools.command import EXIT_ERROR, EXIT_INTERRUPTED, CommandError
+from gcs_tools.command import (
+    EXIT_ERROR,
+    EXIT_INTERRUPTED,
+    CommandError,
+    add_signing_option,
+    load_signing_key,
+)
 
 COMMAND_MODULES = (
     "gcs_tools.mission.cli",      # upload, download, clear
@@ -41,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    for p in sub.choices.values():
+        if any("--udp" in action.option_strings for action in p._actions):
+            add_signing_option(p)
     return ap
 
 
@@ -49,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     try:
+        args.key = load_signing_key(args)
         return int(args.run(args) or 0)
     except CommandError as exc:
         print(f"auv-gcs {args.command}: error: {exc}", file=sys.stderr)

@@ -9,6 +9,10 @@ loopback port; upload the mission, arm, start; show progress until the mission's
 item is reached, then one loiter lap; stop everything (also on Ctrl-C: no process is left
 behind); then analyse the logs, print one comparison table and say where the MCAP files
 and plots are.
+
+Every run is signed (MAVLink 2 signing, docs/signing.md): a fresh key per scheme, written
+mode 0600 to ``OUT/logs/<mission>-<scheme>.key`` and removed when the run ends, or the
+key of ``--signing-key FILE`` (to join the runs with a ground station of your own).
 """
 
 from __future__ import annotations
@@ -102,13 +106,16 @@ def _announce_live(live: Child, timeout_s: float = 10.0) -> None:
 
 def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter_laps: float,
             timeout_s: float, pin: bool, pace: float | None = None,
-            live_port: int | None = None) -> Path:
+            live_port: int | None = None, key_file: Path | None = None) -> Path:
     """Fly ``mission_path`` with ``scheme`` in lockstep (at most ``pace`` x real time if
     given); returns the MCAP file. With ``live_port`` an ``auv-gcs live`` serves the run on
-    ws://127.0.0.1:<live_port> (0: a free port, printed)."""
+    ws://127.0.0.1:<live_port> (0: a free port, printed). Every process signs with the key
+    in ``key_file``, or without one with a fresh key written for this run (mode 0600, in
+    the logs directory) and removed at its end."""
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
+    from autopilot.link.signing import load_key, new_key, write_key
     from gcs_tools.mission.client import upload_blocking
     from gcs_tools.mission.files import load_items
     from gcs_tools.vehicle.link import VehicleLink, result_name
@@ -119,31 +126,37 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     mcap = out_dir / f"{stem}.mcap"
     log_dir = out_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
+    fresh_key = key_file is None
+    if key_file is None:
+        key_file = write_key(log_dir / f"{stem}.key", new_key(), overwrite=True)
+    signing = ["--signing-key", str(key_file)]
     cpu = ["--cpu", "0"] if pin and (os.cpu_count() or 1) >= 2 else []
     children: list[Child] = []
     tty = sys.stderr.isatty()
     try:
+        key = load_key(key_file)
         paced = ["--speedup", f"{pace:g}"] if pace else []
         children.append(_start(f"{stem}-sim", ["sim.cli", "--udp", str(port), "--lockstep",
-                                               *paced, "--vehicle", vehicle, "--quiet", *cpu],
-                               log_dir))
+                                               *paced, "--vehicle", vehicle, "--quiet", *cpu,
+                                               *signing], log_dir))
         time.sleep(0.2)
         children.append(_start(f"{stem}-logger", ["gcs_tools.cli", "log", "--out", str(mcap),
                                                   "--udp", f"127.0.0.1:{port}", "--force",
-                                                  "--quiet"], log_dir))
+                                                  "--quiet", *signing], log_dir))
         if live_port is not None:
             live = _start(f"{stem}-live", ["gcs_tools.cli", "live", "--udp",
                                            f"127.0.0.1:{port}", "--ws-port", str(live_port),
-                                           "--quiet"], log_dir)
+                                           "--quiet", *signing], log_dir)
             children.append(live)
             _announce_live(live)
         time.sleep(0.3)
-        link = VehicleLink(port)     # skips the lockstep loop's datagrams; the logger has them
+        # skips the lockstep loop's datagrams; the logger has them
+        link = VehicleLink(port, key=key)
         try:
             children.append(_start(f"{stem}-autopilot",
                                    ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}",
-                                    "--scheme", scheme, "--vehicle", vehicle, "--quiet", *cpu],
-                                   log_dir))
+                                    "--scheme", scheme, "--vehicle", vehicle, "--quiet", *cpu,
+                                    *signing], log_dir))
             if link.wait_vehicle(15) is None:
                 raise RunError(f"{scheme}: the autopilot did not come up:\n"
                                + children[-1].tail())
@@ -209,6 +222,8 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
         # Logger first, with SIGINT, so it finishes the MCAP file (summary, indexes).
         for c in sorted(children, key=lambda c: 0 if c.name.endswith("logger") else 1):
             c.stop(signal.SIGINT if c.name.endswith("logger") else signal.SIGTERM)
+        if fresh_key:
+            key_file.unlink(missing_ok=True)
     return mcap
 
 
@@ -236,6 +251,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                     help="serve each run live to Foxglove / Lichtblick on "
                          "ws://127.0.0.1:PORT (default 8765; 0 = a free port per run)")
+    ap.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                    help="sign every run with this key file (auv-gcs keygen) instead of a "
+                         "fresh key per run, so your own ground station can join")
     args = ap.parse_args(argv)
     if args.pace is not None and not (math.isfinite(args.pace) and args.pace > 0):
         print(f"auv-run: error: --pace: expected a positive factor, got {args.pace:g}",
@@ -251,11 +269,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-run: error: --scheme: expected a comma-separated list of {list(SCHEMES)}, "
               f"got {args.scheme!r}", file=sys.stderr)
         return 2
+    from autopilot.link.signing import KeyFileError, load_key
     from autopilot.validation import ParameterError
     from experiments.mission_run import resolve_mission_path
     try:
         mission_path = resolve_mission_path(args.mission)
-    except ParameterError as exc:
+        if args.signing_key is not None:
+            load_key(args.signing_key)        # refused now, not in the first child
+    except (ParameterError, KeyFileError) as exc:
         print(f"auv-run: error: {exc}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
@@ -269,11 +290,11 @@ def main(argv: list[str] | None = None) -> int:
         for scheme in schemes:
             files.append(fly_one(mission_path, scheme, args.out, args.vehicle, args.loiter_laps,
                                  args.timeout, not args.no_pin, pace=args.pace,
-                                 live_port=args.live))
+                                 live_port=args.live, key_file=args.signing_key))
     except KeyboardInterrupt:
         print("\nauv-run: interrupted; every process was stopped", file=sys.stderr)
         return 130
-    except (RunError, ParameterError, OSError) as exc:
+    except (RunError, ParameterError, KeyFileError, OSError) as exc:
         print(f"\nauv-run: error: {exc}", file=sys.stderr)
         return 1
     flown = time.monotonic() - t0

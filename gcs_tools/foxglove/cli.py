@@ -32,7 +32,8 @@ def run_live_cmd(args: argparse.Namespace) -> int:
 
     try:
         settings = LiveSettings(remote=parse_endpoint(args.udp, ids.DEFAULT_PORT),
-                                ws_port=args.ws_port, max_rate_hz=args.max_rate_hz)
+                                ws_port=args.ws_port, max_rate_hz=args.max_rate_hz,
+                                signing_key=getattr(args, "key", None))
     except ValueError as exc:
         raise CommandError(str(exc)) from None
 

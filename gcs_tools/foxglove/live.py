@@ -83,6 +83,9 @@ class LiveSettings:
         Sources whose time fields are sim time (as for the logger).
     sysid, compid : int
         Its own MAVLink ids (the logger's: GCS system, MAV_COMP_ID_LOG).
+    signing_key : bytes or None
+        MAVLink 2 signing key for its join heartbeat; what it receives is served signed or
+        not, unverified, as the logger records it.
     """
 
     remote: tuple[str, int] = (ids.LOOPBACK, ids.DEFAULT_PORT)
@@ -94,6 +97,7 @@ class LiveSettings:
     sysid: int = ids.GCS_SYSID
     compid: int = ids.LOGGER_COMPID
     deriver: DeriverSettings = field(default_factory=DeriverSettings)
+    signing_key: bytes | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         check_loopback(self.remote[0])
@@ -333,7 +337,8 @@ async def _serve(settings: LiveSettings, stop: threading.Event, ready: Callable[
     server = LiveServer()
     router = LiveRouter(settings, server.advertise)
     loop = asyncio.get_running_loop()
-    with MavUdp(settings.remote, settings.sysid, settings.compid) as udp:
+    with MavUdp(settings.remote, settings.sysid, settings.compid, key=settings.signing_key,
+                verify=False) as udp:
         def on_readable() -> None:
             wall = time.monotonic()
             for k, data in enumerate(udp.datagrams(0.0), 1):

@@ -69,7 +69,8 @@ def run_log(args: argparse.Namespace) -> int:
             out=args.out, remote=remote, bind_port=args.bind_port, duration_s=args.duration,
             chunk_size=args.chunk_kib * 1024, flush_interval_s=args.flush_interval,
             compression=args.compression, fsync=args.fsync, overwrite=args.force,
-            foxglove=not args.no_foxglove, status_interval_s=0.0 if args.quiet else 1.0)
+            foxglove=not args.no_foxglove, status_interval_s=0.0 if args.quiet else 1.0,
+            signing_key=getattr(args, "key", None))
     except ValueError as exc:
         raise CommandError(str(exc)) from None
     if args.out.parent and not args.out.parent.is_dir():

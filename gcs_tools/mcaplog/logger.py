@@ -84,6 +84,11 @@ class LoggerSettings:
     sysid, compid : int
         The logger's own MAVLink ids (GCS system 255, MAV_COMP_ID_LOG); its heartbeat is
         MAV_TYPE_LOG / MAV_AUTOPILOT_INVALID.
+    signing_key : bytes or None
+        MAVLink 2 signing key: the join heartbeat is signed with it (a signed vehicle drops
+        and reports unsigned ones). What is received is recorded whether signed or not
+        and not verified (the file shows the unsigned traffic a signed vehicle ignored;
+        the decoder skips signatures).
     """
 
     out: Path
@@ -103,6 +108,7 @@ class LoggerSettings:
     sysid: int = ids.GCS_SYSID
     compid: int = ids.LOGGER_COMPID
     deriver: DeriverSettings = field(default_factory=DeriverSettings)
+    signing_key: bytes | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "out", Path(self.out))
@@ -410,8 +416,8 @@ def run_logger(settings: LoggerSettings, stop: threading.Event | None = None,
     """
     stop = stop if stop is not None else threading.Event()
     printer = StatusPrinter(status_stream) if settings.status_interval_s > 0 else None
-    with MavUdp(settings.remote, settings.sysid, settings.compid,
-                bind_port=settings.bind_port) as udp, McapLogger(settings) as logger:
+    with MavUdp(settings.remote, settings.sysid, settings.compid, bind_port=settings.bind_port,
+                key=settings.signing_key, verify=False) as udp, McapLogger(settings) as logger:
         start = time.monotonic()
         deadline = start + settings.duration_s if settings.duration_s else math.inf
         next_hb = start

@@ -25,11 +25,12 @@ def connect(args):
         host, port = parse_endpoint(args.udp, 14550)
     except ValueError as exc:
         raise CommandError(str(exc)) from None
-    link = VehicleLink(port, host)
+    link = VehicleLink(port, host, key=getattr(args, "key", None))
     if link.wait_vehicle(args.timeout) is None:
         link.close()
         raise CommandError(f"no vehicle heartbeat on {host}:{port} within {args.timeout:g} s "
-                           "(is auv-sim running, and auv-autopilot joined to it?)")
+                           "(is auv-sim running, and auv-autopilot joined to it? with the "
+                           "same --signing-key, if either has one?)")
     return link
 
 
@@ -38,7 +39,10 @@ def _command(args, cmd: int, *params: float, what: str) -> int:
     with connect(args) as link:
         res = link.command(cmd, *params)
         if res == -1:
-            raise CommandError(f"{what}: no COMMAND_ACK from the vehicle")
+            raise CommandError(f"{what}: no COMMAND_ACK from the vehicle"
+                               + ("" if getattr(args, "key", None) is not None else
+                                  " (a vehicle started with --signing-key ignores unsigned "
+                                  "commands)"))
         name = result_name("MAV_RESULT", res)
         if res != 0:
             detail = f" ({link.last_status})" if link.last_status else ""

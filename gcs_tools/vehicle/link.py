@@ -11,6 +11,8 @@ tens of thousands of datagrams a second, more than pymavlink can decode; a groun
 that decoded them fell behind by seconds and missed the vehicle's mission requests. The
 vehicle's own telemetry (system 1) carries the state a ground station needs; the logger
 records the loop. ``skip_sim_stream=False`` keeps everything (tests of the sim use it).
+
+With ``key`` it signs what it sends and keeps only what verifies (:class:`MavUdp`).
 """
 
 from __future__ import annotations
@@ -37,8 +39,9 @@ class VehicleLink:
     def __init__(self, port: int, host: str = "127.0.0.1", sysid: int = ids.GCS_SYSID,
                  compid: int = ids.GCS_COMPID, target: tuple[int, int] = (ids.VEHICLE_SYSID,
                                                                           ids.VEHICLE_COMPID),
-                 heartbeat_type: int = mav.MAV_TYPE_GCS, skip_sim_stream: bool = True) -> None:
-        self.link = MavUdp((host, port), sysid, compid)
+                 heartbeat_type: int = mav.MAV_TYPE_GCS, skip_sim_stream: bool = True,
+                 key: bytes | None = None) -> None:
+        self.link = MavUdp((host, port), sysid, compid, key=key)
         if skip_sim_stream:
             self.link.skip = is_lockstep_traffic
         self.mav = self.link.mav
