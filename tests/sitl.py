@@ -97,5 +97,6 @@ class Gcs(VehicleLink):
     """The shared ground-station link, under the name the tests use."""
 
     def __init__(self, port: int, sysid: int = ids.GCS_SYSID, compid: int = ids.GCS_COMPID,
-                 skip_sim_stream: bool = True):
-        super().__init__(port, sysid=sysid, compid=compid, skip_sim_stream=skip_sim_stream)
+                 skip_sim_stream: bool = True, key: bytes | None = None):
+        super().__init__(port, sysid=sysid, compid=compid, skip_sim_stream=skip_sim_stream,
+                         key=key)

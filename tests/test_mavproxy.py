@@ -28,10 +28,10 @@ MISSION = Path(__file__).resolve().parents[1] / "missions" / "square.waypoints"
 class Console:
     """MAVProxy with a pipe for stdin and a reader thread for its output."""
 
-    def __init__(self, port: int, cwd: Path) -> None:
+    def __init__(self, port: int, cwd: Path, modules: str = "wp,mode,arm,cmdlong,link") -> None:
         self.p = subprocess.Popen(
             [sys.executable, MAVPROXY, f"--master=udpout:127.0.0.1:{port}", "--nowait",
-             "--default-modules=wp,mode,arm,cmdlong,link"],
+             f"--default-modules={modules}"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             text=True, cwd=cwd, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.lines: queue.Queue[str] = queue.Queue()
