@@ -147,7 +147,7 @@ def test_unsigned_commands_change_nothing_and_the_same_signed_are_accepted(tmp_p
             unsigned.close()
 
 
-def test_replayed_and_wrongly_signed_packets_are_ignored(tmp_path, key_file):
+def test_replayed_wrongly_signed_and_setup_signing_packets_are_ignored(tmp_path, key_file):
     port = free_udp_port()
     with processes(*_specs(port, key_file), tmp_path=tmp_path):
         gcs = Gcs(port, key=_key(key_file))
@@ -177,6 +177,11 @@ def test_replayed_and_wrongly_signed_packets_are_ignored(tmp_path, key_file):
             assert _vehicle_state(gcs)[0] is False
             report = _texts(gcs, "badly signed", 15.0)
             assert report is not None
+            # SETUP_SIGNING, even signed with the key, changes no key.
+            gcs.send(gcs.mav.setup_signing_encode(ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                                  [7] * 32, 0))
+            assert _texts(gcs, "SETUP_SIGNING refused", 5.0) is not None
+            assert gcs.command(ARM, 1.0) == mav.MAV_RESULT_ACCEPTED    # the old key works
         finally:
             attacker.close()
             gcs.close()

@@ -266,6 +266,16 @@ def test_sim_integrates_only_signed_actuator_commands(signed_sim):
                      "from 1/1 (3)"]
 
 
+def test_insecure_warning_repeats_every_30_s(signed_sim):
+    texts = []
+    signed_sim._statustext = lambda severity, text: texts.append((severity, text))
+    signed_sim.insecure_warning = "WARNING: listening on 0.0.0.0 without signing"
+    for now in (5.0, 20.0, 34.0, 35.0, 66.0):
+        signed_sim._signing_duties(now)
+    assert [t for _, t in texts] == ["sim: WARNING: listening on 0.0.0.0 without signing"] * 3
+    assert {s for s, _ in texts} == {mav.MAV_SEVERITY_CRITICAL}
+
+
 # --- where the sim may listen -------------------------------------------------------------
 
 @pytest.mark.parametrize("text, expected", [
