@@ -49,7 +49,7 @@ def main() -> None:
         # a fresh verifier per batch would hide the dict lookup; instead reset the stream
         # so the same frame keeps being new (the cost measured is that of an accepted frame)
         verifier._streams.clear()
-        verifier.check(signed_hil)
+        verifier.filter(signed_hil)
 
     verifier = Verifier(key, SigningClock(time.time))
     signed_state = signer.sign_datagram(state)
@@ -70,14 +70,23 @@ def main() -> None:
         rx.signing.stream_timestamps.clear()
         rx.decode(bytearray(pm_signed))
 
+    def encode_state(sign=None):
+        return fastcodec.encode_state(9, 250, 191, 12345, 1.0, 2.0, 3.0, 0.4, 0.5, 0.6, 0.7,
+                                      sign)
+
+    def encode_hil(sign=None):
+        return fastcodec.encode_hil(7, 1, 1, 123456789, [0.1] * 16, 0, 0, sign)
+
     rows = [
+        ("encode_state LPN+ATT, unsigned", encode_state),
+        ("encode_state LPN+ATT, signed (seal)", lambda: encode_state(signer)),
+        ("encode_hil, unsigned", encode_hil),
+        ("encode_hil, signed (seal)", lambda: encode_hil(signer)),
         ("sign HIL_ACTUATOR_CONTROLS (1 frame)", lambda: signer.sign(hil)),
         ("verify HIL_ACTUATOR_CONTROLS (1 frame)", verify_hil),
         ("sign_datagram LPN+ATT (2 frames)", lambda: signer.sign_datagram(state)),
         ("filter LPN+ATT (2 frames)", filter_state),
         ("strip_signature HIL (1 frame)", lambda: strip_signature(signed_hil)),
-        ("[ref] fastcodec.encode_hil, unsigned",
-         lambda: fastcodec.encode_hil(7, 1, 1, 123456789, [0.1] * 16, 0, 0)),
         ("[ref] pymavlink pack HIL, signed", lambda: msg.pack(tx)),
         ("[ref] pymavlink decode HIL, signed", pymavlink_decode),
     ]
@@ -87,9 +96,11 @@ def main() -> None:
         us[name] = per_call_us(fn)
         print(f"{name:42s}  {us[name]:10.2f}")
     # One lockstep step moves LPN+ATT (sim -> autopilot) and HIL (autopilot -> sim); the
-    # two processes run one after the other, so their signing costs add up per step.
-    added = (us["sign_datagram LPN+ATT (2 frames)"] + us["verify HIL_ACTUATOR_CONTROLS (1 frame)"]
-             + us["sign HIL_ACTUATOR_CONTROLS (1 frame)"] + us["filter LPN+ATT (2 frames)"])
+    # two processes run one after the other, so their signing costs add up per step. Both
+    # encode signed (fastcodec with a signer) and verify with Verifier.filter.
+    added = (us["encode_state LPN+ATT, signed (seal)"] - us["encode_state LPN+ATT, unsigned"]
+             + us["encode_hil, signed (seal)"] - us["encode_hil, unsigned"]
+             + us["verify HIL_ACTUATOR_CONTROLS (1 frame)"] + us["filter LPN+ATT (2 frames)"])
     step_us = 1e6 / BASELINE_STEPS_PER_S
     print(f"added per lockstep step (sim + autopilot): {added:.2f} us; estimated lockstep "
           f"speed with signing / without: {step_us / (step_us + added):.3f} at "

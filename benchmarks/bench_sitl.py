@@ -2,6 +2,7 @@
 
     python benchmarks/bench_sitl.py              # all placements, median of 5 runs each
     python benchmarks/bench_sitl.py --repeats 1  # quicker, noisier
+    python benchmarks/bench_sitl.py --signing    # also the lockstep signed (issue 12)
 
 Prints, side by side in one run, for each placement of the two processes (both on one
 CPU; one CPU each; left to the scheduler) and the way they wait for a datagram there
@@ -18,7 +19,13 @@ The ceiling is the fastest bare ping-pong of any placement; the summary compares
 fastest lockstep with it. Then real time: p50/p99/max deviation of the autopilot's control
 period from 5 ms (wall clock) with auv-sim in real time.
 
+With ``--signing`` every lockstep run is followed by the same run with both processes
+given one signing key (MAVLink 2 signing, docs/signing.md), so the two share the
+machine's load as far as possible; the table adds the signed speed and its ratio to the
+unsigned one of the same placement (medians of the runs).
+
 Targets (issue 4): >= 50x real time, >= 0.5 of the ceiling, p99 jitter < 1 ms.
+Target (issue 12): signed lockstep >= 0.8 of unsigned.
 """
 
 from __future__ import annotations
@@ -30,10 +37,12 @@ import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from autopilot.link import fastcodec, hil  # noqa: E402
+from autopilot.link.signing import new_key, write_key  # noqa: E402
 from autopilot.link.udp import wait_readable  # noqa: E402
 
 ROUNDS = 30000
@@ -138,14 +147,17 @@ def _run_pair(sim_args: list[str], ap_args: list[str], timeout: float) -> tuple[
 
 
 def lockstep(cpu_sim: int | None, cpu_ap: int | None, poll: bool,
-             duration_s: float = 60.0) -> tuple[float, float]:
-    """(steps per second, times real time) of a lockstep run of the paper's line."""
+             duration_s: float = 60.0, key_file: str | None = None) -> tuple[float, float]:
+    """(steps per second, times real time) of a lockstep run of the paper's line (signed
+    with ``key_file`` if given)."""
     spin = ["--spin-us", str(SPIN_S * 1e6 if poll else 0.0)]
     pin_sim = ["--cpu", str(cpu_sim)] if cpu_sim is not None else []
     pin_ap = ["--cpu", str(cpu_ap)] if cpu_ap is not None else []
-    sim_err, _ = _run_pair(["--lockstep", "--duration", str(duration_s), *spin, *pin_sim],
-                           ["--reference", "line", "--autostart", "--quiet", *spin, *pin_ap],
-                           120)
+    key = ["--signing-key", key_file] if key_file is not None else []
+    sim_err, _ = _run_pair(["--lockstep", "--duration", str(duration_s), *spin, *pin_sim,
+                            *key],
+                           ["--reference", "line", "--autostart", "--quiet", *spin, *pin_ap,
+                            *key], 120)
     m = re.search(r"lockstep (\d+) steps in ([\d.]+) s wall: (\d+) steps/s, ([\d.]+)x", sim_err)
     if not m:
         raise RuntimeError(f"no lockstep figure from auv-sim:\n{sim_err}")
@@ -164,9 +176,14 @@ def realtime_jitter(duration_s: float = 20.0) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="runs per figure (median)")
+    ap.add_argument("--signing", action="store_true",
+                    help="also run every lockstep case signed, side by side")
     args = ap.parse_args()
     if (os.cpu_count() or 1) < 2:
         sys.exit("bench_sitl: needs at least 2 CPUs for the placements")
+    key_dir = tempfile.TemporaryDirectory() if args.signing else None
+    key_file = (str(write_key(os.path.join(key_dir.name, "bench.key"), new_key()))
+                if key_dir is not None else None)
     # Medians of a few runs: a VM's scheduling makes single runs vary by +-10 %.
     rows = []
     for label, cpu_sim, cpu_ap, poll in PLACEMENTS:
@@ -175,20 +192,33 @@ def main() -> None:
                                  for _ in range(args.repeats))
         codec = statistics.median(ping_pong(cpu_ap, cpu_sim, spin, True)
                                   for _ in range(args.repeats))
-        runs = sorted(lockstep(cpu_sim, cpu_ap, poll) for _ in range(args.repeats))
+        runs, signed_runs = [], []
+        for _ in range(args.repeats):          # interleaved: both see the same load
+            runs.append(lockstep(cpu_sim, cpu_ap, poll))
+            if key_file is not None:
+                signed_runs.append(lockstep(cpu_sim, cpu_ap, poll, key_file=key_file))
+        runs.sort()
         steps, speed = runs[len(runs) // 2]
-        rows.append((label, bare, codec, steps, speed))
+        signed = sorted(signed_runs)[len(signed_runs) // 2] if signed_runs else None
+        rows.append((label, bare, codec, steps, speed, signed))
         print(f"  measured: {label}", file=sys.stderr, flush=True)
+    if key_dir is not None:
+        key_dir.cleanup()
     ceiling = max(r[1] for r in rows)
     best = max(rows, key=lambda r: r[3])
     print(f"median of {args.repeats} runs each; round trips or steps per second "
           f"(us per round trip or step)")
     print(f"{'placement, wait':22} {'ping-pong':>16} {'codec ping-pong':>22} "
-          f"{'lockstep SITL':>16} {'x real':>7} {'/ own':>6} {'/ ceiling':>9}")
-    for label, bare, codec, steps, speed in rows:
-        print(f"{label:22} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} ({1e6 / codec:4.1f}) "
-              f"{codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) {speed:6.1f}x "
-              f"{steps / bare:6.2f} {steps / ceiling:9.2f}")
+          f"{'lockstep SITL':>16} {'x real':>7} {'/ own':>6} {'/ ceiling':>9}"
+          + (f" {'signed':>16} {'x real':>7} {'/ unsigned':>10}" if args.signing else ""))
+    for label, bare, codec, steps, speed, signed in rows:
+        line = (f"{label:22} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} ({1e6 / codec:4.1f}) "
+                f"{codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) {speed:6.1f}x "
+                f"{steps / bare:6.2f} {steps / ceiling:9.2f}")
+        if signed is not None:
+            line += (f" {signed[0]:8.0f} ({1e6 / signed[0]:5.1f}) {signed[1]:6.1f}x "
+                     f"{signed[0] / steps:10.2f}")
+        print(line)
     print(f"ceiling (fastest bare ping-pong)  {ceiling:8.0f} round trips/s")
     print(f"fastest lockstep ({best[0]})  {best[3]:8.0f} steps/s = {best[4]:.1f}x real time"
           f"   [target >= 50]")
@@ -196,6 +226,11 @@ def main() -> None:
           f"   [target >= 0.5]")
     print(f"  codec-only floor / ceiling      {max(r[2] for r in rows) / ceiling:8.2f}"
           f"   (no physics, no law)")
+    if args.signing:
+        fastest = max(rows, key=lambda r: r[5][0])
+        print(f"fastest signed lockstep ({fastest[0]})  {fastest[5][0]:8.0f} steps/s = "
+              f"{fastest[5][1]:.1f}x real time; / fastest unsigned {fastest[5][0] / best[3]:.2f}"
+              f"   [target >= 0.8]")
     print(f"real time, 200 Hz   {realtime_jitter()}   [target p99 < 1 ms]")
 
 
