@@ -69,24 +69,76 @@ def test_table_serves_the_documented_commands_and_names_them():
 def test_arm_and_mode_handlers():
     v = Recorder()
     assert commands.execute(v, mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(1)) == 0
-    assert commands.execute(v, mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(0)) == 0
-    assert commands.execute(v, mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(2)) == \
-        mav.MAV_RESULT_DENIED
+    assert commands.execute(v, mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(0, 21196)) == 0
+    assert commands.execute(v, mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(1, NAN)) == 0   # MAVSDK
     custom = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     commands.execute(v, mav.MAV_CMD_DO_SET_MODE, p7(custom, Mode.LOITER))
     commands.execute(v, mav.MAV_CMD_DO_SET_MODE, p7(custom, 4, 4))     # PX4 AUTO.MISSION
-    assert v.calls == [("arm", True), ("arm", False), ("set_mode", Mode.LOITER),
-                       ("set_mode", Mode.AUTO)]
-    for bad in (p7(0, Mode.AUTO), p7(NAN, Mode.AUTO), p7(custom, 99), p7(custom, INF),
-                p7(custom, NAN), p7(custom, 4, 2)):
-        v.calls.clear()
-        assert commands.execute(v, mav.MAV_CMD_DO_SET_MODE, bad) == mav.MAV_RESULT_DENIED
-        assert [c[0] for c in v.calls] in ([], ["statustext"]), bad
+    commands.execute(v, mav.MAV_CMD_DO_SET_MODE, p7(custom, Mode.GUIDED, NAN))
+    assert v.calls == [("arm", True), ("arm", False), ("arm", True),
+                       ("set_mode", Mode.LOITER), ("set_mode", Mode.AUTO),
+                       ("set_mode", Mode.GUIDED)]
+
+
+# (command, params, the parameter the STATUSTEXT must name): every one DENIED, nothing done.
+REFUSED = [
+    (mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(2), "param1 (arm)"),
+    (mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(NAN), "param1 (arm)"),
+    (mav.MAV_CMD_COMPONENT_ARM_DISARM, p7(1, 3), "param2 (force)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 7.9), "param2 (custom mode) 7.9"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 99), "param2 (custom mode) 99"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, INF), "param2 (custom mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, NAN), "param2 (custom mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 1e30), "param2 (custom mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(0, 3), "param1 (base mode) 0"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(NAN, 3), "param1 (base mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1.5, 3), "param1 (base mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 4, 2), "PX4 mode (4, 2)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 4, 0.5), "param3 (custom sub mode)"),
+    (mav.MAV_CMD_DO_SET_MODE, p7(1, 4, INF), "param3 (custom sub mode)"),
+    (mav.MAV_CMD_MISSION_START, p7(-2), "param1 (first item) -2"),
+    (mav.MAV_CMD_MISSION_START, p7(1.5), "param1 (first item)"),
+    (mav.MAV_CMD_MISSION_START, p7(INF), "param1 (first item)"),
+    (mav.MAV_CMD_MISSION_START, p7(0, -1), "param2 (last item)"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(NAN, 1), "param1 (message id)"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(32.5, 1), "param1 (message id)"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(2**24, 1), "param1 (message id)"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(32, -5), "param2 (interval) -5"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(32, NAN), "param2 (interval)"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(32, 1e30), "param2 (interval)"),
+    (mav.MAV_CMD_REQUEST_MESSAGE, p7(INF), "param1 (message id)"),
+    (mav.MAV_CMD_REQUEST_MESSAGE, p7(-1), "param1 (message id)"),
+    (mav.MAV_CMD_REQUEST_MESSAGE, p7(148.2), "param1 (message id)"),
+    (mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, p7(2), "param1 (request)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, 1.5, 0, 0, 41.5, -70.6), "param2 (flags)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, INF, 0, 0, 41.5, -70.6), "param2 (flags)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, 1, 0, 0, NAN, -70.6), "param5 (latitude)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, 1, 0, 0, 91, -70.6), "param5 (latitude)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, 1, 0, 0, 41.5, INF), "param6 (longitude)"),
+    (mav.MAV_CMD_DO_REPOSITION, p7(-1, 0, 0, 0, 41.5, -70.6), "param2 (flags) 0"),
+    (mav.MAV_CMD_DO_SET_MISSION_CURRENT, p7(NAN), "param1 (item)"),
+    (mav.MAV_CMD_DO_SET_MISSION_CURRENT, p7(2.5), "param1 (item)"),
+    (mav.MAV_CMD_DO_SET_MISSION_CURRENT, p7(-2), "param1 (item)"),
+    (mav.MAV_CMD_DO_SET_MISSION_CURRENT, p7(1, 2), "param2 (reset)"),
+]
+
+
+@pytest.mark.parametrize("command, params, named", REFUSED)
+def test_a_bad_parameter_is_denied_with_a_text_naming_it(command, params, named):
+    v = Recorder()
+    assert commands.execute(v, command, params) == mav.MAV_RESULT_DENIED
+    assert len(v.calls) == 1 and v.calls[0][0] == "statustext", v.calls
+    text = v.calls[0][1]
+    assert text.startswith(f"{commands.command_name(command)} refused: "), text
+    assert named in text, text
+    assert v.telemetry.take_requested() == []
+    assert all(v.telemetry.interval_s(m) == TelemetrySchedule(10.0).interval_s(m)
+               for m in v.telemetry.streams)
 
 
 def test_mission_start_first_item():
     v = Recorder()
-    for p1, first in ((0, None), (1, 1), (3.0, 3), (-2, None), (NAN, None), (INF, None)):
+    for p1, first in ((0, None), (1, 1), (3.0, 3), (NAN, None), (65535, 65535)):
         commands.execute(v, mav.MAV_CMD_MISSION_START, p7(p1))
         assert v.calls[-1] == ("start_mission", first)
 
@@ -96,9 +148,8 @@ def test_message_commands_reach_the_schedule():
     att = mav.MAVLINK_MSG_ID_ATTITUDE
     assert commands.execute(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(att, 50_000)) == 0
     assert v.telemetry.interval_s(att) == pytest.approx(0.05)
-    assert commands.execute(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(NAN, 1)) == \
-        mav.MAV_RESULT_DENIED
-    assert commands.execute(v, mav.MAV_CMD_REQUEST_MESSAGE, p7(INF)) == mav.MAV_RESULT_DENIED
+    assert commands.execute(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, p7(att, -1)) == 0
+    assert v.telemetry.interval_s(att) < 0
     assert commands.execute(v, mav.MAV_CMD_REQUEST_MESSAGE,
                             p7(mav.MAVLINK_MSG_ID_HEARTBEAT)) == 0
     assert commands.execute(v, mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, p7(1)) == 0
@@ -118,17 +169,13 @@ def test_reposition_converts_degrees_and_deg_e7_to_ned():
     for call in v.calls:
         assert call[0] == "goto"
         # degE7 resolves ~1 cm
-        assert call[1:] == pytest.approx((-25.0, 40.0), abs=0.02)
+        assert call[1:3] == pytest.approx((-25.0, 40.0), abs=0.02)
     v.calls.clear()
-    # without the change-mode flag only in GUIDED; a local frame, a bad latitude, no planner
-    assert commands.execute(v, mav.MAV_CMD_DO_REPOSITION, p7(-1, 0, 0, 0, lat, lon)) == \
-        mav.MAV_RESULT_DENIED
+    # NaN flags (not given) in GUIDED; a local frame, no planner (the refusals: REFUSED)
     assert commands.execute(Recorder(Mode.GUIDED), mav.MAV_CMD_DO_REPOSITION,
                             p7(-1, NAN, 0, 0, lat, lon)) == 0
     assert commands.execute(v, mav.MAV_CMD_DO_REPOSITION, p7(-1, change, 0, 0, 1, 1),
                             frame=mav.MAV_FRAME_LOCAL_NED) == mav.MAV_RESULT_UNSUPPORTED
-    assert commands.execute(v, mav.MAV_CMD_DO_REPOSITION, p7(-1, change, 0, 0, 91, 0)) == \
-        mav.MAV_RESULT_DENIED
     assert commands.execute(Recorder(can_navigate=False), mav.MAV_CMD_DO_REPOSITION,
                             p7(-1, change, 0, 0, lat, lon)) == mav.MAV_RESULT_UNSUPPORTED
     assert v.calls == []

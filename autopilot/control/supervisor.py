@@ -13,7 +13,9 @@ decides what the vehicle flies, the same way in the SITL vehicle and in offline 
 
 Each step returns a :class:`SupervisedStep` (the controls, who produced them, and the event
 of this step if any); the caller turns events into STATUSTEXT or records them. Pure: no
-clocks (time is the caller's ``t``), no I/O.
+clocks (time is the caller's ``t``), no I/O. A ``t`` earlier than the previous step's (the
+caller's clock restarted) restarts the recovery timer: the law's OK time is counted in
+the new time from that step, and the fallback's time from it too.
 """
 
 from __future__ import annotations
@@ -131,6 +133,7 @@ class LawSupervisor:
         self._stopped = False
         self._ok_since: float | None = None
         self._entered_t = 0.0
+        self._last_t: float | None = None
 
     @property
     def in_fallback(self) -> bool:
@@ -151,9 +154,14 @@ class LawSupervisor:
         self._in_fallback = False
         self._stopped = False
         self._ok_since = None
+        self._last_t = None
 
     def step(self, law: SupervisedLaw, t: float, x: State) -> SupervisedStep:
         """Run ``law`` once at time ``t`` (s) on state ``x`` and decide what flies."""
+        if self._last_t is not None and t < self._last_t:
+            self._ok_since = None           # the clock restarted: count from here
+            self._entered_t = t
+        self._last_t = t
         out, ref = law.update(t, x)
         if self._stopped:
             return SupervisedStep(0.0, 0.0, Source.STOPPED, out, ref, None)

@@ -164,6 +164,7 @@ class _Upload:
     deadline: float
     last_progress: float
     retries: int = 0
+    pending: PendingVerdict | None = None   # every item in; the validator answers later
 
     @property
     def expected(self) -> int:
@@ -187,6 +188,16 @@ class _FinalAck:
                 and now <= self.until)
 
 
+class PendingVerdict:
+    """What a validator returns to answer later (e.g. a trial plan made off the control
+    loop): the upload stays in progress, nothing is acknowledged, until the validator's
+    owner calls :meth:`MissionServer.complete_validation` with this object and the
+    verdict. Items the uploader re-sends meanwhile are ignored (its answer is coming)."""
+
+    def __init__(self, label: str = "") -> None:
+        self.label = label
+
+
 Validator = Callable[[tuple[MissionItem, ...]], object]
 OnMission = Callable[[tuple[MissionItem, ...], object], None]
 
@@ -208,6 +219,7 @@ class MissionServer:
         count-0 upload). Return any object to accept (it comes back in ``on_mission``);
         raise or return a `MissionRefused` to refuse with its MAV_MISSION_RESULT and seq.
         Any other exception refuses with MAV_MISSION_ERROR (logged); the old mission stays.
+        Return a `PendingVerdict` to answer later with `complete_validation`.
     on_mission : callable(items, accepted) -> None
         Called after a mission replaced the old one (the MISSION_ACK has been sent):
         ``items`` as validated, ``accepted`` the validator's object; ``()`` after a clear.
@@ -241,6 +253,11 @@ class MissionServer:
     - An upload is abandoned (MISSION_ACK MAV_MISSION_OPERATION_CANCELLED to the uploader,
       old mission kept) after ``max_retries`` re-requests with nothing heard, or after
       ``stall_timeout_s`` without progress [timeout].
+    - A validator may answer later (`PendingVerdict`, e.g. a trial plan made beside the
+      control loop): the complete upload waits for `complete_validation`, re-sent items
+      are ignored meanwhile and no timeout runs; a new MISSION_COUNT, a download, a clear
+      or a MISSION_ACK from the uploader abandons it as before (the late answer is then
+      dropped).
     - An item whose seq is ahead of the expected one is dropped and the expected one is
       re-requested [upload]; an older seq (a duplicate) is ignored, which avoids the
       "sorcerer's apprentice" doubling a re-request per duplicate would cause.
@@ -318,10 +335,15 @@ class MissionServer:
     def upload_partner(self) -> tuple[int, int] | None:
         return None if self._upload is None else self._upload.partner
 
+    @property
+    def validating(self) -> bool:
+        """Whether a complete upload waits for its validator's answer."""
+        return self._upload is not None and self._upload.pending is not None
+
     def next_deadline(self) -> float | None:
         """The earliest ``now`` at which `tick` has something to do (None: nothing)."""
         up = self._upload
-        if up is None:
+        if up is None or up.pending is not None:
             return None
         return min(up.deadline, up.last_progress + self.settings.stall_timeout_s)
 
@@ -366,8 +388,8 @@ class MissionServer:
         """Re-request the expected item after ``item_timeout_s``; abandon the upload after
         ``max_retries`` silent re-requests or ``stall_timeout_s`` without progress."""
         up = self._upload
-        if up is None:
-            return
+        if up is None or up.pending is not None:
+            return                      # nothing to wait for, or the validator's answer
         if now - up.last_progress >= self.settings.stall_timeout_s:
             self._abandon(now, f"no progress for {self.settings.stall_timeout_s:g} s")
         elif now >= up.deadline:
@@ -436,6 +458,8 @@ class MissionServer:
                     self._send(m)
             return
         up.retries = 0
+        if up.pending is not None:
+            return                      # all items in, being validated: the answer comes
         if msg.seq < up.expected:
             return                      # duplicate: already have it
         if msg.seq > up.expected or msg.seq >= up.count:
@@ -476,7 +500,6 @@ class MissionServer:
     def _replace(self, transfer: Transfer, partner, items: tuple[MissionItem, ...],
                  now: float, mission_type: int = MISSION_TYPE_MISSION) -> None:
         """Validate ``items`` and, if accepted, make them the mission in force."""
-        count = len(items)
         try:
             verdict = self._validate(items)
         except MissionRefused as refusal:
@@ -485,6 +508,31 @@ class MissionServer:
             _log.exception("mission validator raised")
             verdict = MissionRefused(mavlink2.MAV_MISSION_ERROR, None,
                                      f"validator failed: {type(exc).__name__}")
+        if isinstance(verdict, PendingVerdict):
+            up = self._upload
+            if up is None:          # a clear has no upload to wait in: validate at once
+                verdict = MissionRefused(mavlink2.MAV_MISSION_ERROR, None,
+                                         "validator deferred a clear")
+            else:
+                up.pending = verdict
+                return
+        self._conclude(transfer, partner, items, now, verdict, mission_type)
+
+    def complete_validation(self, pending: PendingVerdict, verdict: object,
+                            now: float) -> bool:
+        """The answer of a validator that returned ``pending``: accept (any object) or
+        refuse (a `MissionRefused`) the upload waiting for it. False, and nothing done,
+        if that upload is no longer in progress (restarted, cancelled by its partner)."""
+        up = self._upload
+        if up is None or up.pending is not pending:
+            return False
+        self._conclude(Transfer.UPLOAD, up.partner, tuple(up.items), now, verdict,
+                       MISSION_TYPE_MISSION)
+        return True
+
+    def _conclude(self, transfer: Transfer, partner, items: tuple[MissionItem, ...],
+                  now: float, verdict: object, mission_type: int) -> None:
+        count = len(items)
         if isinstance(verdict, MissionRefused):
             if verdict.seq is not None and verdict.seq >= max(count, 1):
                 verdict = MissionRefused(verdict.result, None, verdict.reason)

@@ -2,6 +2,12 @@
 
     auv-autopilot --scheme tsmc                    # join 127.0.0.1:14550, wait for a mission
     auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
+    auv-autopilot --state-dir ~/.auv-autopilot     # keep parameters and mission
+
+The shell survives any exception raised while one input is handled (a message, a state,
+a tick): it prints the traceback on stderr, the core counts it (NAMED_VALUE_FLOAT
+``hdl_err``) and says so (STATUSTEXT), and the loop goes on with the next input.
+Plans are made on a worker thread (:class:`autopilot.vehicle.planning.ThreadPlanner`).
 """
 
 from __future__ import annotations
@@ -11,7 +17,8 @@ import os
 import signal
 import sys
 import time
-from collections.abc import Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from autopilot.control.gains import SCHEMES, load_gains
@@ -22,7 +29,14 @@ from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from autopilot.vehicle.core import AutopilotCore, HilSender
 from autopilot.vehicle.mission_service import MissionService
+from autopilot.vehicle.persistence import StateStore, restore
+from autopilot.vehicle.planning import Planner, ThreadPlanner
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
+
+# The interpreter's switch interval while the planner thread runs: the loop waits at most
+# this long for the interpreter after a datagram arrives (Python's default is 5 ms, a
+# whole control period at 200 Hz).
+SWITCH_INTERVAL_S = 0.0005
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
+                    help="keep the parameters set and the accepted mission in DIR, restored "
+                         "at start (disarmed, STANDBY); see docs/sitl.md")
     ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
                     help="in lockstep (states closer than 1 ms apart) busy-poll up to US "
                          "microseconds for the next state before sleeping (default 200; 0 = off)")
@@ -59,7 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def build_core(args, send, log, send_hil: HilSender | None = None) -> AutopilotCore:
+def build_core(args, send, log, send_hil: HilSender | None = None,
+               planner: Planner | None = None, store: StateStore | None = None
+               ) -> AutopilotCore:
     """Settings, nominal model and mission service from the command line; raises
     ParameterError."""
     vehicle = load_vehicle(args.vehicle)
@@ -72,7 +91,52 @@ def build_core(args, send, log, send_hil: HilSender | None = None) -> AutopilotC
         origin_lon_deg=args.origin[1], guidance=missions.limits)
     analytic = paper_reference(args.reference) if args.reference else None
     return AutopilotCore(settings, vehicle, send, missions=missions, analytic=analytic,
-                         autostart=args.autostart, log=log, send_hil=send_hil)
+                         autostart=args.autostart, log=log, send_hil=send_hil,
+                         planner=planner, store=store)
+
+
+def guarded(core: AutopilotCore, where: str, fn: Callable[..., object], *args) -> bool:
+    """``fn(*args)``; an exception is printed with its traceback on stderr, counted and
+    reported by the core (:meth:`AutopilotCore.handler_failed`), and not raised. Returns
+    whether ``fn`` returned normally."""
+    try:
+        fn(*args)
+        return True
+    except Exception as exc:
+        print(f"auv-autopilot: exception in {where}:", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        try:
+            core.handler_failed(where, exc)
+        except Exception:                   # reporting must not stop the loop either
+            traceback.print_exc(file=sys.stderr)
+        return False
+
+
+def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: bytes,
+                   now: Callable[[], float]) -> bool:
+    """One datagram: the sim's state (read with the fast codec) or MAVLink messages
+    (``decode``), each handled on its own, guarded (:func:`guarded`). Returns whether it
+    was a state."""
+    state = fastcodec.decode_state(data, ids.SIM_SYSID)
+    if state is not None:
+        t_ms, px, py, vx, vy, yaw, yawspeed = state
+        if not guarded(core, "state", core.on_state, t_ms, px, py, vx, vy, yaw, yawspeed,
+                       now()):
+            guarded(core, "state recovery", core.recover_state, t_ms)
+        return True
+    msgs: list = []
+    if not guarded(core, "decode", lambda: msgs.extend(decode(data))):
+        return False
+    for msg in msgs:
+        guarded(core, _msg_name(msg), core.handle, msg, now())
+    return False
+
+
+def _msg_name(msg) -> str:
+    try:
+        return str(msg.get_type())
+    except Exception:
+        return "message"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,12 +161,20 @@ def main(argv: list[str] | None = None) -> int:
         link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
                                              time_usec, controls, mode, flags))
         mav.seq = (mav.seq + 1) % 256
+    store = None
     try:
-        core = build_core(args, out.add, log, send_hil)
-    except ParameterError as exc:
+        if args.state_dir is not None:
+            store = StateStore(args.state_dir, log=lambda text: print(
+                f"auv-autopilot: {text}", file=sys.stderr, flush=True))
+        planner = ThreadPlanner()
+        core = build_core(args, out.add, log, send_hil, planner=planner, store=store)
+        if store is not None:
+            restore(core, store)
+    except (ParameterError, OSError) as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         link.close()
         return 2
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     if args.cpu is not None:
         try:
             os.sched_setaffinity(0, {args.cpu})
@@ -122,25 +194,22 @@ def main(argv: list[str] | None = None) -> int:
     last_state = -1.0
     try:
         while running:
-            core.tick(mono())
+            guarded(core, "tick", core.tick, mono())
             for data in link.datagrams(timeout=0.02, spin_s=spin):
-                state = fastcodec.decode_state(data, ids.SIM_SYSID)
-                if state is not None:
+                if serve_datagram(core, link.decode, data, mono):
                     now = mono()
                     # States closer than 1 ms apart: lockstep (or a fast speed-up), where
                     # the next one follows our command within microseconds; poll for it.
                     spin = spin_s if now - last_state < LOCKSTEP_GAP_S else 0.0
                     last_state = now
-                    t_ms, px, py, vx, vy, yaw, yawspeed = state
-                    core.on_state(t_ms, px, py, vx, vy, yaw, yawspeed, now)
                     if args.timing:
                         stamps.append(now)
-                else:
-                    for msg in link.decode(data):
-                        core.handle(msg, mono())
-                out.flush()
-            out.flush()
+                guarded(core, "send", out.flush)
+            guarded(core, "send", out.flush)
     finally:
+        planner.close()
+        if store is not None:
+            store.close()
         link.close()
     if args.timing:
         print(timing_report(stamps, 1.0 / args.rate_hz), file=sys.stderr, flush=True)

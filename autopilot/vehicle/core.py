@@ -4,23 +4,50 @@
 decoded MAVLink message with :meth:`handle` and calls :meth:`tick` with the wall clock;
 it sends through the ``send`` callback. Its clock is sim time, read from the sim's state
 messages: one control step per state (LOCAL_POSITION_NED + ATTITUDE with the same
-time_boot_ms), answered at once with HIL_ACTUATOR_CONTROLS, which is what lockstep needs.
+time_boot_ms), answered with HIL_ACTUATOR_CONTROLS, which is what lockstep needs.
 
 It delegates the rest, each to one part:
 - what flies when the law's assumptions fail: :mod:`autopilot.control.supervisor`;
 - the commands (MAV_CMD number -> handler): :mod:`autopilot.vehicle.commands`;
 - the mission, its protocol and the plans: :mod:`autopilot.vehicle.mission_service`;
+- where plans are made (beside the loop): :mod:`autopilot.vehicle.planning`;
 - which telemetry is due (sim time, default 10 Hz; HEARTBEAT at 1 Hz of wall time so
   link supervision works whatever the sim's speed): :mod:`autopilot.vehicle.telemetry`
   (the core builds the messages: it holds the state);
-- the MAVLink parameter table: :mod:`autopilot.vehicle.parameters`.
+- the MAVLink parameter table: :mod:`autopilot.vehicle.parameters`;
+- storing parameters and mission: :mod:`autopilot.vehicle.persistence` (through ``store``).
+
+Plans beside the loop, and lockstep
+-----------------------------------
+A command that needs a plan (mission start, set current, LOITER, GUIDED, a guidance
+parameter while a plan flies) asks for it; the plan is made from the state of the next
+control step, at that step's sim time (as the offline runner plans at t_k from x_k), on
+the planner (:mod:`autopilot.vehicle.planning`: a worker thread in the process). Until it
+is ready the current reference keeps flying; a plan that fails or is refused leaves the
+current one in force (and its mode: never STANDBY mid-mission) and a STATUSTEXT says why.
+
+The step a plan is made for is *held*: its HIL_ACTUATOR_CONTROLS is sent when the plan is
+ready, computed with the new plan, exactly as if planning took no time. In lockstep the
+sim waits for that answer, so the run is the same whatever the planning takes (within the
+sim's command timeout, 1 s by default; the planner's budget keeps plans well under it).
+In real time (or at a speed-up) the sim does not wait: its next state comes first, and
+the held step is dropped unanswered (the sim keeps the previous command for one step);
+from then on the current reference flies until the plan is installed at the first step
+after it is ready (a reference in sim time from the step it was asked for). No
+lockstep detection is needed: a sim that waits is lockstep. While a step is held the
+state-age failsafe does not count (the vehicle, not the sim, is late).
+
+Sim time going backwards (a sim restart) restarts every sim-time timer: the telemetry
+schedule, the law's hold between control instants, the supervisor's recovery timer, the
+mission progress (the mode is planned again from the new state) and the plans asked for.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -43,6 +70,7 @@ from autopilot.vehicle.mission_service import MissionService, VehicleHooks
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.navigation import Navigation
 from autopilot.vehicle.parameters import ParamTable, build_specs
+from autopilot.vehicle.planning import InlinePlanner, PlanJob, Planner, PlanOutcome
 from autopilot.vehicle.settings import AutopilotSettings
 from autopilot.vehicle.telemetry import TelemetrySchedule
 
@@ -78,6 +106,41 @@ class StepOutput:
     ayd: float = 0.0
 
 
+class Store(Protocol):
+    """Where parameters and the mission are kept (:mod:`autopilot.vehicle.persistence`)."""
+
+    def save_params(self, values: dict[str, float]) -> None: ...
+
+    def save_mission(self, items: tuple) -> None: ...
+
+
+@dataclass
+class _ParamChange:
+    """A PARAM_SET of a guidance parameter waiting for the re-plan that checks it."""
+
+    name: str
+    value: float
+
+
+@dataclass
+class _PlanAsk:
+    """A plan asked for: what ``mode`` flies (AUTO from ``first_item``, GUIDED to
+    ``target``, LOITER about ``centre``), with ``limits`` (None: the settings'), or the
+    re-plan of a guidance parameter change (``param``). ``t`` is the sim time of the step
+    it is made for (None until submitted); ``epoch`` the mode plan it follows."""
+
+    mode: Mode
+    first_item: int | None = None
+    target: tuple[float, float] | None = None
+    centre: tuple[float, float] | None = None
+    limits: Any = None
+    param: _ParamChange | None = None
+    epoch: int = 0
+    t: float | None = None
+    job: PlanJob | None = field(default=None, repr=False)
+    dropped: bool = False           # superseded or cancelled: its answer is not awaited
+
+
 class AutopilotCore:
     """The vehicle (system 1, component 1, MAV_TYPE_SUBMARINE), without sockets.
 
@@ -102,12 +165,18 @@ class AutopilotCore:
     send_hil : callable, optional
         Sends HIL_ACTUATOR_CONTROLS, the lockstep fast path (the process shell gives a
         direct encoder; the message is the same). Default: encode with pymavlink, ``send``.
+    planner : Planner, optional
+        Where plans are made (:mod:`autopilot.vehicle.planning`); default
+        :class:`InlinePlanner` (at once, answered at the next state or tick).
+    store : Store, optional
+        Keeps the parameters set at run time and the accepted mission (``--state-dir``).
     """
 
     def __init__(self, settings: AutopilotSettings, vehicle: VehicleParams, send: Send,
                  missions: MissionService | None = None, analytic: Reference | None = None,
                  autostart: bool = False, log: Callable[[str], None] | None = None,
-                 send_hil: HilSender | None = None) -> None:
+                 send_hil: HilSender | None = None, planner: Planner | None = None,
+                 store: Store | None = None) -> None:
         self.settings = settings
         self.vehicle = vehicle
         self.send = send
@@ -116,12 +185,18 @@ class AutopilotCore:
         self.analytic = analytic
         self.autostart = autostart
         self.log = log or (lambda text: None)
+        self.planner: Planner = planner if planner is not None else InlinePlanner()
+        self.store = store
         self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
         guidance_params = missions.param_fields() if missions is not None else {}
         self.params = ParamTable(build_specs(settings, guidance_params))
+        # The command line's values: what is stored is what differs from them.
+        self._param_base = {sp.name: self.params.get(settings, sp.name)
+                            for sp in self.params.specs}
         self.mode = Mode.STANDBY
         self.armed = False
         self.nav: Navigation | None = None
+        self._nav_mode: Mode | None = None     # the mode the current nav flies
         # The same runtime wrapper the offline runner drives: law, reference, eu~.
         self.controller: Controller | None = None
         self.last_law_t: float | None = None
@@ -136,19 +211,27 @@ class AutopilotCore:
         self.state_failsafe = False
         self._last_cmd = (0.0, 0.0)
         self._last_cmd_t: float | None = None
+        # plans (see the module text)
+        self._want: _PlanAsk | None = None        # mode plan to make at the next state
+        self._param_ask: _PlanAsk | None = None   # guidance parameter waiting for its re-plan
+        self._asked: list[_PlanAsk] = []          # submitted, not answered
+        self._epoch = 0                           # number of the latest mode plan asked for
+        self._held: tuple[float, State] | None = None
+        self._guided_target: tuple[float, float] | None = None
+        self.handler_errors = 0                   # exceptions caught by the shell or here
         # ground stations
         self.gcs_last_wall: float | None = None
         self.gcs_failsafe_active = False
         self.telemetry = TelemetrySchedule(settings.telem_rate_hz)
         self.last_status = ""
         self.text_ids = statustext.TextIds()   # shared with the mission server
-        self._pending: tuple | None = None    # activation to plan at the next state
-        self._guided_target: tuple[float, float] | None = None
         if missions is not None:
             missions.attach(send, VehicleHooks(
                 activate_auto=self._mission_changed, standby_after_clear=self._mission_cleared,
-                statustext=self.statustext, state=lambda: self.x, origin=self._origin),
-                self.text_ids, settings.max_mission_items)
+                statustext=self.statustext, state=lambda: self.x, origin=self._origin,
+                mission_replaced=self._mission_replaced,
+                plan_failed=lambda exc: self.handler_failed("trial plan", exc)),
+                self.text_ids, settings.max_mission_items, planner=self.planner)
 
     # ------------------------------------------------------------------ helpers
     def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
@@ -167,6 +250,20 @@ class AutopilotCore:
         ts = getattr(msg, "target_system", 0)
         tc = getattr(msg, "target_component", 0)
         return ts in (0, ids.VEHICLE_SYSID) and tc in (0, ids.VEHICLE_COMPID)
+
+    def handler_failed(self, where: str, exc: BaseException) -> None:
+        """An exception escaped the handling of one input (``where``): count it (the
+        ``hdl_err`` NAMED_VALUE_FLOAT) and say so; the vehicle keeps flying."""
+        self.handler_errors += 1
+        self.statustext(f"internal error in {where}: {type(exc).__name__}: {exc}"[:200],
+                        mav.MAV_SEVERITY_ERROR)
+
+    def recover_state(self, time_boot_ms: int) -> None:
+        """After :meth:`on_state` raised for the state at ``time_boot_ms``: answer it with
+        the last command, if it is unanswered and not held, so the sim's lockstep goes on."""
+        t = time_boot_ms / 1000.0
+        if self._held is None and self._last_cmd_t != t:
+            self.send_command(t, *self._last_cmd)
 
     # ------------------------------------------------------------------ inputs
     def handle(self, msg, wall: float) -> None:
@@ -197,12 +294,15 @@ class AutopilotCore:
             handler(msg, wall)
         elif self.missions is not None and mtype.startswith("MISSION_"):
             self.missions.handle(msg, wall)
+        self._collect_plans(wall)
 
     def tick(self, wall: float) -> None:
-        """Wall-clock duties: heartbeat, failsafes, protocol timeouts."""
+        """Wall-clock duties: finished plans, heartbeat, failsafes, protocol timeouts."""
+        self._collect_plans(wall)
         if self.telemetry.heartbeat_due(wall):
             self.send_heartbeat()
         if (self.last_state_wall is not None and not self.state_failsafe
+                and self._held is None
                 and wall - self.last_state_wall > self.settings.state_timeout_s):
             self.state_failsafe = True
             self.statustext(f"failsafe: no vehicle state for {self.settings.state_timeout_s:g} s,"
@@ -238,34 +338,50 @@ class AutopilotCore:
         c, s = math.cos(psi), math.sin(psi)
         x = (px, py, psi, vx * c + vy * s, -vx * s + vy * c, yawspeed)
         self.last_state_wall = wall
+        if self._held is not None:
+            if t == self._held[0]:
+                return          # the held state again (a re-send): its plan is not ready
+            self._held = None   # the sim went on without our answer: it does not wait
         if self.state_failsafe:
             self.state_failsafe = False
             self.statustext("vehicle state recovered", mav.MAV_SEVERITY_NOTICE)
             if self.armed and self.mode is not Mode.STANDBY:
-                self._activate(self.mode, x_now=x, t_now=t)
+                self._activate(self.mode)
         if self._last_cmd_t is not None and t == self._last_cmd_t:
             # The same state again (lockstep hold): answer with the same command.
             self.send_command(t, *self._last_cmd)
             return
         if self.t is not None and t < self.t:
-            self.statustext("sim time went backwards: restarting", mav.MAV_SEVERITY_WARNING)
-            self.nav = None
-            if self.armed and self.mode is not Mode.STANDBY:
-                self.t, self.x = t, x
-                self._activate(self.mode)
+            self._restart_clock()
         self.t, self.x = t, x
         if self.autostart:
             self.autostart = False
             self.arm(True)
             self.set_mode(Mode.AUTO)
-        if self._pending is not None:
-            mode, first_item, target = self._pending
-            self._pending = None
-            if self.armed and mode is self.mode:
-                self._plan_now(mode, first_item, target, t, x)
+        self._submit_asks(t, x)
+        self._collect_plans(wall)
+        if self._awaits(t):
+            self._held = (t, x)     # answered when the plan is ready (module text)
+            return
+        self._step(t, x)
+
+    def _step(self, t: float, x: State) -> None:
+        """The control step of the state at sim time ``t``: law, command, telemetry."""
         tau_u, tau_r = self._control(t, x)
         self.send_command(t, tau_u, tau_r)
         self._telemetry(t)
+
+    def _restart_clock(self) -> None:
+        """Sim time went backwards (the sim restarted): restart every sim-time timer and
+        plan the mode again from the new state."""
+        self.statustext("sim time went backwards: restarting", mav.MAV_SEVERITY_WARNING)
+        self.telemetry.restart()
+        self.supervisor.restart()
+        self.last_law_t = None
+        self._last_cmd_t = None
+        self._drop_nav()
+        if self.armed and self.mode is not Mode.STANDBY:
+            self._activate(self.mode)
 
     def send_command(self, t: float, tau_u: float, tau_r: float) -> None:
         """HIL_ACTUATOR_CONTROLS answering the state at sim time ``t``."""
@@ -294,8 +410,9 @@ class AutopilotCore:
         out.tau_u, out.tau_r = step.tau_u, step.tau_r
         if step.event is not None:
             self._law_event(step.event)
-        for seq in self.nav.progress(t, x[0], x[1]):
-            self._item_reached(seq)
+        if self._nav_mode is self.mode:     # not while another mode's plan is made
+            for seq in self.nav.progress(t, x[0], x[1]):
+                self._item_reached(seq)
         return out.tau_u, out.tau_r
 
     def _law_event(self, event: SupervisorEvent) -> None:
@@ -344,6 +461,10 @@ class AutopilotCore:
             self.statustext("mission cleared while in AUTO: STANDBY", mav.MAV_SEVERITY_WARNING)
             self.set_mode(Mode.STANDBY)
 
+    def _mission_replaced(self, items: tuple) -> None:
+        if self.store is not None:
+            self.store.save_mission(items)
+
     def _origin(self) -> GeoOrigin:
         return GeoOrigin(self.settings.origin_lat_deg, self.settings.origin_lon_deg)
 
@@ -363,15 +484,15 @@ class AutopilotCore:
         if on and self.mode is not Mode.STANDBY:
             self._activate(self.mode)
         if not on:
-            self.nav = None
-            self._pending = None
             self.mode = Mode.STANDBY
+            self._drop_nav()
         self.send_heartbeat()
         self._sync_executor()
         return mav.MAV_RESULT_ACCEPTED
 
     def set_mode(self, mode: Mode) -> int:
-        """Switch mode; returns a MAV_RESULT."""
+        """Switch mode; returns a MAV_RESULT. The mode's plan is made beside the loop; if
+        it fails, the mode that flies goes on (a STATUSTEXT says why)."""
         if mode is Mode.AUTO and self.analytic is None and not self._has_mission():
             self.statustext("AUTO refused: no mission", mav.MAV_SEVERITY_WARNING)
             return mav.MAV_RESULT_DENIED
@@ -384,65 +505,160 @@ class AutopilotCore:
         if changed and mode is Mode.GUIDED:
             self._guided_target = None       # GUIDED by mode change: hold where it is
         if self.armed and mode is not Mode.STANDBY:
-            if changed or self.nav is None:
+            if changed or (self.nav is None and self._want is None):
                 self._activate(mode)
         elif mode is Mode.STANDBY:
-            self.nav = None
-            self._pending = None
+            self._drop_nav()
         if changed:
             self.statustext(f"mode {mode.name}")
             self.send_heartbeat()
             self._sync_executor()
         return mav.MAV_RESULT_ACCEPTED
 
-    def _activate(self, mode: Mode, first_item: int | None = None, target=None,
-                  x_now=None, t_now=None) -> None:
-        """Plan what ``mode`` flies, from the state of the next control step.
+    # ------------------------------------------------------------------ plans
+    def _activate(self, mode: Mode, first_item: int | None = None,
+                  target: tuple[float, float] | None = None) -> None:
+        """Ask for the plan of ``mode``, made from the state of the next control step.
 
         A command arrives between states; planning from the last state would start the
         reference one step in the past (the offline runner plans at t_k from x_k and runs
-        the law at t_k). So the plan is made when the next state comes in, before its
-        control step; until then the previous plan, if any, keeps flying. With
-        ``t_now``/``x_now`` (called from a state) it plans at once.
+        the law at t_k). Until the plan is installed the previous one, if any, keeps
+        flying. While a step is held, the plan is made from the held state at once.
         """
-        if t_now is None:
-            self._pending = (mode, first_item, target)
-            return
-        self._plan_now(mode, first_item, target, t_now, x_now)
+        self._epoch += 1
+        for ask in self._asked:
+            if ask.param is None:
+                ask.dropped = True          # superseded: its answer is not awaited
+                if ask.job is not None:
+                    ask.job.cancel()
+        self._want = _PlanAsk(mode, first_item, target, epoch=self._epoch)
+        if self._held is not None:
+            self._submit_asks(*self._held)
 
-    def _plan_now(self, mode: Mode, first_item, target, t: float, x) -> None:
-        """Plan what ``mode`` flies from state ``x`` at sim time ``t``; reset the law."""
-        if t is None or x is None:
-            self.nav = None
-            return
+    def _plan_active(self) -> bool:
+        """Whether a plan of the mission service flies (or is being made): what a guidance
+        parameter must keep feasible."""
+        return (self.missions is not None and self.armed and self.mode is not Mode.STANDBY
+                and not (self.mode is Mode.AUTO and self.analytic is not None))
+
+    def _submit_asks(self, t: float, x: State) -> None:
+        """Submit the plans asked for, from state ``x`` at sim time ``t``."""
+        want, self._want = self._want, None
+        if want is not None and self.armed and want.mode is self.mode:
+            self._submit(want, t, x)
+        ask = self._param_ask
+        if ask is not None and ask.t is None:
+            if self._plan_active():
+                ask.mode, ask.epoch = self.mode, self._epoch
+                if self.mode is Mode.LOITER and self._nav_mode is Mode.LOITER:
+                    # the same circle's centre, whatever the new radius
+                    ask.centre = getattr(self.nav, "fixed_target", None)
+                self._submit(ask, t, x)
+            else:                           # nothing flies any more: nothing to check
+                self._param_ask = None
+                self._param_done(ask, PlanOutcome(cancelled=True))
+
+    def _submit(self, ask: _PlanAsk, t: float, x: State) -> None:
+        ask.t = t
         try:
-            if mode is Mode.AUTO and self.analytic is not None:
-                self.nav = Navigation(self.analytic, t0=t, label="analytic")
-            elif self.missions is None:
-                self.nav = None
-            elif mode is Mode.AUTO:
-                self.nav = self.missions.plan_auto(t, x, first_item)
-            elif mode is Mode.LOITER:
-                self.nav = self.missions.plan_loiter(t, x)
-            elif mode is Mode.GUIDED:
-                # The last GUIDED target survives a re-plan (state failsafe recovery).
-                target = target or self._guided_target or (x[0], x[1])
-                self._guided_target = target
-                self.nav = self.missions.plan_goto(t, x, target)
-            else:
-                self.nav = None
-        except ValueError as exc:  # planning refused (ParameterError/MissionError)
-            self.statustext(f"{mode.name}: cannot plan: {exc}", mav.MAV_SEVERITY_ERROR)
-            self.nav = None
-            self.mode = Mode.STANDBY
+            work = self._plan_work(ask, t, x)
+        except ValueError as exc:
+            self._plan_answer(ask, PlanOutcome(error=exc))
             return
-        self.controller = (Controller(self.settings.law, self.vehicle, self.nav,
-                                      self.settings.rate_hz) if self.nav is not None else None)
+        ask.job = PlanJob(work, lambda outcome: self._plan_answer(ask, outcome),
+                          ask.mode.name)
+        self._asked.append(ask)
+        if not self.planner.submit(ask.job):
+            self._asked.remove(ask)
+            self._plan_answer(ask, PlanOutcome(error=RuntimeError("planner busy")))
+
+    def _plan_work(self, ask: _PlanAsk, t: float, x: State) -> Callable[[], Navigation]:
+        """The function that makes the plan of ``ask`` (its inputs taken now)."""
+        mode = ask.mode
+        if mode is Mode.AUTO and self.analytic is not None:
+            analytic = self.analytic
+            return lambda: Navigation(analytic, t0=t, label="analytic")
+        if self.missions is None:
+            raise ValueError("no mission service")
+        limits = ask.limits
+        if mode is Mode.AUTO:
+            return self.missions.plan_job("auto", t, x, first_item=ask.first_item,
+                                          limits=limits)
+        if mode is Mode.LOITER:
+            return self.missions.plan_job("loiter", t, x, centre=ask.centre, limits=limits)
+        if mode is Mode.GUIDED:
+            # The last GUIDED target survives a re-plan (state failsafe recovery).
+            target = ask.target or self._guided_target or (x[0], x[1])
+            self._guided_target = target
+            return self.missions.plan_job("goto", t, x, target=target, limits=limits)
+        raise ValueError(f"{mode.name} flies no plan")
+
+    def _awaits(self, t: float) -> bool:
+        """Whether a plan made for the step at sim time ``t`` is still being made."""
+        return any(ask.t == t and not ask.dropped for ask in self._asked)
+
+    def _collect_plans(self, wall: float) -> None:
+        """Take the finished plans; answer a held step whose plans are all in."""
+        self.planner.poll()
+        if self._held is not None and not self._awaits(self._held[0]):
+            t, x = self._held
+            self._held = None
+            self.last_state_wall = wall     # the sim waited for us: its state is current
+            self._step(t, x)
+
+    def _plan_answer(self, ask: _PlanAsk, outcome: PlanOutcome) -> None:
+        """A plan is finished (on the loop's thread): install it, or say why not."""
+        if ask in self._asked:
+            self._asked.remove(ask)
+        if ask.param is not None:
+            self._param_done(ask, outcome)
+            return
+        if ask.dropped or outcome.cancelled:
+            return
+        if outcome.error is not None:
+            self._plan_failed(ask.mode, outcome.error)
+        elif self.armed and self.mode is ask.mode:
+            self._install(ask.mode, outcome.value)
+
+    def _plan_failed(self, mode: Mode, exc: BaseException) -> None:
+        """A plan failed: the one that flies goes on, in its mode."""
+        if not isinstance(exc, ValueError):     # GuidanceError, MissionError are ValueErrors
+            self.handler_failed(f"{mode.name} plan", exc)
+        self.statustext(f"{mode.name}: cannot plan: {exc}"[:200], mav.MAV_SEVERITY_ERROR)
+        flying = self._nav_mode if self.nav is not None and self._nav_mode else Mode.STANDBY
+        if self.mode is not flying and self.mode is mode:
+            self.mode = flying
+            self.statustext(f"mode {flying.name} goes on", mav.MAV_SEVERITY_WARNING)
+            self.send_heartbeat()
+            self._sync_executor()
+
+    def _install(self, mode: Mode, nav: Navigation) -> None:
+        """Fly ``nav`` in ``mode`` from the next control step: new law state."""
+        self.nav = nav
+        self._nav_mode = mode
+        self.controller = Controller(self.settings.law, self.vehicle, nav, self.settings.rate_hz)
         self.last_law_t = None
         self.supervisor.restart()
-        if self.nav is not None and mode is Mode.AUTO and self.missions is not None:
-            self.missions.executor_at(self.nav.current_seq)
+        if mode is Mode.AUTO and self.missions is not None:
+            self.missions.executor_at(nav.current_seq)
         self._sync_executor()
+
+    def _drop_nav(self) -> None:
+        """Stop flying: no plan, none asked for; a held step is answered with zeros."""
+        self.nav = None
+        self._nav_mode = None
+        self.controller = None
+        self._want = None
+        self._epoch += 1
+        for ask in self._asked:
+            if ask.param is None:
+                ask.dropped = True
+                if ask.job is not None:
+                    ask.job.cancel()
+        if self._held is not None:
+            t, x = self._held
+            self._held = None
+            self._step(t, x)
 
     # ------------------------------------------------------------------ commands
     def _ack(self, msg, command: int, result: int) -> None:
@@ -493,12 +709,18 @@ class AutopilotCore:
         """Whether LOITER, GUIDED and go-to can be planned (a mission service is there)."""
         return self.missions is not None
 
-    def goto(self, north: float, east: float) -> int:
-        """Enter GUIDED towards (north, east) in metres."""
+    def goto(self, north: float, east: float, what: str = "target") -> int:
+        """Enter GUIDED towards (north, east) in metres; a target beyond the range limit is
+        MAV_RESULT_DENIED, with a STATUSTEXT naming ``what``."""
         if self.missions is None:
             return mav.MAV_RESULT_UNSUPPORTED
         if self.x is None:
             return mav.MAV_RESULT_TEMPORARILY_REJECTED
+        try:
+            north, east = self.missions.check_target(north, east, what)
+        except ValueError as exc:       # GuidanceError
+            self.statustext(f"GUIDED refused: {exc}"[:200], mav.MAV_SEVERITY_WARNING)
+            return mav.MAV_RESULT_DENIED
         changed = self.mode is not Mode.GUIDED
         self.mode = Mode.GUIDED
         self._guided_target = (north, east)
@@ -507,14 +729,14 @@ class AutopilotCore:
         self.statustext(f"GUIDED to N {north:.1f} m, E {east:.1f} m")
         if changed:
             self.send_heartbeat()
-        return mav.MAV_RESULT_ACCEPTED if self.mode is Mode.GUIDED else mav.MAV_RESULT_FAILED
+        return mav.MAV_RESULT_ACCEPTED
 
     def _on_set_position_target_local_ned(self, msg, wall: float) -> None:
         if msg.coordinate_frame != mav.MAV_FRAME_LOCAL_NED:
             return
         if msg.type_mask & 0b11 or not (math.isfinite(msg.x) and math.isfinite(msg.y)):
             return  # position not given
-        self.goto(msg.x, msg.y)
+        self.goto(msg.x, msg.y, "SET_POSITION_TARGET_LOCAL_NED x, y")
 
     def _on_set_mode(self, msg, wall: float) -> None:
         if msg.target_system not in (0, ids.VEHICLE_SYSID):
@@ -627,7 +849,7 @@ class AutopilotCore:
                 _f(self.nav.cross_track(self.t, x[0], x[1]))))
         elif msgid == mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             for name, value in ((b"s1", o.s1), (b"s2", o.s2), (b"tau_u", o.tau_u),
-                                (b"tau_r", o.tau_r)):
+                                (b"tau_r", o.tau_r), (b"hdl_err", float(self.handler_errors))):
                 self.send(m.named_value_float_encode(ms, name, _f(value)))
 
     # ------------------------------------------------------------------ parameters
@@ -650,17 +872,96 @@ class AutopilotCore:
             self.send(self._param_value(name))
 
     def _on_param_set(self, msg, wall: float) -> None:
+        """PARAM_SET: a value outside the parameter's range, or one that makes the plan
+        that flies infeasible, is refused (PARAM_VALUE with the old value + STATUSTEXT).
+        A guidance parameter while a plan flies is checked by planning again with it (from
+        the next state, beside the loop): answered when that plan is made, and installed."""
         name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
         name = name.rstrip("\0")
         if name not in self.params.by_name:
             self.statustext(f"unknown parameter {name}", mav.MAV_SEVERITY_WARNING)
             return
-        new, err = self.params.set(self.settings, name, float(msg.param_value))
+        value = float(msg.param_value)
+        new, err = self.params.set(self.settings, name, value)
+        waiting = self._param_ask.param if self._param_ask is not None else None
+        if err is None and waiting is not None:
+            if (waiting.name, waiting.value) == (name, value):
+                return                      # a retry: answered when its check is done
+            if new.guidance != self.settings.guidance:
+                err = f"{name}: busy checking {waiting.name} against the plan; set it again"
+        if err is not None:
+            self.statustext(f"refused {err}"[:200], mav.MAV_SEVERITY_WARNING)
+        elif new.guidance != self.settings.guidance and self._plan_active():
+            self._param_ask = _PlanAsk(self.mode, limits=new.guidance,
+                                       param=_ParamChange(name, value))
+            if self._held is not None:
+                self._submit_asks(*self._held)
+            return
+        else:
+            self._commit_settings(new)
+        self.send(self._param_value(name))
+
+    def _param_done(self, ask: _PlanAsk, outcome: PlanOutcome) -> None:
+        """The re-plan checking a guidance parameter is finished: set it or refuse it."""
+        if self._param_ask is ask:
+            self._param_ask = None
+        change = ask.param
+        assert change is not None
+        new, err = self.params.set(self.settings, change.name, change.value)
+        if err is None and outcome.error is not None:
+            if not isinstance(outcome.error, ValueError):
+                self.handler_failed(f"{change.name} re-plan", outcome.error)
+            err = (f"{change.name} {change.value:g}: the {ask.mode.name} plan cannot be "
+                   f"flown with it: {outcome.error}")
         if err is not None:
             self.statustext(f"refused {err}"[:200], mav.MAV_SEVERITY_WARNING)
         else:
-            self.apply_settings(new)
-        self.send(self._param_value(name))
+            self._commit_settings(new)
+            if outcome.ok and ask.epoch == self._epoch and self.armed \
+                    and self.mode is ask.mode:
+                self._install(ask.mode, outcome.value)
+        self.send(self._param_value(change.name))
+
+    def _commit_settings(self, new: AutopilotSettings) -> None:
+        self.apply_settings(new)
+        if self.store is not None:
+            self.store.save_params(self.changed_params())
+
+    def changed_params(self) -> dict[str, float]:
+        """The parameters whose values differ from the command line's (what is stored)."""
+        return {sp.name: v for sp in self.params.specs
+                if (v := self.params.get(self.settings, sp.name)) != self._param_base[sp.name]}
+
+    def restore_params(self, values: dict[str, float]) -> list[str]:
+        """Set stored parameter values (at start, before any state), all or none: returns
+        why each one that could not be set was refused (unknown, out of range, invalid
+        together with the others), and changes nothing then. Values are applied in table
+        order, again while that sets more of them (one may be valid only after another,
+        e.g. a speed range and the cruise speed)."""
+        todo = dict(values)
+        problems: dict[str, str] = {}
+        settings = self.settings
+        progress = True
+        while todo and progress:
+            progress = False
+            for spec in self.params.specs:
+                if spec.name not in todo:
+                    continue
+                new, err = self.params.set(settings, spec.name, float(todo[spec.name]))
+                if err is None:
+                    settings = new
+                    del todo[spec.name]
+                    problems.pop(spec.name, None)
+                    progress = True
+                else:
+                    problems[spec.name] = err
+        for name in todo:
+            if name not in self.params.by_name:
+                problems[name] = f"{name}: no such parameter"
+        if todo:
+            return [problems[name] for name in todo]
+        self.apply_settings(settings)
+        return []
 
     def apply_settings(self, new: AutopilotSettings) -> None:
         """Take new settings at once: recompile the law, keep the integral and the plan."""

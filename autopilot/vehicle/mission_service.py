@@ -6,7 +6,11 @@ mission protocol (:class:`autopilot.mission.server.MissionServer`), which valida
 upload with the mission model (:func:`autopilot.mission.mission_from_items`) and a trial
 plan, so that a mission the vehicle could not fly is refused at upload with the reason.
 It plans what AUTO (the mission from an item), LOITER (a circle through the vehicle's
-position) and GUIDED (go to a point, then loiter) fly.
+position, or about a given centre) and GUIDED (go to a point, then loiter) fly:
+:meth:`MissionService.plan_job` takes the inputs of a plan on the caller's thread and
+returns the function that makes it, to be run beside the control loop
+(:mod:`autopilot.vehicle.planning`). With a planner attached, the trial plan of an upload
+runs there too (the server waits for it, :class:`autopilot.mission.server.PendingVerdict`).
 
 The vehicle (:class:`autopilot.vehicle.core.AutopilotCore`) uses it through its methods
 only; what the service needs from the vehicle comes through :class:`VehicleHooks`, which
@@ -15,8 +19,9 @@ the vehicle gives to :meth:`MissionService.attach`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from math import atan2, degrees
 
 from pymavlink.dialects.v20 import common as mav
@@ -35,10 +40,20 @@ from autopilot.mission import GeoOrigin, Mission, MissionError, mission_from_ite
 from autopilot.mission.model import Loiter, Waypoint
 from autopilot.mission.progress import advance, start_progress
 from autopilot.mission.protocol import MissionRefused
-from autopilot.mission.server import MissionItem, MissionServer, MissionServerSettings
+from autopilot.mission.server import (
+    MissionItem,
+    MissionServer,
+    MissionServerSettings,
+    PendingVerdict,
+)
 from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle.navigation import Navigation
+from autopilot.vehicle.planning import PlanJob, Planner, PlanOutcome
+
+# The range limit of targets (m from the origin of the local frame). Stands in for the
+# guidance's own limit until that lands (h-plan: autopilot.guidance.bounds.check_target).
+MAX_TARGET_RANGE_M = 10_000.0
 
 # Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field).
 GUIDANCE_PARAMS = {
@@ -122,6 +137,10 @@ class VehicleHooks:
         The vehicle's last state (x, y, psi, u, v, r), None before the first one.
     origin()
         The geodetic origin of the local frame.
+    mission_replaced(items)
+        The mission in force is now ``items`` (empty after a clear): to store it.
+    plan_failed(exc)
+        A trial plan raised something other than a refusal (a bug): to count it.
     """
 
     activate_auto: Callable[[int], None]
@@ -129,6 +148,9 @@ class VehicleHooks:
     statustext: Callable[[str, int], None]
     state: Callable[[], State | None]
     origin: Callable[[], GeoOrigin]
+    mission_replaced: Callable[[tuple[MissionItem, ...]], None] = field(
+        default=lambda items: None)
+    plan_failed: Callable[[BaseException], None] = field(default=lambda exc: None)
 
 
 class MissionService:
@@ -151,6 +173,8 @@ class MissionService:
         self._items: tuple[MissionItem, ...] = ()
         self._current = 0               # the executor's current item
         self._reached: list[int] = []
+        self._planner: Planner | None = None
+        self._wall = 0.0                # the last wall time the service was given
 
     @classmethod
     def default(cls, vehicle: VehicleParams) -> MissionService:
@@ -162,10 +186,12 @@ class MissionService:
         return dict(GUIDANCE_PARAMS)
 
     def attach(self, send: Callable[[object], None], hooks: VehicleHooks, text_ids: TextIds,
-               max_items: int) -> None:
-        """Connect to the vehicle: its sender, its hooks, its STATUSTEXT ids, and the
-        largest mission it accepts. Creates the MissionServer."""
+               max_items: int, planner: Planner | None = None) -> None:
+        """Connect to the vehicle: its sender, its hooks, its STATUSTEXT ids, the largest
+        mission it accepts, and the planner that makes upload trial plans beside the loop
+        (None: at once, inside :meth:`handle`). Creates the MissionServer."""
         self._hooks = hooks
+        self._planner = planner
         self._server = MissionServer(send, self.validate, self._on_mission,
                                      settings=MissionServerSettings(max_items=max_items),
                                      on_current=self._on_current, text_ids=text_ids)
@@ -237,25 +263,74 @@ class MissionService:
         self._server.set_mission_state(state, 1 if active or finished else 0)
 
     # -- planning (called by the vehicle) ---------------------------------------------------
+    @staticmethod
+    def check_target(north_m: float, east_m: float, what: str = "target"
+                     ) -> tuple[float, float]:
+        """A GUIDED / DO_REPOSITION target (m, local NED) within the range limit of the
+        origin; raises GuidanceError saying how far it is."""
+        if not (math.isfinite(north_m) and math.isfinite(east_m)):
+            raise GuidanceError(f"{what}: expected finite coordinates, got "
+                                f"({north_m!r}, {east_m!r})")
+        distance = math.hypot(north_m, east_m)
+        if distance > MAX_TARGET_RANGE_M:
+            raise GuidanceError(f"{what} {distance / 1000:.4g} km away: the range limit is "
+                                f"{MAX_TARGET_RANGE_M / 1000:g} km (from the origin)")
+        return float(north_m), float(east_m)
+
+    def plan_job(self, kind: str, t: float, x: State, *, first_item: int | None = None,
+                 target: tuple[float, float] | None = None,
+                 centre: tuple[float, float] | None = None,
+                 limits: GuidanceLimits | None = None) -> Callable[[], Navigation]:
+        """The inputs of a plan, taken now; returns the function that makes it (on any
+        thread: it reads nothing of the service afterwards).
+
+        ``kind`` 'auto': the mission from ``first_item`` (None: the current item); 'loiter':
+        a circle through the vehicle's position, or about ``centre``; 'goto': to
+        ``target``, then loiter there. From state ``x`` at sim time ``t`` (s), with
+        ``limits`` (None: the service's). The function raises GuidanceError/MissionError
+        (ValueError) when the plan is refused.
+        """
+        lim = self.limits if limits is None else limits
+        start = _start(x)
+        if kind == "auto":
+            mission = self._mission
+            if mission is None:
+                raise ValueError("no mission")
+            first = self._current if first_item is None else first_item
+
+            def auto() -> Navigation:
+                ref = plan_mission(mission, start, lim, t0=t, first_item=first)
+                return MissionNavigation(ref, mission, first, "mission")
+            return auto
+        if kind == "loiter":
+            def loiter() -> Navigation:
+                ref = plan_loiter(start, lim, centre=centre, t0=t)
+                circle = ref.final_loiter
+                return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
+            return loiter
+        if kind == "goto":
+            if target is None:
+                raise ValueError("goto: no target")
+            goal = target
+
+            def goto() -> Navigation:
+                ref = plan_goto(goal, start, lim, t0=t)
+                return MissionNavigation(ref, None, 0, "goto", target=goal)
+            return goto
+        raise ValueError(f"plan kind {kind!r}: expected 'auto', 'loiter' or 'goto'")
+
     def plan_auto(self, t: float, x: State, first_item: int | None = None) -> Navigation:
         """AUTO: the mission from ``first_item`` (None: the current item), from state ``x``
-        at sim time ``t`` (s). Raises GuidanceError/MissionError (ValueError)."""
-        if self._mission is None:
-            raise ValueError("no mission")
-        start = self._current if first_item is None else first_item
-        ref = plan_mission(self._mission, _start(x), self.limits, t0=t, first_item=start)
-        return MissionNavigation(ref, self._mission, start, "mission")
+        at sim time ``t`` (s), at once. Raises GuidanceError/MissionError (ValueError)."""
+        return self.plan_job("auto", t, x, first_item=first_item)()
 
     def plan_loiter(self, t: float, x: State) -> Navigation:
         """LOITER: a circle through the vehicle's position, tangent to its heading."""
-        ref = plan_loiter(_start(x), self.limits, t0=t)
-        circle = ref.final_loiter
-        return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
+        return self.plan_job("loiter", t, x)()
 
     def plan_goto(self, t: float, x: State, target: tuple[float, float]) -> Navigation:
         """GUIDED: go to ``target`` (north, east in m), then loiter about it."""
-        ref = plan_goto(target, _start(x), self.limits, t0=t)
-        return MissionNavigation(ref, None, 0, "goto", target=target)
+        return self.plan_job("goto", t, x, target=target)()
 
     def set_limits(self, limits: GuidanceLimits) -> None:
         """New guidance limits, used from the next plan."""
@@ -264,10 +339,12 @@ class MissionService:
     # -- the mission protocol ---------------------------------------------------------------
     def handle(self, msg, wall: float) -> bool:
         """A MISSION_* message from a ground station; True if the server took it."""
+        self._wall = wall
         return self.server.handle(msg, wall)
 
     def tick(self, wall: float) -> None:
         """Protocol timeouts (wall clock)."""
+        self._wall = wall
         self.server.tick(wall)
 
     def mission_current_msg(self):
@@ -278,8 +355,13 @@ class MissionService:
         """MAV_CMD_DO_SET_MISSION_CURRENT (param1 ``seq``, param2 ``reset``): MAV_RESULT."""
         return self.server.do_set_mission_current(seq, reset)
 
-    def validate(self, items: tuple[MissionItem, ...]) -> Mission | None:
-        """Mission model + trial plan of an upload; raises MissionRefused with the reason."""
+    def validate(self, items: tuple[MissionItem, ...]) -> object:
+        """Mission model + trial plan of an upload; raises MissionRefused with the reason.
+
+        The model is checked at once; the trial plan (from the vehicle's state) runs on the
+        attached planner, and the server waits for it (a PendingVerdict), or at once
+        without one. A full planner queue refuses the upload (MAV_MISSION_ERROR).
+        """
         if not items:
             return None
         hooks = self.hooks
@@ -288,12 +370,56 @@ class MissionService:
         except MissionError as exc:
             raise MissionRefused(exc.result, exc.index, str(exc)) from None
         x = hooks.state() or (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        start, limits = _start(x), self.limits
+
+        def trial() -> Mission:
+            plan_mission(mission, start, limits)
+            return mission
+        if self._planner is None:
+            return self._verdict(trial)
+        pending = PendingVerdict("trial plan")
+
+        def done(outcome: PlanOutcome) -> None:
+            verdict = self._verdict(lambda: _unwrap(outcome))
+            self.server.complete_validation(pending, verdict, self._wall)
+        if not self._planner.submit(PlanJob(trial, done, "upload trial plan")):
+            raise MissionRefused(mav.MAV_MISSION_ERROR, None,
+                                 "planner busy: upload again in a moment")
+        return pending
+
+    def _verdict(self, trial: Callable[[], Mission]) -> object:
+        """The trial plan's verdict: the mission, or a MissionRefused saying why."""
         try:
-            plan_mission(mission, _start(x), self.limits)
+            return trial()
         except GuidanceError as exc:
-            raise MissionRefused(mav.MAV_MISSION_INVALID, None,
-                                 f"cannot be flown from here: {exc}") from None
-        return mission
+            return MissionRefused(mav.MAV_MISSION_INVALID, None,
+                                  f"cannot be flown from here: {exc}")
+        except MissionError as exc:
+            return MissionRefused(exc.result, exc.index, str(exc))
+        except Exception as exc:     # a planner bug: refuse, and let the vehicle count it
+            self.hooks.plan_failed(exc)
+            return MissionRefused(mav.MAV_MISSION_ERROR, None,
+                                  f"trial plan failed: {type(exc).__name__}: {exc}")
+
+    def restore(self, items: tuple[MissionItem, ...]) -> None:
+        """Put ``items`` (a stored mission) in force without the protocol, validated as an
+        upload is (model and trial plan, at once); raises MissionRefused with the reason.
+        The mission is not started; no hook runs."""
+        if not items:
+            return
+        planner, self._planner = self._planner, None
+        try:
+            verdict = self.validate(items)
+        finally:
+            self._planner = planner
+        if isinstance(verdict, MissionRefused):
+            raise verdict
+        assert isinstance(verdict, Mission)
+        self.server.install(items, verdict)
+        self._mission = verdict
+        self._items = self.server.items
+        self._current = 0
+        self._reached = []
 
     def _on_mission(self, items: tuple[MissionItem, ...], accepted: object) -> None:
         mission = accepted if isinstance(accepted, Mission) else None
@@ -302,6 +428,7 @@ class MissionService:
         self._current = 0
         self._reached = []
         hooks = self.hooks
+        hooks.mission_replaced(self._items)
         if mission is None:
             hooks.statustext("mission cleared", mav.MAV_SEVERITY_INFO)
             hooks.standby_after_clear()
@@ -316,4 +443,14 @@ class MissionService:
             self.hooks.activate_auto(seq)
 
 
-__all__ = ["GUIDANCE_PARAMS", "MissionNavigation", "MissionService", "VehicleHooks"]
+def _unwrap(outcome: PlanOutcome) -> Mission:
+    """The value of a finished trial plan, or its exception raised again."""
+    if outcome.error is not None:
+        raise outcome.error
+    if outcome.cancelled:
+        raise GuidanceError("trial plan cancelled")
+    return outcome.value
+
+
+__all__ = ["GUIDANCE_PARAMS", "MAX_TARGET_RANGE_M", "MissionNavigation", "MissionService",
+           "VehicleHooks"]

@@ -27,6 +27,7 @@ ours, PX4's main mode 4 would be GUIDED.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from enum import IntEnum
 
@@ -41,10 +42,14 @@ class Mode(IntEnum):
 
     @classmethod
     def from_custom(cls, number: float) -> Mode | None:
-        """The mode of a custom_mode number (None for no mode, NaN or inf)."""
+        """The mode of a custom_mode number: None unless it is exactly one of the values
+        (7.9 is no mode, not LOITER; NaN and inf are none either)."""
+        if not (isinstance(number, int | float) and math.isfinite(number)) \
+                or number != int(number):
+            return None
         try:
             return cls(int(number))
-        except (ValueError, OverflowError):
+        except ValueError:
             return None
 
     @classmethod

@@ -7,7 +7,8 @@ rate of the settings) until a ground station changes them with MAV_CMD_SET_MESSA
 (common.xml: interval in microseconds; 0 = back to the default, -1 = off).
 MAV_CMD_REQUEST_MESSAGE queues a message to be sent once, after the COMMAND_ACK.
 HEARTBEAT goes at 1 Hz of wall time, whatever the sim's speed, so that link supervision
-works.
+works. Sim time going backwards (a sim restart) restarts every stream: each is due at the
+first step of the new run, not when the old run's time comes round again.
 
 The schedule only decides; the core builds and sends the messages (it holds the state).
 """
@@ -63,6 +64,7 @@ class TelemetrySchedule:
         self._custom: dict[int, float] = {}       # id -> interval (s); <= 0: off
         self._next_t: dict[int, float] = {}
         self._next_due = 0.0                      # earliest next time of any stream
+        self._last_t: float | None = None         # sim time of the last due() call
         self._requested: list[int] = []
         self._next_heartbeat_wall = 0.0
 
@@ -92,6 +94,12 @@ class TelemetrySchedule:
         self._next_due = 0.0
         return mav.MAV_RESULT_ACCEPTED
 
+    def restart(self) -> None:
+        """Every stream due at the next step (sim time restarted)."""
+        self._next_t.clear()
+        self._next_due = 0.0
+        self._last_t = None
+
     def set_rate(self, rate_hz: float) -> None:
         """A new telemetry rate: every stream restarts (due at the next step)."""
         if rate_hz != self.rate_hz:
@@ -101,7 +109,11 @@ class TelemetrySchedule:
 
     # -- what is due -------------------------------------------------------------------
     def due(self, t: float) -> list[int]:
-        """The streams due at sim time ``t`` (s), in stream order; advances each of them."""
+        """The streams due at sim time ``t`` (s), in stream order; advances each of them.
+        A ``t`` before the previous call's restarts the schedule first."""
+        if self._last_t is not None and t < self._last_t:
+            self.restart()
+        self._last_t = t
         if t + _EPS_S < self._next_due:
             return []                 # nothing due: the common case at 200 Hz
         out = []
