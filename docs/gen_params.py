@@ -8,9 +8,11 @@ The rows are the specs of :mod:`autopilot.vehicle.parameters` as the vehicle pro
 them with its default command line (``autopilot.vehicle.cli.build_core``), in the order
 PARAM_VALUE numbers them: the id, the spec's own description, the settings field the spec
 writes (found by setting the parameter and comparing the settings before and after), the unit
-(from the field's unit suffix or the description; blank where the code names none), the
-default value, and whether the parameter is integer-valued (the one limit a spec carries; the
-settings' dataclasses validate the rest). tests/test_docs.py fails when docs/sitl.md differs.
+(the spec's range's, else from the field's unit suffix or the description; blank where the
+code names none), the default value, the range a PARAM_SET must stay in (min, max, both
+included), whether the parameter is integer-valued, and why the range is what it is (the
+settings' dataclasses validate the rest: odd exponents, q < p, the boundary-layer step).
+tests/test_docs.py fails when docs/sitl.md differs.
 """
 
 from __future__ import annotations
@@ -64,7 +66,9 @@ def written_field(table, settings, name: str) -> str:
     accepted and comparing the settings before and after.
     """
     value = table.get(settings, name)
-    trials = [value * 2, value + 2, value - 2, value / 2, value + 1, value - 1, 1.0, 2.0]
+    rng = table.by_name[name].range
+    trials = [value * 2, value + 2, value - 2, value / 2, value + 1, value - 1, 1.0, 2.0,
+              (rng.lo + rng.hi) / 2, rng.hi, rng.lo]
     if table.by_name[name].integer:
         trials += [float(n) for n in range(_INT_TRIALS)]
     for trial in trials:
@@ -107,16 +111,24 @@ def unit_of(field: str, doc: str) -> str:
 def markdown_table() -> str:
     """The parameter table as Markdown (one row per parameter, PARAM_VALUE order)."""
     settings, table = default_table()
-    lines = ["| parameter | meaning | settings field | unit | default | type |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| parameter | meaning | settings field | unit | default | min | max | type "
+             "| why this range |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for spec in table.specs:
         field = written_field(table, settings, spec.name)
         default = table.get(settings, spec.name)
+        rng = spec.range
         lines.append(
             f"| `{spec.name}` | {spec.doc} | {field_cell(table, settings, spec.name)} "
-            f"| {unit_of(field, spec.doc)} "
-            f"| {default:g} | {'integer' if spec.integer else 'real'} |")
+            f"| {rng.unit or unit_of(field, spec.doc)} "
+            f"| {default:g} | {rng.lo:g} | {rng.hi:g} "
+            f"| {'integer' if spec.integer else 'real'} | {_cell(rng.why)} |")
     return "\n".join(lines) + "\n"
+
+
+def _cell(text: str) -> str:
+    """``text`` inside a table cell: a bar would end the cell."""
+    return text.replace("|", "\\|")
 
 
 def replace_block(text: str, table: str) -> str:

@@ -198,7 +198,10 @@ class MissionReference:
         mult = np.array([1, 1, 1, 1, 1, 1, 2, 3, 4, 5, 6, 12, 20, 24, 60], dtype=float)
         cols = [0, 1, 2, 3, 4, 5, 2, 3, 4, 5, 3, 4, 5, 4, 5]
         rows = np.concatenate([c[:, cols, 0] * mult, c[:, cols, 1] * mult], axis=1)
-        self._rows = rows.tolist()
+        # Made into floats segment by segment as sample() reaches them: one tolist() of a
+        # long plan holds the interpreter for tens of ms (a vehicle loop runs beside it).
+        self._coef_rows = rows
+        self._rows: list[list[float] | None] = [None] * len(rows)
         nav = [p for p in items if p.kind != "speed" and p.arrival_s is not None]
         self._nav_complete = [math.inf if p.complete_s is None else p.complete_s for p in nav]
         self._nav_seq = [p.seq for p in nav]
@@ -210,8 +213,11 @@ class MissionReference:
         i = bisect_right(self._t, t) - 1
         if i < 0:
             i = 0
+        row = self._rows[i]
+        if row is None:
+            row = self._rows[i] = self._coef_rows[i].tolist()
         (x0, x1, x2, x3, x4, x5, v2, v3, v4, v5, a3, a4, a5, j4, j5,
-         y0, y1, y2, y3, y4, y5, w2, w3, w4, w5, b3, b4, b5, k4, k5) = self._rows[i]
+         y0, y1, y2, y3, y4, y5, w2, w3, w4, w5, b3, b4, b5, k4, k5) = row
         s = t - self._t[i]
         return RefSample(
             x0 + s * (x1 + s * (x2 + s * (x3 + s * (x4 + s * x5)))),

@@ -7,7 +7,7 @@
 The shell survives any exception raised while one input is handled (a message, a state,
 a tick): it prints the traceback on stderr, the core counts it (NAMED_VALUE_FLOAT
 ``hdl_err``) and says so (STATUSTEXT), and the loop goes on with the next input.
-Plans are made on a worker thread (:class:`autopilot.vehicle.planning.ThreadPlanner`).
+Plans are made in a worker process (:class:`autopilot.vehicle.planning.ProcessPlanner`).
 """
 
 from __future__ import annotations
@@ -28,15 +28,10 @@ from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from autopilot.vehicle.core import AutopilotCore, HilSender
-from autopilot.vehicle.mission_service import MissionService
+from autopilot.vehicle.mission_service import MissionService, warm_up_planner
 from autopilot.vehicle.persistence import StateStore, restore
-from autopilot.vehicle.planning import Planner, ThreadPlanner
+from autopilot.vehicle.planning import Planner, ProcessPlanner
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
-
-# The interpreter's switch interval while the planner thread runs: the loop waits at most
-# this long for the interpreter after a datagram arrives (Python's default is 5 ms, a
-# whole control period at 200 Hz).
-SWITCH_INTERVAL_S = 0.0005
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -162,19 +157,19 @@ def main(argv: list[str] | None = None) -> int:
                                              time_usec, controls, mode, flags))
         mav.seq = (mav.seq + 1) % 256
     store = None
+    planner = ProcessPlanner(warm_up=warm_up_planner)
     try:
         if args.state_dir is not None:
             store = StateStore(args.state_dir, log=lambda text: print(
                 f"auv-autopilot: {text}", file=sys.stderr, flush=True))
-        planner = ThreadPlanner()
         core = build_core(args, out.add, log, send_hil, planner=planner, store=store)
         if store is not None:
             restore(core, store)
     except (ParameterError, OSError) as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        planner.close()
         link.close()
         return 2
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
     if args.cpu is not None:
         try:
             os.sched_setaffinity(0, {args.cpu})

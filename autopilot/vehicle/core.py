@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import common as mav
@@ -189,7 +190,8 @@ class AutopilotCore:
         self.store = store
         self.mav = mav.MAVLink(None, srcSystem=ids.VEHICLE_SYSID, srcComponent=ids.VEHICLE_COMPID)
         guidance_params = missions.param_fields() if missions is not None else {}
-        self.params = ParamTable(build_specs(settings, guidance_params))
+        guidance_ranges = missions.param_ranges() if missions is not None else {}
+        self.params = ParamTable(build_specs(settings, guidance_params, guidance_ranges))
         # The command line's values: what is stored is what differs from them.
         self._param_base = {sp.name: self.params.get(settings, sp.name)
                             for sp in self.params.specs}
@@ -576,8 +578,7 @@ class AutopilotCore:
         """The function that makes the plan of ``ask`` (its inputs taken now)."""
         mode = ask.mode
         if mode is Mode.AUTO and self.analytic is not None:
-            analytic = self.analytic
-            return lambda: Navigation(analytic, t0=t, label="analytic")
+            return partial(Navigation, self.analytic, t0=t, label="analytic")
         if self.missions is None:
             raise ValueError("no mission service")
         limits = ask.limits

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from math import atan2, degrees
 
 from pymavlink.dialects.v20 import common as mav
@@ -49,11 +50,24 @@ from autopilot.mission.server import (
 from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle.navigation import Navigation
+from autopilot.vehicle.parameters import Range
 from autopilot.vehicle.planning import PlanJob, Planner, PlanOutcome
 
-# The range limit of targets (m from the origin of the local frame). Stands in for the
-# guidance's own limit until that lands (h-plan: autopilot.guidance.bounds.check_target).
+# The range limit of targets (m from the origin of the local frame), and the ranges of the
+# guidance parameters: they stand in for the guidance's own (autopilot.guidance.bounds
+# and LIMIT_RANGES of the bounded planner) until those are merged.
 MAX_TARGET_RANGE_M = 10_000.0
+GUIDANCE_RANGES = {
+    "cruise_speed_m_s": Range(0.5, 2.5, "m/s", "speed of the legs; within the vehicle's range"),
+    "speed_min_m_s": Range(0.1, 2.0, "m/s", "lowest reference speed; > 0: the laws need a "
+                           "forward reference"),
+    "speed_max_m_s": Range(0.5, 3.0, "m/s", "highest reference speed (REMUS 100: 2.5 m/s)"),
+    "accel_max_m_s2": Range(0.02, 2.0, "m/s^2", "bound on |reference acceleration|; below "
+                            "0.02 turns need circles over 400 m at full speed, above 2 far "
+                            "beyond what the thrust (0.3 m/s^2) can follow"),
+    "end_loiter_radius_m": Range(2.0, 500.0, "m", "radius of the end loiter: the loiter "
+                                 "radius range of missions"),
+}
 
 # Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field).
 GUIDANCE_PARAMS = {
@@ -185,6 +199,11 @@ class MissionService:
         """Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field)."""
         return dict(GUIDANCE_PARAMS)
 
+    @staticmethod
+    def param_ranges() -> dict[str, Range]:
+        """The range of each GuidanceLimits field of :meth:`param_fields`."""
+        return {field: GUIDANCE_RANGES[field] for field in GUIDANCE_PARAMS.values()}
+
     def attach(self, send: Callable[[object], None], hooks: VehicleHooks, text_ids: TextIds,
                max_items: int, planner: Planner | None = None) -> None:
         """Connect to the vehicle: its sender, its hooks, its STATUSTEXT ids, the largest
@@ -281,8 +300,8 @@ class MissionService:
                  target: tuple[float, float] | None = None,
                  centre: tuple[float, float] | None = None,
                  limits: GuidanceLimits | None = None) -> Callable[[], Navigation]:
-        """The inputs of a plan, taken now; returns the function that makes it (on any
-        thread: it reads nothing of the service afterwards).
+        """The inputs of a plan, taken now; returns the function that makes it, picklable
+        (a worker process may run it: it reads nothing of the service afterwards).
 
         ``kind`` 'auto': the mission from ``first_item`` (None: the current item); 'loiter':
         a circle through the vehicle's position, or about ``centre``; 'goto': to
@@ -293,30 +312,16 @@ class MissionService:
         lim = self.limits if limits is None else limits
         start = _start(x)
         if kind == "auto":
-            mission = self._mission
-            if mission is None:
+            if self._mission is None:
                 raise ValueError("no mission")
             first = self._current if first_item is None else first_item
-
-            def auto() -> Navigation:
-                ref = plan_mission(mission, start, lim, t0=t, first_item=first)
-                return MissionNavigation(ref, mission, first, "mission")
-            return auto
+            return partial(_plan_auto, self._mission, start, lim, t, first)
         if kind == "loiter":
-            def loiter() -> Navigation:
-                ref = plan_loiter(start, lim, centre=centre, t0=t)
-                circle = ref.final_loiter
-                return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
-            return loiter
+            return partial(_plan_loiter, start, lim, t, centre)
         if kind == "goto":
             if target is None:
                 raise ValueError("goto: no target")
-            goal = target
-
-            def goto() -> Navigation:
-                ref = plan_goto(goal, start, lim, t0=t)
-                return MissionNavigation(ref, None, 0, "goto", target=goal)
-            return goto
+            return partial(_plan_goto, start, lim, t, target)
         raise ValueError(f"plan kind {kind!r}: expected 'auto', 'loiter' or 'goto'")
 
     def plan_auto(self, t: float, x: State, first_item: int | None = None) -> Navigation:
@@ -370,11 +375,7 @@ class MissionService:
         except MissionError as exc:
             raise MissionRefused(exc.result, exc.index, str(exc)) from None
         x = hooks.state() or (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        start, limits = _start(x), self.limits
-
-        def trial() -> Mission:
-            plan_mission(mission, start, limits)
-            return mission
+        trial = partial(_trial_plan, mission, _start(x), self.limits)
         if self._planner is None:
             return self._verdict(trial)
         pending = PendingVerdict("trial plan")
@@ -443,6 +444,41 @@ class MissionService:
             self.hooks.activate_auto(seq)
 
 
+def _plan_auto(mission: Mission, start: StartState, limits: GuidanceLimits, t: float,
+               first: int) -> Navigation:
+    ref = plan_mission(mission, start, limits, t0=t, first_item=first)
+    return MissionNavigation(ref, mission, first, "mission")
+
+
+def _plan_loiter(start: StartState, limits: GuidanceLimits, t: float,
+                 centre: tuple[float, float] | None) -> Navigation:
+    ref = plan_loiter(start, limits, centre=centre, t0=t)
+    circle = ref.final_loiter
+    return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
+
+
+def _plan_goto(start: StartState, limits: GuidanceLimits, t: float,
+               target: tuple[float, float]) -> Navigation:
+    ref = plan_goto(target, start, limits, t0=t)
+    return MissionNavigation(ref, None, 0, "goto", target=target)
+
+
+def _trial_plan(mission: Mission, start: StartState, limits: GuidanceLimits) -> Mission:
+    """The trial plan of an upload (from the vehicle's state at t = 0): the mission if it
+    can be flown; raises GuidanceError otherwise."""
+    plan_mission(mission, start, limits)
+    return mission
+
+
+def warm_up_planner() -> None:
+    """A small plan (a go-to and a two-waypoint mission): imports the planner and its
+    lazy dependencies and warms their caches, in a planner process before its first job."""
+    limits = GuidanceLimits(speed_min_m_s=0.2, speed_max_m_s=2.5)
+    start = StartState(0.0, 0.0, 0.0, 0.5)
+    plan_goto((60.0, 20.0), start, limits)
+    plan_mission(Mission((Waypoint(40.0, 0.0), Waypoint(40.0, 40.0))), start, limits)
+
+
 def _unwrap(outcome: PlanOutcome) -> Mission:
     """The value of a finished trial plan, or its exception raised again."""
     if outcome.error is not None:
@@ -453,4 +489,4 @@ def _unwrap(outcome: PlanOutcome) -> Mission:
 
 
 __all__ = ["GUIDANCE_PARAMS", "MAX_TARGET_RANGE_M", "MissionNavigation", "MissionService",
-           "VehicleHooks"]
+           "VehicleHooks", "warm_up_planner"]

@@ -1,23 +1,24 @@
 """Planning beside the control loop: a bounded queue of plan jobs and their answers.
 
 Plans (mission start, set current, LOITER, GUIDED, re-plans after a parameter change, the
-trial plan of a mission upload) can take from milliseconds to about a second (the
-planner's budget, :mod:`autopilot.guidance`); the 200 Hz loop must not wait for them. A
-job is a function of immutable inputs (the mission, the limits, a state, a time) that
-returns a value or raises; its ``done`` callback gets a :class:`PlanOutcome` on the
-thread that calls :meth:`Planner.poll`, the control loop's, so that only the loop touches
-the vehicle's state.
+trial plan of a mission upload) take from milliseconds to about a second (the planner's
+budget, :mod:`autopilot.guidance`); the 200 Hz loop must not wait for them. A job is a
+function of immutable inputs (the mission, the limits, a state, a time) that returns a
+value or raises; its ``done`` callback gets a :class:`PlanOutcome` on the thread that calls
+:meth:`Planner.poll`, the control loop's, so that only the loop touches the vehicle.
 
-- :class:`ThreadPlanner` (the process shell's): one worker thread and a queue of at most
-  ``max_jobs`` jobs; a job may be cancelled while it waits (its outcome then says so
-  without running it). The planner spends most of its time in Python code, so it shares
-  the interpreter with the loop: the shell lowers the interpreter's switch interval so
-  that the loop gets the interpreter back within a fraction of a control period
-  (``benchmarks/bench_plan_loop.py`` measures the loop's step time while a worst-case plan
-  runs).
+- :class:`ProcessPlanner` (the process shell's): a worker *process* and a queue of at most
+  ``max_jobs`` jobs (picklable: ``functools.partial`` of module functions). A worker
+  thread would share the interpreter with the loop, and single calls of the planner hold
+  it for tens of milliseconds (numpy's ``tolist`` of a long plan, LAPACK's banded solve
+  through f2py, large temporaries): measured with ``benchmarks/bench_plan_loop.py``, a
+  200-waypoint plan on a thread delayed states by up to 80 ms. In a process the loop only
+  unpickles the answer (arrays and small lists: milliseconds), on a reader thread. A job
+  not answered within ``timeout_s`` restarts the worker and fails with that reason.
+- :class:`ThreadPlanner`: the same on a thread (jobs need not be picklable; tests).
 - :class:`InlinePlanner` (tests, sans-IO use): runs a job when it is submitted and hands
   its outcome to the next :meth:`poll`, so a core driven step by step sees the same order
-  of events as with the thread, deterministically.
+  of events as with a worker, deterministically.
 
 How the vehicle keeps lockstep deterministic while a plan runs is in
 :mod:`autopilot.vehicle.core` (it holds the answer of the step the plan is for).
@@ -25,11 +26,15 @@ How the vehicle keeps lockstep deterministic while a plan runs is in
 
 from __future__ import annotations
 
+import multiprocessing
 import queue
+import signal
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
 from typing import Any, Protocol
 
 
@@ -189,4 +194,218 @@ class ThreadPlanner:
             self._finished.append((job, job.execute()))
 
 
-__all__ = ["InlinePlanner", "PlanJob", "PlanOutcome", "Planner", "ThreadPlanner"]
+_EXPIRY_CHECK_S = 0.1      # how often poll() checks the worker's health and the timeout
+
+
+class ProcessPlanner:
+    """One worker process; at most ``max_jobs`` jobs queued or running (see the module).
+
+    Parameters
+    ----------
+    max_jobs : int
+        Bound of the queue (jobs waiting plus the one running); :meth:`submit` refuses more.
+    timeout_s : float
+        A job not answered this long after it was submitted fails, and the worker is
+        restarted (the jobs queued behind it fail too, with that reason).
+    warm_up : callable, optional
+        Run by the worker when it starts (picklable; e.g. a small plan, which imports the
+        planner and fills its caches), so that the first plan a ground station waits for
+        is not slow: an upload's MISSION_ACK must come within about 1.5 s.
+    ready_timeout_s : float
+        The constructor waits this long for the worker to be started and warmed up.
+    """
+
+    def __init__(self, max_jobs: int = 4, timeout_s: float = 60.0,
+                 warm_up: Callable[[], Any] | None = None,
+                 ready_timeout_s: float = 60.0) -> None:
+        if max_jobs < 1:
+            raise ValueError(f"max_jobs: expected >= 1, got {max_jobs!r}")
+        self.max_jobs = max_jobs
+        self.timeout_s = timeout_s
+        self.warm_up = warm_up
+        self.ready_timeout_s = ready_timeout_s
+        self._ctx = multiprocessing.get_context("spawn")
+        self._finished: deque[tuple[PlanJob, PlanOutcome]] = deque()
+        self._waiting: dict[int, tuple[PlanJob, float]] = {}   # id -> (job, submitted at)
+        self._lock = threading.Lock()
+        self._answered = threading.Condition(self._lock)
+        self._next_id = 0
+        self._next_expiry_check = 0.0
+        self._start()
+
+    def _start(self) -> None:
+        jobs_rx, jobs_tx = self._ctx.Pipe(duplex=False)
+        results_rx, results_tx = self._ctx.Pipe(duplex=False)
+        self._proc = self._ctx.Process(target=_worker_main,
+                                       args=(jobs_rx, results_tx, self.warm_up),
+                                       name="auv-autopilot-planner", daemon=True)
+        self._proc.start()
+        jobs_rx.close()
+        results_tx.close()
+        # The worker says "ready" once started and warmed up (its first message).
+        if results_rx.poll(self.ready_timeout_s):
+            try:
+                results_rx.recv()
+            except (EOFError, OSError):
+                pass
+        self._outbox: queue.Queue[tuple[int, Any] | None] = queue.Queue()
+        # Sending and receiving on threads: a full pipe must never block the loop.
+        self._sender = threading.Thread(target=self._send_loop, args=(jobs_tx, self._outbox),
+                                        name="planner-send", daemon=True)
+        self._reader = threading.Thread(target=self._read_loop, args=(results_rx,),
+                                        name="planner-read", daemon=True)
+        self._sender.start()
+        self._reader.start()
+
+    def submit(self, job: PlanJob) -> bool:
+        with self._lock:
+            if len(self._waiting) >= self.max_jobs:
+                return False
+            self._next_id += 1
+            job_id = self._next_id
+            self._waiting[job_id] = (job, time.monotonic())
+        self._outbox.put((job_id, job.run))
+        return True
+
+    def poll(self) -> int:
+        if not self._finished and not self._waiting:
+            return 0                # the common case, at every control step: nothing to do
+        now = time.monotonic()
+        if now >= self._next_expiry_check:
+            self._next_expiry_check = now + _EXPIRY_CHECK_S
+            self._expire()
+        n = 0
+        while self._finished:
+            job, outcome = self._finished.popleft()
+            if job.cancelled and outcome.ok:
+                outcome = PlanOutcome(cancelled=True)
+            job.done(outcome)
+            n += 1
+        return n
+
+    @property
+    def busy(self) -> bool:
+        return bool(self._waiting) or bool(self._finished)
+
+    def wait_idle(self, timeout_s: float) -> bool:
+        """Block until every job submitted so far is answered (tests, benchmarks); their
+        ``done`` still waits for :meth:`poll`."""
+        deadline = time.monotonic() + timeout_s
+        with self._answered:
+            while self._waiting:
+                left = deadline - time.monotonic()
+                if left <= 0 or not self._proc.is_alive():
+                    return False
+                self._answered.wait(min(left, 0.1))
+        return True
+
+    def close(self) -> None:
+        """Stop the worker (the job it runs is abandoned; queued jobs are not answered)."""
+        self._outbox.put(None)
+        self._proc.join(1.0)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(1.0)
+
+    # -- threads -----------------------------------------------------------------------------
+    def _send_loop(self, conn: Connection, outbox: queue.Queue) -> None:
+        while (item := outbox.get()) is not None:
+            job_id, run = item
+            with self._lock:
+                entry = self._waiting.get(job_id)
+            if entry is None:
+                continue
+            if entry[0].cancelled:          # superseded while it waited: not run
+                self._answer(job_id, PlanOutcome(cancelled=True))
+                continue
+            try:
+                conn.send(item)
+            except Exception as exc:      # unpicklable job, or the worker is gone
+                self._answer(job_id, PlanOutcome(error=RuntimeError(
+                    f"plan not sent to the planner process: {type(exc).__name__}: {exc}")))
+                if isinstance(exc, OSError):
+                    return
+        try:
+            conn.send(None)
+            conn.close()
+        except OSError:
+            pass
+
+    def _read_loop(self, conn: Connection) -> None:
+        while True:
+            try:
+                job_id, outcome = conn.recv()
+            except (EOFError, OSError):
+                return
+            except Exception as exc:      # an answer that does not unpickle
+                self._fail_all(f"planner answer unreadable: {type(exc).__name__}: {exc}")
+                continue
+            self._answer(job_id, outcome)
+
+    def _answer(self, job_id: int, outcome: PlanOutcome) -> None:
+        with self._answered:
+            entry = self._waiting.pop(job_id, None)
+            if entry is not None:
+                self._finished.append((entry[0], outcome))
+            self._answered.notify_all()
+
+    def _fail_all(self, why: str) -> None:
+        with self._answered:
+            for job, _ in self._waiting.values():
+                self._finished.append((job, PlanOutcome(error=RuntimeError(why))))
+            self._waiting.clear()
+            self._answered.notify_all()
+
+    def _expire(self) -> None:
+        """Restart the worker if the oldest job is overdue (or the worker died)."""
+        with self._lock:
+            oldest = min((t for _, t in self._waiting.values()), default=None)
+        alive = self._proc.is_alive()
+        if oldest is None and alive:
+            return
+        if alive and oldest is not None and time.monotonic() - oldest < self.timeout_s:
+            return
+        why = (f"plan not made within {self.timeout_s:g} s: planner restarted" if alive
+               else f"planner process exited ({self._proc.exitcode}): restarted")
+        self._outbox.put(None)
+        self._proc.terminate()
+        self._proc.join(1.0)
+        self._fail_all(why)
+        self._start()
+
+
+def _worker_main(jobs: Connection, results: Connection,
+                 warm_up: Callable[[], Any] | None) -> None:
+    """The planner process: run ``warm_up``, say ready, then run each job received and
+    send back its outcome; stop at None or when the vehicle process is gone (end of
+    file)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # the vehicle decides when to stop
+    if warm_up is not None:
+        try:
+            warm_up()
+        except Exception:           # a failed warm-up only costs the first plan time
+            pass
+    results.send("ready")
+    while True:
+        try:
+            item = jobs.recv()
+        except (EOFError, OSError):
+            return
+        if item is None:
+            return
+        job_id, run = item
+        try:
+            outcome = PlanOutcome(value=run())
+        except Exception as exc:
+            outcome = PlanOutcome(error=exc)
+        try:
+            results.send((job_id, outcome))
+        except (EOFError, OSError):
+            return
+        except Exception as exc:    # the value or the exception does not pickle
+            results.send((job_id, PlanOutcome(error=RuntimeError(
+                f"planner answer not sendable: {type(exc).__name__}: {exc}"))))
+
+
+__all__ = ["InlinePlanner", "PlanJob", "PlanOutcome", "Planner", "ProcessPlanner",
+           "ThreadPlanner"]

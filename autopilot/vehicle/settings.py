@@ -29,7 +29,9 @@ class AutopilotSettings:
     laws : mapping scheme -> ControllerConfig
         Gains of every law (kept for all, so switching scheme keeps tuned gains).
     rate_hz : float
-        Control rate; the law runs on the sim-time instants k / rate_hz (default 200).
+        Control rate; the law runs on the sim-time instants k / rate_hz (default 200). Every
+        law's switching gains satisfy W / (phi rate_hz) <= 1 (the boundary layer is not
+        crossed in one control step).
     telem_rate_hz : float
         Default rate (sim time) of the ground-station telemetry (default 10).
     state_timeout_s : float
@@ -77,6 +79,17 @@ class AutopilotSettings:
                  self.telem_rate_hz)
         if self.gcs_failsafe not in GCS_FAILSAFE_ACTIONS:
             fail("gcs_failsafe", f"one of {list(GCS_FAILSAFE_ACTIONS)}", self.gcs_failsafe)
+        for scheme, cfg in self.laws.items():
+            # The sampled boundary layer: S_(k+1) = (1 - W dt / phi) S_k inside |S| < phi
+            # must not change sign in one control step (see autopilot.vehicle.parameters).
+            g = cfg.gains
+            for w in ("W1", "W2"):
+                step = getattr(g, w) / (g.phi * self.rate_hz)
+                if step > 1.0:
+                    fail(f"laws[{scheme}].gains.{w}",
+                         f"{w} / (phi rate) <= 1: {w} <= {g.phi * self.rate_hz:g} with phi "
+                         f"{g.phi:g} at {self.rate_hz:g} Hz (the boundary layer is crossed in "
+                         "one control step)", getattr(g, w))
         require_finite(self, "origin_lat_deg", "origin_lon_deg")
         if not isinstance(self.max_mission_items, int) or not 1 <= self.max_mission_items <= 65535:
             fail("max_mission_items", "an integer in 1..65535", self.max_mission_items)
