@@ -4,11 +4,11 @@
     auv-run missions/square.yaml --scheme ntsmc,smc --out out/square
     auv-run --live --pace 10                  # watch it in Foxglove at 10x real time
 
-For each scheme: start auv-sim (lockstep), auv-autopilot and the MCAP logger on a free
-loopback port; upload the mission, arm, start; show progress until the mission's last
-item is reached, then one loiter lap; stop everything (also on Ctrl-C: no process is left
-behind); then analyse the logs, print one comparison table and say where the MCAP files
-and plots are.
+For each scheme: start auv-sim (lockstep), auv-autopilot (with a temporary state
+directory of its own) and the MCAP logger on a free loopback port; upload the mission, arm,
+start; show progress until the mission's last item is reached, then one loiter lap; stop
+everything (also on Ctrl-C: no process is left behind); then analyse the logs, print one
+comparison table and say where the MCAP files and plots are.
 """
 
 from __future__ import annotations
@@ -16,10 +16,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -122,6 +124,9 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     cpu = ["--cpu", "0"] if pin and (os.cpu_count() or 1) >= 2 else []
     children: list[Child] = []
     tty = sys.stderr.isatty()
+    # A state directory of its own, removed after the run: each run starts from the
+    # command line's parameters and no mission (a state dir is where they would persist).
+    state_dir = Path(tempfile.mkdtemp(prefix=f"auv-run-{stem}-state-"))
     try:
         paced = ["--speedup", f"{pace:g}"] if pace else []
         children.append(_start(f"{stem}-sim", ["sim.cli", "--udp", str(port), "--lockstep",
@@ -142,7 +147,8 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
         try:
             children.append(_start(f"{stem}-autopilot",
                                    ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}",
-                                    "--scheme", scheme, "--vehicle", vehicle, "--quiet", *cpu],
+                                    "--scheme", scheme, "--vehicle", vehicle, "--quiet",
+                                    "--state-dir", str(state_dir), *cpu],
                                    log_dir))
             if link.wait_vehicle(15) is None:
                 raise RunError(f"{scheme}: the autopilot did not come up:\n"
@@ -209,6 +215,7 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
         # Logger first, with SIGINT, so it finishes the MCAP file (summary, indexes).
         for c in sorted(children, key=lambda c: 0 if c.name.endswith("logger") else 1):
             c.stop(signal.SIGINT if c.name.endswith("logger") else signal.SIGTERM)
+        shutil.rmtree(state_dir, ignore_errors=True)
     return mcap
 
 

@@ -79,3 +79,18 @@ class Gcs(VehicleLink):
     def __init__(self, port: int, sysid: int = ids.GCS_SYSID, compid: int = ids.GCS_COMPID,
                  skip_sim_stream: bool = True):
         super().__init__(port, sysid=sysid, compid=compid, skip_sim_stream=skip_sim_stream)
+
+
+def handler_errors(gcs: Gcs, timeout: float = 5.0) -> float | None:
+    """The vehicle's ``hdl_err`` NAMED_VALUE_FLOAT (exceptions its shell caught and
+    survived; it must stay 0), from the next one heard; None if none came."""
+    msg = gcs.wait(lambda m: m.get_type() == "NAMED_VALUE_FLOAT"
+                   and m.get_srcSystem() == ids.VEHICLE_SYSID
+                   and value_name(m) == "hdl_err", timeout)
+    return None if msg is None else msg.value
+
+
+def value_name(msg) -> str:
+    """NAMED_VALUE_FLOAT.name as text (pymavlink gives bytes or str)."""
+    name = msg.name
+    return (name.decode(errors="replace") if isinstance(name, bytes) else name).rstrip("\0")

@@ -285,3 +285,24 @@ def test_law_resumes_after_recover_s_and_says_so():
     assert not h.core.supervisor.in_fallback
     assert h.t_ms / 1000 - 0.005 == pytest.approx(ok_from + 0.5)  # the step that resumed
     assert h.texts()[-1] == "tsmc: assumptions hold again, law resumed"
+
+
+def test_after_a_sim_restart_every_stream_and_the_law_resume_at_once():
+    """The sim restarts (its time goes from 30 s back to 0): LOCAL_POSITION_NED,
+    GLOBAL_POSITION_INT, NAV_CONTROLLER_OUTPUT, NAMED_VALUE_FLOAT and SYS_STATUS come in
+    the first second of the new run, and the law runs from its first step."""
+    h = Harness()
+    h.state()
+    h.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
+    while h.t_ms <= 30_000:
+        h.state(x=0.1 * h.t_ms / 1000)
+    h.sent.clear()
+    h.t_ms = 0
+    for _ in range(200):                         # the first second of the new run
+        h.state()
+    streams = {"LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "NAV_CONTROLLER_OUTPUT",
+               "NAMED_VALUE_FLOAT", "SYS_STATUS"}
+    assert streams <= {m.get_type() for m in h.sent}
+    assert "sim time went backwards: restarting" in h.texts()
+    assert h.core.out.t == pytest.approx(0.995)     # the law ran at the last step

@@ -190,7 +190,9 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
         loop.run(0.05)
         loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
-        loop.run(3)                               # LOITER planned at once (no gate yet)
+        loop.run(DT)                              # the LOITER plan is asked for ...
+        assert planner.wait_idle(10.0)            # ... and made (no gate yet)
+        loop.run(3)
         loiter = loop.core.nav
         assert loiter is not None and loop.core.mode is Mode.LOITER
         loop.core.missions.plan_job = gated

@@ -75,6 +75,11 @@ def test_auv_run_flies_logs_analyses_and_serves_live(tmp_path):
     assert p.returncode == 0, stderr[-2000:]
     assert "| square-tsmc |" in stdout and "4/4" in stdout, stdout
     assert (out_dir / "square-tsmc.mcap").stat().st_size > 0
+    # the autopilot kept its state in a directory of its own, removed after the run
+    ap_log = (out_dir / "logs" / "square-tsmc-autopilot.log").read_text()
+    kept = re.search(r"state: parameters and mission kept in (\S+)", ap_log)
+    assert kept is not None, ap_log
+    assert "auv-run-square-tsmc-state-" in kept.group(1) and not Path(kept.group(1)).exists()
     # no child left: each child writes its output to a file under out_dir/logs
     left = set()
     for fd in Path("/proc").glob("[0-9]*/fd/*"):

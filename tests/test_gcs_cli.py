@@ -83,3 +83,33 @@ def test_refused_mission_reported_and_old_mission_stays(tmp_path):
         assert "STANDBY" in status.stdout and "of 4" in status.stdout
         bad_param = gcs("param", "set", "TSMC_PHI", "-1", "--udp", udp)
         assert bad_param.returncode == 2 and "still 0.01" in bad_param.stderr
+
+
+class _Link:
+    """What status_lines reads of a link: poll() and last_status."""
+
+    def __init__(self, msgs):
+        self.msgs = list(msgs)
+        self.last_status = ""
+
+    def poll(self, timeout):
+        out, self.msgs = self.msgs, []
+        return out
+
+
+def _vehicle_msg(msg):
+    from pymavlink.dialects.v20 import common as mav
+    sender = mav.MAVLink(None, 1, 1)
+    return sender.parse_char(msg.pack(sender))
+
+
+def test_status_without_a_mission_says_none():
+    from pymavlink.dialects.v20 import common as mav
+
+    from gcs_tools.vehicle.cli import status_lines
+    none = mav.MAVLink_mission_current_message(0, 0xFFFF, mav.MISSION_STATE_NO_MISSION, 0)
+    lines = status_lines(_Link([_vehicle_msg(none)]), window_s=0.01)
+    assert "mission   none" in lines
+    active = mav.MAVLink_mission_current_message(2, 5, mav.MISSION_STATE_ACTIVE, 1)
+    lines = status_lines(_Link([_vehicle_msg(active)]), window_s=0.01)
+    assert "mission   item 2 of 5, active" in lines

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from autopilot.link import ids
-from tests.sitl import Gcs, free_udp_port, processes
+from tests.sitl import Gcs, free_udp_port, handler_errors, processes
 
 MAVPROXY = shutil.which("mavproxy.py")
 pytestmark = [pytest.mark.sitl,
@@ -95,9 +95,11 @@ def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path, cloc
             start = watcher.wait_type("LOCAL_POSITION_NED", 5, src=ids.SIM_SYSID)
             reached = watcher.wait_type("MISSION_ITEM_REACHED", 60, where=lambda m: m.seq == 0)
             now = watcher.wait_type("LOCAL_POSITION_NED", 5, src=ids.SIM_SYSID)
+            hdl = handler_errors(watcher)
         finally:
             console.stop()
             watcher.close()
     assert reached is not None, "\n".join(console.transcript)
+    assert hdl == 0, hdl          # no handler exception in the vehicle
     moved = math.hypot(now.x - start.x, now.y - start.y)
     assert moved > 50.0       # the first waypoint is 60 m north of the start

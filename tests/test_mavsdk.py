@@ -19,7 +19,7 @@ import pytest
 
 from autopilot.link import ids
 from autopilot.vehicle.modes import Mode
-from tests.sitl import Gcs, free_udp_port, processes
+from tests.sitl import Gcs, free_udp_port, handler_errors, processes
 
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
 from mavsdk.plugins.action import Action, ActionError, ActionResult  # noqa: E402
@@ -60,6 +60,7 @@ def vehicle_and_mavsdk(tmp_path):
             system = sdk.first_autopilot(10.0)
             assert system is not None, procs[1].output()
             yield procs, watcher, system
+            assert handler_errors(watcher) == 0     # no handler exception in the vehicle
         finally:
             sdk.destroy()
             watcher.close()

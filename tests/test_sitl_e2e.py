@@ -10,23 +10,26 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
 from experiments.case import Case, run_case
-from tests.sitl import Gcs, free_udp_port, processes
+from tests.sitl import Gcs, free_udp_port, handler_errors, processes, value_name
 
 pytestmark = pytest.mark.sitl
 
 
 def _collect_surfaces(gcs: Gcs, t_end_s: float, timeout: float = 60.0):
-    s1, s2 = {}, {}
+    """S1 and S2 by sim ms, and every hdl_err value heard (handler exceptions: 0)."""
+    s1, s2, hdl = {}, {}, []
     deadline = time.monotonic() + timeout
     t_max = 0
     while time.monotonic() < deadline and t_max < t_end_s * 1000:
         for m in gcs.poll(0.05):
             if m.get_type() == "NAMED_VALUE_FLOAT" and m.get_srcSystem() == ids.VEHICLE_SYSID:
-                name = m.name if isinstance(m.name, str) else m.name.decode()
+                name = value_name(m)
                 if name in ("s1", "s2"):
                     (s1 if name == "s1" else s2)[m.time_boot_ms] = m.value
                     t_max = max(t_max, m.time_boot_ms)
-    return s1, s2
+                elif name == "hdl_err":
+                    hdl.append(m.value)
+    return s1, s2, hdl
 
 
 def _reach(series: dict, phi: float = 0.01):
@@ -55,7 +58,7 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
                                     "--telem-rate-hz", "200", "--quiet",
                                     "--spin-us", spin_us])
             with processes(ap, tmp_path=tmp_path, settle_s=0.0):
-                s1, s2 = _collect_surfaces(gcs, 7.9)
+                s1, s2, hdl = _collect_surfaces(gcs, 7.9)
         finally:
             gcs.close()
         assert procs[0].alive() or procs[0].p.returncode == 0, procs[0].output()
@@ -65,8 +68,9 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
             assert speed is not None, procs[0].output()
             assert float(speed.group(1)) <= pace * 1.02
     _, off = run_case(Case(scheme=scheme, duration_s=8.0))
-    # Every control step's S1 and S2 came over the wire at 200 Hz.
+    # Every control step's S1 and S2 came over the wire at 200 Hz; no handler exception.
     assert len(s1) >= 1500 and min(s1) == 0
+    assert hdl and set(hdl) == {0.0}
     for sitl, offline in ((_reach(s1), off["s1_reach_s"]), (_reach(s2), off["s2_reach_s"])):
         assert sitl is not None
         assert sitl == pytest.approx(offline, rel=0.02)
@@ -114,6 +118,7 @@ def test_bad_input_leaves_sim_and_autopilot_running(tmp_path):
             state = gcs.wait_type("LOCAL_POSITION_NED", 3, src=ids.SIM_SYSID)
             assert state is not None
             assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+            assert handler_errors(gcs) == 0
         finally:
             gcs.close()
         assert all(p.alive() for p in procs), [p.output() for p in procs]

@@ -12,7 +12,7 @@ from autopilot.link.udp import is_lockstep_traffic
 from experiments.mission_run import MissionCase, run_mission
 from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items
-from tests.sitl import Gcs, free_udp_port, processes
+from tests.sitl import Gcs, free_udp_port, processes, value_name
 
 pytestmark = pytest.mark.sitl
 
@@ -22,7 +22,7 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
     truth positions by sim ms, reference by sim ms, texts)."""
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
-    reached, truth, ref, texts, texts_reached = [], {}, {}, [], []
+    reached, truth, ref, texts, texts_reached, hdl = [], {}, {}, [], [], []
     t_start = None
     done = False
     deadline = time.monotonic() + timeout
@@ -45,11 +45,16 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
                     t_start = m.time_boot_ms
             elif kind == "MISSION_ITEM_REACHED" and src == ids.VEHICLE_SYSID:
                 reached.append(m.seq)
+            elif kind == "NAMED_VALUE_FLOAT" and src == ids.VEHICLE_SYSID \
+                    and value_name(m) == "hdl_err":
+                hdl.append(m.value)
             elif kind == "STATUSTEXT" and src == ids.VEHICLE_SYSID:
                 texts.append(m.text)
                 done = done or "mission complete" in m.text
                 if m.text.startswith("waypoint ") and m.text.endswith(" reached"):
                     texts_reached.append(int(m.text.split()[1]))
+    # No handler exception in the vehicle (hdl_err streams at 10 Hz with the others).
+    assert hdl and set(hdl) == {0.0}, hdl
     # Each arrival is announced twice (MISSION_ITEM_REACHED and a STATUSTEXT).
     return sorted(set(reached) | set(texts_reached)), reached, t_start, truth, ref, texts
 

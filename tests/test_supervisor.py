@@ -162,3 +162,18 @@ def test_real_controller_integral_restarts_at_resume():
     assert resumed.t_s == pytest.approx(3.5 + 0.5)       # OK from 3.5 s, for recover_s
     _, eu_before, eu_after = events[1]
     assert eu_before != cfg.eu_int0 and eu_after == cfg.eu_int0
+
+
+def test_recovery_timer_restarts_when_time_goes_back():
+    """In the fallback since t = 10.25 s, OK again from 10.5 s; the clock restarts at 0
+    (a sim restart): the law takes over after recover_s of the *new* time, at 1.0 s, not
+    once the old time is reached again."""
+    law = ScriptedLaw([OK] * 41 + [UD] + [OK] * 100)
+    sup = LawSupervisor(SupervisorSettings("fallback", 1.0), V)
+    for k in range(43):                     # to t = 10.5 s: UD at 10.25, OK at 10.5
+        sup.step(law, k * 0.25, X)
+    assert sup.in_fallback
+    steps = [sup.step(law, k * 0.25, X) for k in range(8)]    # new time 0 .. 1.75 s
+    resumed = [k * 0.25 for k, s in enumerate(steps) if isinstance(s.event, LawResumed)]
+    assert resumed == [1.0]
+    assert steps[4].event.fallback_s == pytest.approx(1.0)

@@ -126,3 +126,14 @@ def test_sends_fall_on_the_first_step_of_each_interval(seed):
             expected.append(next(t for t in times if t >= k * iv - 1e-9))
             k += 1
         assert got == expected, (m, iv, dt)
+
+
+def test_sim_time_going_back_restarts_every_stream():
+    """A sim restart: every stream is due at the first step of the new run, and keeps the
+    new run's grid (not silent until the old run's time comes round again)."""
+    s = TelemetrySchedule(10.0)
+    for k in range(601):                        # 30 s of the old run at 20 Hz
+        s.due(k * 0.05)
+    assert s.due(0.0) == list(STREAMABLE)
+    assert due_times(s, ATT, [0.05, 0.1, 0.15, 0.2]) == [0.1, 0.2]
+    assert SYS in s.due(1.0)

@@ -264,6 +264,7 @@ def restore(core: AutopilotCore, store: StateStore) -> None:
     """At start, before the first state: set the stored parameters over the command line's
     and put the stored mission in force (the vehicle stays disarmed, in STANDBY). A file
     that cannot be read, or whose contents are refused, is moved aside (see the module)."""
+    store.log(f"state: parameters and mission kept in {store.dir}")
     try:
         values = store.load_params()
         problems = core.restore_params(values)

@@ -74,6 +74,19 @@ def run_start(args) -> int:
     return _command(args, mav.MAV_CMD_MISSION_START, float(args.first), 0.0, what="start")
 
 
+def mission_words(mc) -> str:
+    """MISSION_CURRENT in words: "none" without a mission (total UINT16_MAX or 0, or
+    MISSION_STATE_NO_MISSION), else the current item (seq) of the total and the state."""
+    from pymavlink.dialects.v20 import common as mav
+    state = getattr(mc, "mission_state", 0)
+    if mc.total in (0, 0xFFFF) or state == mav.MISSION_STATE_NO_MISSION:
+        return "none"
+    words = {mav.MISSION_STATE_NOT_STARTED: "not started", mav.MISSION_STATE_ACTIVE: "active",
+             mav.MISSION_STATE_PAUSED: "paused", mav.MISSION_STATE_COMPLETE: "complete"}
+    text = f"item {mc.seq} of {mc.total}"
+    return f"{text}, {words[state]}" if state in words else text
+
+
 def status_lines(link, window_s: float = 1.5) -> list[str]:
     """Mode, armed, mission item, position and last STATUSTEXT from ``window_s`` of traffic."""
     from autopilot.link import ids
@@ -93,7 +106,7 @@ def status_lines(link, window_s: float = 1.5) -> list[str]:
                      f" ({'armed' if armed else 'disarmed'})")
     mc = latest.get("MISSION_CURRENT")
     if mc is not None:
-        lines.append(f"mission   item {mc.seq} of {mc.total}")
+        lines.append(f"mission   {mission_words(mc)}")
     lp = latest.get("LOCAL_POSITION_NED")
     att = latest.get("ATTITUDE")
     if lp is not None:
