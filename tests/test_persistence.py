@@ -154,9 +154,10 @@ def test_a_bad_file_is_moved_aside_and_the_vehicle_starts_with_defaults(tmp_path
 
 
 def test_a_mission_the_vehicle_refuses_is_moved_aside(tmp_path):
-    far = Mission((Waypoint(40.0, 0.0), Loiter(40.0, 40.0, 0.1, True, turns=1)))
+    its = items()
+    far = (its[0].replace(x=its[0].x + 10_000_000),) + its[1:]     # 1 degree (111 km) north
     store = StateStore(tmp_path, background=False)
-    store.save_mission(tuple(mission_to_items(far, ORIGIN)))
+    store.save_mission(far)
     messages = []
     store.log = messages.append
     core, _ = make_core(store)

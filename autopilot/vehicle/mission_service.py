@@ -19,7 +19,6 @@ the vehicle gives to :meth:`MissionService.attach`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -27,6 +26,7 @@ from math import atan2, degrees
 
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.guidance.bounds import check_target
 from autopilot.guidance.limits import GuidanceLimits
 from autopilot.guidance.planner import (
     GuidanceError,
@@ -50,24 +50,7 @@ from autopilot.mission.server import (
 from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
 from autopilot.vehicle.navigation import Navigation
-from autopilot.vehicle.parameters import Range
 from autopilot.vehicle.planning import PlanJob, Planner, PlanOutcome
-
-# The range limit of targets (m from the origin of the local frame), and the ranges of the
-# guidance parameters: they stand in for the guidance's own (autopilot.guidance.bounds
-# and LIMIT_RANGES of the bounded planner) until those are merged.
-MAX_TARGET_RANGE_M = 10_000.0
-GUIDANCE_RANGES = {
-    "cruise_speed_m_s": Range(0.5, 2.5, "m/s", "speed of the legs; within the vehicle's range"),
-    "speed_min_m_s": Range(0.1, 2.0, "m/s", "lowest reference speed; > 0: the laws need a "
-                           "forward reference"),
-    "speed_max_m_s": Range(0.5, 3.0, "m/s", "highest reference speed (REMUS 100: 2.5 m/s)"),
-    "accel_max_m_s2": Range(0.02, 2.0, "m/s^2", "bound on |reference acceleration|; below "
-                            "0.02 turns need circles over 400 m at full speed, above 2 far "
-                            "beyond what the thrust (0.3 m/s^2) can follow"),
-    "end_loiter_radius_m": Range(2.0, 500.0, "m", "radius of the end loiter: the loiter "
-                                 "radius range of missions"),
-}
 
 # Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field).
 GUIDANCE_PARAMS = {
@@ -199,11 +182,6 @@ class MissionService:
         """Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field)."""
         return dict(GUIDANCE_PARAMS)
 
-    @staticmethod
-    def param_ranges() -> dict[str, Range]:
-        """The range of each GuidanceLimits field of :meth:`param_fields`."""
-        return {field: GUIDANCE_RANGES[field] for field in GUIDANCE_PARAMS.values()}
-
     def attach(self, send: Callable[[object], None], hooks: VehicleHooks, text_ids: TextIds,
                max_items: int, planner: Planner | None = None) -> None:
         """Connect to the vehicle: its sender, its hooks, its STATUSTEXT ids, the largest
@@ -285,16 +263,10 @@ class MissionService:
     @staticmethod
     def check_target(north_m: float, east_m: float, what: str = "target"
                      ) -> tuple[float, float]:
-        """A GUIDED / DO_REPOSITION target (m, local NED) within the range limit of the
-        origin; raises GuidanceError saying how far it is."""
-        if not (math.isfinite(north_m) and math.isfinite(east_m)):
-            raise GuidanceError(f"{what}: expected finite coordinates, got "
-                                f"({north_m!r}, {east_m!r})")
-        distance = math.hypot(north_m, east_m)
-        if distance > MAX_TARGET_RANGE_M:
-            raise GuidanceError(f"{what} {distance / 1000:.4g} km away: the range limit is "
-                                f"{MAX_TARGET_RANGE_M / 1000:g} km (from the origin)")
-        return float(north_m), float(east_m)
+        """A GUIDED / DO_REPOSITION target (m, local NED) within the guidance's range limit
+        (:func:`autopilot.guidance.bounds.check_target`); raises GuidanceError saying how
+        far it is."""
+        return check_target(north_m, east_m, what)
 
     def plan_job(self, kind: str, t: float, x: State, *, first_item: int | None = None,
                  target: tuple[float, float] | None = None,
@@ -488,5 +460,5 @@ def _unwrap(outcome: PlanOutcome) -> Mission:
     return outcome.value
 
 
-__all__ = ["GUIDANCE_PARAMS", "MAX_TARGET_RANGE_M", "MissionNavigation", "MissionService",
-           "VehicleHooks", "warm_up_planner"]
+__all__ = ["GUIDANCE_PARAMS", "MissionNavigation", "MissionService", "VehicleHooks",
+           "warm_up_planner"]

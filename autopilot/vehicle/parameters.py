@@ -27,6 +27,9 @@ Why the ranges (the paper plant: m - X_udot = 31.4 kg, Iz - N_rdot = 39 kg m^2; 
 - failsafes: FS_STATE_TMO 0.05 .. 10 s (10 states at 200 Hz, so a loaded machine does not
   trip it; 10 s is 25 m without control at 2.5 m/s, longer turns the failsafe off in
   effect); FS_GCS_TMO 2 .. 600 s (two 1 Hz heartbeats; ten minutes).
+- guidance (GUID_*, LOIT_RADIUS_M): the guidance's own ranges
+  (:data:`autopilot.guidance.limits.LIMIT_RANGES`), which keep every plan within the
+  planner's budget;
 - the rest: see each parameter's ``why`` (docs/sitl.md lists them).
 
 Naming: ``<SCHEME>_<FIELD>`` for law gains (TSMC_W1, FTSMC_ALPHA1, NTSMC_C2, SMC_LAMBDA1,
@@ -45,6 +48,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from autopilot.control.gains import SCHEMES
+from autopilot.guidance.limits import LIMIT_RANGES
 from autopilot.validation import ParameterError
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
 
@@ -178,10 +182,10 @@ _RANGES = {
 
 
 def build_specs(settings: AutopilotSettings,
-                guidance_params: Mapping[str, str] | None = None,
-                guidance_ranges: Mapping[str, Range] | None = None) -> list[ParamSpec]:
+                guidance_params: Mapping[str, str] | None = None) -> list[ParamSpec]:
     """All parameters, in a stable order. ``guidance_params`` maps parameter ids to fields
-    of ``settings.guidance``, ``guidance_ranges`` those fields to their ranges."""
+    of ``settings.guidance``; their ranges are the guidance's own
+    (:data:`autopilot.guidance.limits.LIMIT_RANGES`)."""
     r = _RANGES
     specs: list[ParamSpec] = [
         ParamSpec("CTRL_SCHEME", lambda s: float(SCHEMES.index(s.scheme)),
@@ -216,11 +220,9 @@ def build_specs(settings: AutopilotSettings,
     for scheme in SCHEMES:
         for f in dataclasses.fields(type(settings.laws[scheme].gains)):
             specs.append(_law_param(scheme, f.name, f.type in (int, "int")))
-    ranges = guidance_ranges or {}
     for pid, field in (guidance_params or {}).items():
-        if field not in ranges:
-            raise ValueError(f"guidance parameter {pid}: no range for {field}")
-        specs.append(_sub(pid, "guidance", field, f"guidance {field}", ranges[field]))
+        specs.append(_sub(pid, "guidance", field, f"guidance {field}",
+                          Range(*LIMIT_RANGES[field])))
     for sp in specs:
         assert len(sp.name) <= 16, sp.name
         value = sp.get(settings)
