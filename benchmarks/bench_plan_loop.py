@@ -13,7 +13,9 @@ Cases: the :class:`~autopilot.vehicle.planning.ProcessPlanner` the shell uses, t
 :class:`~autopilot.vehicle.planning.ThreadPlanner` (a thread sharing the interpreter, at
 Python's 5 ms switch interval and at 0.5 ms), and no plan at all.
 
-    python benchmarks/bench_plan_loop.py [--waypoints 200]
+    python benchmarks/bench_plan_loop.py [--waypoints 500] [--repeat 3]
+
+500 waypoints is the vehicle's largest mission (``max_mission_items``).
 """
 
 from __future__ import annotations
@@ -36,11 +38,11 @@ DT = 0.005
 
 
 def lawnmower(n: int, seed: int = 1) -> Mission:
-    """``n`` waypoints within 4 km of the origin, 20-300 m apart, random turns."""
+    """``n`` waypoints within 4 km of the origin, 20-120 m apart, random turns."""
     rng = random.Random(seed)
     pts, p = [], (0.0, 0.0)
     for _ in range(n):
-        d, a = rng.uniform(20.0, 300.0), rng.uniform(-math.pi, math.pi)
+        d, a = rng.uniform(20.0, 120.0), rng.uniform(-math.pi, math.pi)
         q = (p[0] + d * math.cos(a), p[1] + d * math.sin(a))
         if math.hypot(*q) > 4000:
             q = (p[0] - d * math.cos(a), p[1] - d * math.sin(a))
@@ -54,7 +56,8 @@ def pct(values: list[float], q: float) -> float:
     return s[min(len(s) - 1, int(q * len(s)))]
 
 
-def run(mission: Mission, planner_cls, switch_s: float, plan: bool) -> str:
+def run(mission: Mission, planner_cls, switch_s: float, plan: bool,
+        repeat: int) -> str:
     v = load_vehicle("remus100-paper")
     missions = MissionService.default(v)
     planner = planner_cls()
@@ -95,24 +98,30 @@ def run(mission: Mission, planner_cls, switch_s: float, plan: bool) -> str:
     core.set_mode(Mode.LOITER)
     for _ in range(40):
         state()
-    plan_s = 0.0
-    if plan:
-        core.start_mission(None)
-        plan_running = True
-        start = time.perf_counter()
-        while core.nav is None or core.nav.label != "mission":
-            state()
-            if time.perf_counter() - start > 60:
-                return "plan not ready after 60 s"
-        plan_s = time.perf_counter() - start
-    else:
-        plan_running = True
-        for _ in range(400):
-            state()
+    plan_s = []
+    for _ in range(repeat):
+        if plan:
+            core.start_mission(0 if core.mode is Mode.AUTO else None)
+            plan_running = True
+            start = time.perf_counter()
+            before = core.nav
+            while core.nav is before:
+                state()
+                if time.perf_counter() - start > 60:
+                    return "plan not ready after 60 s"
+            plan_s.append(time.perf_counter() - start)
+            plan_running = False
+            for _ in range(20):
+                state()
+        else:
+            plan_running = True
+            for _ in range(200):
+                state()
     planner.close()
     sys.setswitchinterval(0.005)
     ms = 1e3
-    return (f"plan {plan_s:6.3f} s, {len(steps):5d} states: late p50 {pct(late, .5) * ms:.3f} "
+    plan_txt = f"{max(plan_s):6.3f}" if plan_s else "  none"
+    return (f"plan (max) {plan_txt} s, {len(steps):5d} states: late p50 {pct(late, .5) * ms:.3f} "
             f"p99 {pct(late, .99) * ms:.3f} max {max(late) * ms:.3f} ms; step p50 "
             f"{pct(steps, .5) * ms:.3f} p99 {pct(steps, .99) * ms:.3f} max "
             f"{max(steps) * ms:.3f} ms")
@@ -120,16 +129,18 @@ def run(mission: Mission, planner_cls, switch_s: float, plan: bool) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--waypoints", type=int, default=200)
+    ap.add_argument("--waypoints", type=int, default=500)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     mission = lawnmower(args.waypoints)
-    print(f"{args.waypoints}-waypoint mission, states every {DT * 1e3:g} ms of wall time")
+    print(f"{args.waypoints}-waypoint mission planned {args.repeat} times, states every "
+          f"{DT * 1e3:g} ms of wall time")
     for label, cls, switch_s, plan in (
             ("process                 ", ProcessPlanner, 0.005, True),
             ("thread, switch 5 ms     ", ThreadPlanner, 0.005, True),
             ("thread, switch 0.5 ms   ", ThreadPlanner, 0.0005, True),
             ("no plan                 ", ProcessPlanner, 0.005, False)):
-        print(f"{label}: {run(mission, cls, switch_s, plan)}", flush=True)
+        print(f"{label}: {run(mission, cls, switch_s, plan, args.repeat)}", flush=True)
     return 0
 
 

@@ -9,12 +9,15 @@ value or raises; its ``done`` callback gets a :class:`PlanOutcome` on the thread
 
 - :class:`ProcessPlanner` (the process shell's): a worker *process* and a queue of at most
   ``max_jobs`` jobs (picklable: ``functools.partial`` of module functions). A worker
-  thread would share the interpreter with the loop, and single calls of the planner hold
-  it for tens of milliseconds (numpy's ``tolist`` of a long plan, LAPACK's banded solve
-  through f2py, large temporaries): measured with ``benchmarks/bench_plan_loop.py``, a
-  200-waypoint plan on a thread delayed states by up to 80 ms. In a process the loop only
-  unpickles the answer (arrays and small lists: milliseconds), on a reader thread. A job
-  not answered within ``timeout_s`` restarts the worker and fails with that reason.
+  thread shares the interpreter with the loop: the loop then waits for it up to Python's
+  switch interval (5 ms, a whole control period) and through every single call that holds
+  it (before the reference made its rows lazily, one ``tolist`` of a 200-waypoint plan held
+  it 83 ms; LAPACK's banded solve through f2py holds it too). Measured on a 14 000-segment
+  go-to (near the planner's budget): on a thread the loop woke up to 5.1 ms late; from the
+  process its only cost is unpickling the answer, 0.9 - 3.4 ms, on a reader thread
+  (``benchmarks/bench_plan_loop.py`` measures the loop while plans are made). A process
+  also bounds what a plan can do to the vehicle: a job not answered within ``timeout_s``
+  restarts the worker and fails with that reason.
 - :class:`ThreadPlanner`: the same on a thread (jobs need not be picklable; tests).
 - :class:`InlinePlanner` (tests, sans-IO use): runs a job when it is submitted and hands
   its outcome to the next :meth:`poll`, so a core driven step by step sees the same order
