@@ -149,7 +149,7 @@ class StateStore:
         self.dir = Path(directory)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.log = log
-        self._latest: dict[str, str] = {}          # file name -> text to write
+        self._latest: dict[str, Callable[[], dict[str, Any]]] = {}   # file -> its content
         self._lock = threading.Lock()
         self._wake: queue.Queue[str | None] | None = None
         self._thread: threading.Thread | None = None
@@ -220,18 +220,20 @@ class StateStore:
 
     # -- writing (beside the loop) ------------------------------------------------------------
     def save_params(self, values: Mapping[str, float]) -> None:
-        self._queue(PARAMS_FILE, {"kind": PARAMS_KIND, "version": VERSION,
-                                  "saved_utc": _utc_stamp(),
-                                  "params": {k: float(v) for k, v in values.items()}})
+        params = {k: float(v) for k, v in values.items()}
+        self._queue(PARAMS_FILE, lambda: {"kind": PARAMS_KIND, "version": VERSION,
+                                          "saved_utc": _utc_stamp(), "params": params})
 
     def save_mission(self, items: tuple[MissionItem, ...]) -> None:
-        self._queue(MISSION_FILE, {"kind": MISSION_KIND, "version": VERSION,
-                                   "saved_utc": _utc_stamp(), "items": encode_items(items)})
+        items = tuple(items)        # immutable items: encoded on the writer's thread
+        self._queue(MISSION_FILE, lambda: {"kind": MISSION_KIND, "version": VERSION,
+                                           "saved_utc": _utc_stamp(),
+                                           "items": encode_items(items)})
 
-    def _queue(self, name: str, data: dict[str, Any]) -> None:
-        text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    def _queue(self, name: str, content: Callable[[], dict[str, Any]]) -> None:
+        """Queue the content of file ``name`` (built and written on the writer thread)."""
         with self._lock:
-            self._latest[name] = text
+            self._latest[name] = content
         if self._wake is None:
             self._write(name)
         else:
@@ -239,12 +241,13 @@ class StateStore:
 
     def _write(self, name: str) -> None:
         with self._lock:
-            text = self._latest.pop(name, None)
-        if text is None:
+            content = self._latest.pop(name, None)
+        if content is None:
             return                      # written already with a later content
         try:
-            write_atomically(self.dir / name, text)
-        except OSError as exc:
+            write_atomically(self.dir / name,
+                             json.dumps(content(), indent=1, allow_nan=False) + "\n")
+        except (OSError, ValueError) as exc:
             self.log(f"state: cannot write {self.dir / name}: {exc}")
 
     def _writer(self) -> None:
