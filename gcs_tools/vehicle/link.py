@@ -113,15 +113,25 @@ class VehicleLink:
 
     def command(self, cmd: int, *params: float, timeout: float = 3.0, retries: int = 3) -> int:
         """COMMAND_LONG with retries (confirmation counts up); the MAV_RESULT of the
-        vehicle's COMMAND_ACK, or -1 if none came."""
+        vehicle's COMMAND_ACK, or -1 if none came. MAV_RESULT_TEMPORARILY_REJECTED ("retrying
+        later should work", common.xml; e.g. arming before the vehicle's first state) is
+        retried every 0.1 s until ``timeout`` has passed, then returned."""
         p = [float(v) for v in params] + [0.0] * (7 - len(params))
-        for attempt in range(retries):
+        deadline = time.monotonic() + timeout
+        attempt = 0
+        while attempt < retries:
             self.send(self.mav.command_long_encode(self.target[0], self.target[1], cmd,
                                                    attempt, *p))
             ack = self.wait_type("COMMAND_ACK", timeout / retries, src=self.target[0],
                                  where=lambda m: m.command == cmd)
-            if ack is not None:
+            if ack is None:
+                attempt += 1
+                continue
+            if ack.result != mav.MAV_RESULT_TEMPORARILY_REJECTED \
+                    or time.monotonic() + 0.1 > deadline:
                 return ack.result
+            self.poll(0.1)
+            attempt = 0                 # a new command, not a retransmission
         return -1
 
     def param_set(self, name: str, value: float, timeout: float = 3.0, retries: int = 3):
