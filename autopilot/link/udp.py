@@ -278,14 +278,16 @@ class MavUdp:
 
     def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0) -> Iterator[bytes]:
         """Yield waiting datagrams, waiting up to ``timeout`` s for the first one (the first
-        ``spin_s`` of it polling, see :func:`wait_readable`).
+        ``spin_s`` of it polling, see :func:`wait_readable`); with a verifier, each is
+        reduced to its accepted frames (see the class) and dropped if none is left."""
+        return self._datagrams(timeout, spin_s, None)
 
-        Datagrams for which ``self.skip(data)`` is true are dropped undecoded (a ground
-        station that does not need the sim's 200 Hz state can save most of its CPU); with
-        a verifier, what remains is reduced to its accepted frames (see the class)."""
+    def _datagrams(self, timeout: float, spin_s: float,
+                   skip: Callable[[bytes], bool] | None) -> Iterator[bytes]:
+        """:meth:`datagrams`, dropping first (unverified, uncounted) those ``skip`` is
+        true for."""
         if timeout > 0 and not wait_readable(self.sock, timeout, spin_s):
             return
-        skip = self.skip
         verify = self.verifier.filter if self.verifier is not None else None
         while True:
             try:
@@ -316,9 +318,13 @@ class MavUdp:
 
     def recv(self, timeout: float = 0.0) -> list:
         """Decoded messages of all waiting datagrams (waits up to ``timeout`` s), of those
-        :meth:`datagrams` passes on."""
+        :meth:`datagrams` passes on.
+
+        Datagrams for which ``self.skip(data)`` is true are dropped undecoded and before
+        any verification (a ground station that does not need the sim's 200 Hz state can
+        save most of its CPU)."""
         out: list = []
-        for data in self.datagrams(timeout):
+        for data in self._datagrams(timeout, 0.0, self.skip):
             out.extend(self.decode(data))
         return out
 
