@@ -82,6 +82,39 @@ def test_signed_encoders_equal_signing_the_unsigned_frames_and_pymavlink_verifie
         assert fastcodec.decode_hil(signed_hil) == fastcodec.decode_hil(plain_hil)
 
 
+def test_logger_and_live_decoders_read_signed_traffic_as_unsigned():
+    """auv-gcs log and live decode (unverified) every frame of a signed network the same
+    as its unsigned form: the JSON of the fields, the sim-time channel messages."""
+    from gcs_tools.foxglove.live import LiveRouter, LiveSettings
+    from gcs_tools.mavjson.codec import FrameDecoder
+    rng = random.Random(3)
+    tx = mav.MAVLink(None, 1, 1)
+    signer = Signer(KEY, SigningClock(WallClock()), 9)
+    plain, signed = [], []
+    for k in range(40):
+        msgs = (mav.MAVLink_heartbeat_message(12, 0, 129, 3, 4, 3),
+                mav.MAVLink_local_position_ned_message(5 * k, rng.uniform(-9, 9), 0.5, 0.0,
+                                                       rng.uniform(-1, 1), 0.0, 0.0),
+                mav.MAVLink_statustext_message(6, b"waypoint 2 reached", 0, 0))
+        tx.seq = k
+        datagram = b"".join(m.pack(tx) for m in msgs)
+        plain.append(datagram)
+        signed.append(signer.sign_datagram(datagram))
+    a, b = FrameDecoder(), FrameDecoder()
+    for p, q in zip(plain, signed, strict=True):
+        fa, fb = a.decode(p), b.decode(q)
+        assert len(fa) == 3
+        assert [(f.sysid, f.compid, f.seq, f.codec.name, f.codec.json_bytes(f.values))
+                for f in fa] == [(f.sysid, f.compid, f.seq, f.codec.name,
+                                  f.codec.json_bytes(f.values)) for f in fb]
+    assert a.bad_frames == b.bad_frames == 0
+    ra, rb = LiveRouter(LiveSettings()), LiveRouter(LiveSettings())
+    out_a = [[(c.topic, t, pl) for c, t, pl in ra.feed(p, 0.1 * i)] for i, p in enumerate(plain)]
+    out_b = [[(c.topic, t, pl) for c, t, pl in rb.feed(q, 0.1 * i)]
+             for i, q in enumerate(signed)]
+    assert out_a == out_b and any(out_a)
+
+
 # --- the verifier's short paths -----------------------------------------------------------
 
 def _two(signer: Signer, t_ms: int = 5) -> bytes:
