@@ -94,10 +94,9 @@ with the time.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from enum import IntEnum
 from math import copysign, cos, isfinite, sin, tanh
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 from autopilot.control.gains import (
     ControllerConfig,
@@ -185,11 +184,11 @@ def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
     """
     kk = _kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)
     if not (k.compensation and (k.ki > 0.0 or k.kv > 0.0)):
-        return Kinematics(*kk[:8])
+        return Kinematics(kk[0], kk[1], kk[2], kk[3], kk[4], kk[5], kk[6], kk[7])
     uc, vc, ur, vr, gu, gv, _, _ = _current(k.ki, k.kv, current[0], current[1], gate[0],
                                             gate[1], kk[8], kk[9], x, ref, kk[5])
     v1 = p.M2 * (p.Yv_kg_s * vr + p.a13 * ur * x[5]) - x[5] * uc + gv
-    return Kinematics(*kk[:6], v1, v1 - kk[3])
+    return Kinematics(kk[0], kk[1], kk[2], kk[3], kk[4], kk[5], v1, v1 - kk[3])
 
 
 def _current(ki, kv, cx, cy, su, pv, c, s, x, ref, ev):
@@ -271,7 +270,11 @@ def surfaces(cfg: ControllerConfig, p: VehicleParams, ref: RefSample, x: State,
     return eu + g.lambda1 * eu_int, ev1 + g.lambda2 * ev    # linear; not in the paper
 
 
-LawFn = Callable[[RefSample, State, float, float], LawOutput]
+class LawFn(Protocol):
+    """A compiled law step (see :func:`make_law`)."""
+
+    def __call__(self, ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
+                 cy: float = 0.0, su: float = 0.0, pv: float = 1.0, /) -> LawOutput: ...
 
 
 def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:

@@ -84,7 +84,8 @@ SHAFT_RPM_BOUND = 1e5
 
 
 class _HasActuators(Protocol):
-    actuators: object | None
+    @property
+    def actuators(self) -> object | None: ...
 
 
 def _clip1(x: float) -> float:

@@ -2,6 +2,13 @@
 
     auv-autopilot --scheme tsmc                    # join 127.0.0.1:14550, wait for a mission
     auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
+    auv-autopilot --state-dir ~/.auv-autopilot     # keep parameters and mission
+    auv-autopilot --signing-key run.key            # signed MAVLink 2 (docs/signing.md)
+
+The shell survives any exception raised while one input is handled (a message, a state,
+a tick): it prints the traceback on stderr, the core counts it (NAMED_VALUE_FLOAT
+``hdl_err``) and says so (STATUSTEXT), and the loop goes on with the next input.
+Plans are made in a worker process (:class:`autopilot.vehicle.planning.ProcessPlanner`).
 """
 
 from __future__ import annotations
@@ -11,17 +18,23 @@ import os
 import signal
 import sys
 import time
-from collections.abc import Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.control.gains import SCHEMES, load_gains
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
+from autopilot.link.signing import KeyFileError, load_key
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from autopilot.vehicle.core import AutopilotCore, HilSender
-from autopilot.vehicle.mission_service import MissionService
+from autopilot.vehicle.mission_service import MissionService, warm_up_planner
+from autopilot.vehicle.persistence import StateStore, restore
+from autopilot.vehicle.planning import Planner, ProcessPlanner
 from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
 
 
@@ -30,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--scheme", choices=SCHEMES, default="tsmc", help="control law")
     ap.add_argument("--connect", default="127.0.0.1:14550", metavar="HOST:PORT",
                     help="the sim's UDP port to join (loopback only; default 127.0.0.1:14550)")
+    ap.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                    help="MAVLink 2 signing key file (auv-gcs keygen): sign everything sent, "
+                         "accept only messages signed with it (docs/signing.md)")
     ap.add_argument("--vehicle", default="remus100-paper",
                     help="nominal model: vehicle name or YAML path")
     ap.add_argument("--gains", type=Path, default=None, metavar="YAML",
@@ -48,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
+    ap.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
+                    help="keep the parameters set and the accepted mission in DIR, restored "
+                         "at start (disarmed, STANDBY); see docs/sitl.md")
     ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
                     help="in lockstep (states closer than 1 ms apart) busy-poll up to US "
                          "microseconds for the next state before sleeping (default 200; 0 = off)")
@@ -59,7 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def build_core(args, send, log, send_hil: HilSender | None = None) -> AutopilotCore:
+def build_core(args, send, log, send_hil: HilSender | None = None,
+               planner: Planner | None = None, store: StateStore | None = None
+               ) -> AutopilotCore:
     """Settings, nominal model and mission service from the command line; raises
     ParameterError."""
     vehicle = load_vehicle(args.vehicle)
@@ -72,7 +93,56 @@ def build_core(args, send, log, send_hil: HilSender | None = None) -> AutopilotC
         origin_lon_deg=args.origin[1], guidance=missions.limits)
     analytic = paper_reference(args.reference) if args.reference else None
     return AutopilotCore(settings, vehicle, send, missions=missions, analytic=analytic,
-                         autostart=args.autostart, log=log, send_hil=send_hil)
+                         autostart=args.autostart, log=log, send_hil=send_hil,
+                         planner=planner, store=store)
+
+
+def guarded(core: AutopilotCore, where: str, fn: Callable[..., object], *args) -> bool:
+    """``fn(*args)``; an exception is printed with its traceback on stderr, counted and
+    reported by the core (:meth:`AutopilotCore.handler_failed`), and not raised. Returns
+    whether ``fn`` returned normally."""
+    try:
+        fn(*args)
+        return True
+    except Exception as exc:
+        print(f"auv-autopilot: exception in {where}:", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        try:
+            core.handler_failed(where, exc)
+        except Exception:                   # reporting must not stop the loop either
+            traceback.print_exc(file=sys.stderr)
+        return False
+
+
+def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: bytes,
+                   now: Callable[[], float],
+                   handle: Callable[[object, float], None] | None = None) -> bool:
+    """One datagram: the sim's state (read with the fast codec) or MAVLink messages
+    (``decode``), each handled on its own (by ``handle``, default ``core.handle``; a
+    signed link gives :func:`signed_handler`'s), guarded (:func:`guarded`). Returns
+    whether it was a state."""
+    if handle is None:
+        handle = core.handle
+    state = fastcodec.decode_state(data, ids.SIM_SYSID)
+    if state is not None:
+        t_ms, px, py, vx, vy, yaw, yawspeed = state
+        if not guarded(core, "state", core.on_state, t_ms, px, py, vx, vy, yaw, yawspeed,
+                       now()):
+            guarded(core, "state recovery", core.recover_state, t_ms)
+        return True
+    msgs: list = []
+    if not guarded(core, "decode", lambda: msgs.extend(decode(data))):
+        return False
+    for msg in msgs:
+        guarded(core, _msg_name(msg), handle, msg, now())
+    return False
+
+
+def _msg_name(msg) -> str:
+    try:
+        return str(msg.get_type())
+    except Exception:
+        return "message"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,22 +155,34 @@ def main(argv: list[str] | None = None) -> int:
         lambda text: print(f"auv-autopilot: {text}", file=sys.stderr, flush=True))
     try:
         host, port = parse_endpoint(args.connect, ids.DEFAULT_PORT)
-    except ValueError as exc:
+        key = load_key(args.signing_key) if args.signing_key is not None else None
+    except (ValueError, KeyFileError) as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
         return 2
-    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+    link = MavUdp((host, port), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, key=key)
     out = FrameBatcher(link)
     mav = link.mav
 
+    signer = link.signer
+
     def send_hil(time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
-        # Alone and at once (not batched): the sim's lockstep waits for it.
-        link.send_bytes(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
-                                             time_usec, controls, mode, flags))
+        # Alone and at once (not batched): the sim's lockstep waits for it. Signed (with a
+        # key) as it is encoded.
+        link.send_raw(fastcodec.encode_hil(mav.seq, ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                           time_usec, controls, mode, flags, signer))
         mav.seq = (mav.seq + 1) % 256
+    store = None
+    planner = ProcessPlanner(warm_up=warm_up_planner)
     try:
-        core = build_core(args, out.add, log, send_hil)
-    except ParameterError as exc:
+        if args.state_dir is not None:
+            store = StateStore(args.state_dir, log=lambda text: print(
+                f"auv-autopilot: {text}", file=sys.stderr, flush=True))
+        core = build_core(args, out.add, log, send_hil, planner=planner, store=store)
+        if store is not None:
+            restore(core, store)
+    except (ParameterError, OSError) as exc:
         print(f"auv-autopilot: error: {exc}", file=sys.stderr)
+        planner.close()
         link.close()
         return 2
     if args.cpu is not None:
@@ -116,31 +198,38 @@ def main(argv: list[str] | None = None) -> int:
         running = False
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}")
+    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}"
+        + (", signed" if key is not None else ""))
     mono = time.monotonic
     spin_s, spin = args.spin_us * 1e-6, 0.0
     last_state = -1.0
+    handle = core.handle if key is None else signed_handler(core)
+    next_report = 0.0 if key is not None else float("inf")
     try:
         while running:
-            core.tick(mono())
+            now = mono()
+            guarded(core, "tick", core.tick, now)
+            if now >= next_report:      # rejected messages: a text at most every 10 s
+                next_report = now + 1.0
+                report = link.signing_report(now)
+                if report is not None:
+                    guarded(core, "signing report", core.statustext, report,
+                            mavlink2.MAV_SEVERITY_WARNING)
             for data in link.datagrams(timeout=0.02, spin_s=spin):
-                state = fastcodec.decode_state(data, ids.SIM_SYSID)
-                if state is not None:
+                if serve_datagram(core, link.decode, data, mono, handle):
                     now = mono()
                     # States closer than 1 ms apart: lockstep (or a fast speed-up), where
                     # the next one follows our command within microseconds; poll for it.
                     spin = spin_s if now - last_state < LOCKSTEP_GAP_S else 0.0
                     last_state = now
-                    t_ms, px, py, vx, vy, yaw, yawspeed = state
-                    core.on_state(t_ms, px, py, vx, vy, yaw, yawspeed, now)
                     if args.timing:
                         stamps.append(now)
-                else:
-                    for msg in link.decode(data):
-                        core.handle(msg, mono())
-                out.flush()
-            out.flush()
+                guarded(core, "send", out.flush)
+            guarded(core, "send", out.flush)
     finally:
+        planner.close()
+        if store is not None:
+            store.close()
         link.close()
     if args.timing:
         print(timing_report(stamps, 1.0 / args.rate_hz), file=sys.stderr, flush=True)
@@ -148,6 +237,22 @@ def main(argv: list[str] | None = None) -> int:
 
 
 LOCKSTEP_GAP_S = 1e-3
+SETUP_SIGNING_REFUSED = ("SETUP_SIGNING refused: the signing key is set only at start "
+                         "(--signing-key)")
+
+
+def signed_handler(core: AutopilotCore):
+    """``core.handle`` for a signed link (whose messages all verified): SETUP_SIGNING for
+    this vehicle is refused with a STATUSTEXT, never applied. A new key from the air would
+    cut the vehicle off the sim and the tools that share the key file, and the all-zero
+    key would turn signing off (docs/signing.md)."""
+    def handle(msg, wall: float) -> None:
+        if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
+            if msg.target_system in (0, ids.VEHICLE_SYSID):
+                core.statustext(SETUP_SIGNING_REFUSED, mavlink2.MAV_SEVERITY_WARNING)
+            return
+        core.handle(msg, wall)
+    return handle
 
 
 class FrameBatcher:

@@ -25,11 +25,12 @@ def connect(args):
         host, port = parse_endpoint(args.udp, 14550)
     except ValueError as exc:
         raise CommandError(str(exc)) from None
-    link = VehicleLink(port, host)
+    link = VehicleLink(port, host, key=getattr(args, "key", None))
     if link.wait_vehicle(args.timeout) is None:
         link.close()
         raise CommandError(f"no vehicle heartbeat on {host}:{port} within {args.timeout:g} s "
-                           "(is auv-sim running, and auv-autopilot joined to it?)")
+                           "(is auv-sim running, and auv-autopilot joined to it? with the "
+                           "same --signing-key, if either has one?)")
     return link
 
 
@@ -38,7 +39,10 @@ def _command(args, cmd: int, *params: float, what: str) -> int:
     with connect(args) as link:
         res = link.command(cmd, *params)
         if res == -1:
-            raise CommandError(f"{what}: no COMMAND_ACK from the vehicle")
+            raise CommandError(f"{what}: no COMMAND_ACK from the vehicle"
+                               + ("" if getattr(args, "key", None) is not None else
+                                  " (a vehicle started with --signing-key ignores unsigned "
+                                  "commands)"))
         name = result_name("MAV_RESULT", res)
         if res != 0:
             detail = f" ({link.last_status})" if link.last_status else ""
@@ -74,6 +78,19 @@ def run_start(args) -> int:
     return _command(args, mav.MAV_CMD_MISSION_START, float(args.first), 0.0, what="start")
 
 
+def mission_words(mc) -> str:
+    """MISSION_CURRENT in words: "none" without a mission (total UINT16_MAX or 0, or
+    MISSION_STATE_NO_MISSION), else the current item (seq) of the total and the state."""
+    from pymavlink.dialects.v20 import common as mav
+    state = getattr(mc, "mission_state", 0)
+    if mc.total in (0, 0xFFFF) or state == mav.MISSION_STATE_NO_MISSION:
+        return "none"
+    words = {mav.MISSION_STATE_NOT_STARTED: "not started", mav.MISSION_STATE_ACTIVE: "active",
+             mav.MISSION_STATE_PAUSED: "paused", mav.MISSION_STATE_COMPLETE: "complete"}
+    text = f"item {mc.seq} of {mc.total}"
+    return f"{text}, {words[state]}" if state in words else text
+
+
 def status_lines(link, window_s: float = 1.5) -> list[str]:
     """Mode, armed, mission item, position and last STATUSTEXT from ``window_s`` of traffic."""
     from autopilot.link import ids
@@ -93,7 +110,7 @@ def status_lines(link, window_s: float = 1.5) -> list[str]:
                      f" ({'armed' if armed else 'disarmed'})")
     mc = latest.get("MISSION_CURRENT")
     if mc is not None:
-        lines.append(f"mission   item {mc.seq} of {mc.total}")
+        lines.append(f"mission   {mission_words(mc)}")
     lp = latest.get("LOCAL_POSITION_NED")
     att = latest.get("ATTITUDE")
     if lp is not None:

@@ -11,6 +11,8 @@ tens of thousands of datagrams a second, more than pymavlink can decode; a groun
 that decoded them fell behind by seconds and missed the vehicle's mission requests. The
 vehicle's own telemetry (system 1) carries the state a ground station needs; the logger
 records the loop. ``skip_sim_stream=False`` keeps everything (tests of the sim use it).
+
+With ``key`` it signs what it sends and keeps only what verifies (:class:`MavUdp`).
 """
 
 from __future__ import annotations
@@ -37,8 +39,9 @@ class VehicleLink:
     def __init__(self, port: int, host: str = "127.0.0.1", sysid: int = ids.GCS_SYSID,
                  compid: int = ids.GCS_COMPID, target: tuple[int, int] = (ids.VEHICLE_SYSID,
                                                                           ids.VEHICLE_COMPID),
-                 heartbeat_type: int = mav.MAV_TYPE_GCS, skip_sim_stream: bool = True) -> None:
-        self.link = MavUdp((host, port), sysid, compid)
+                 heartbeat_type: int = mav.MAV_TYPE_GCS, skip_sim_stream: bool = True,
+                 key: bytes | None = None) -> None:
+        self.link = MavUdp((host, port), sysid, compid, key=key)
         if skip_sim_stream:
             self.link.skip = is_lockstep_traffic
         self.mav = self.link.mav
@@ -110,15 +113,25 @@ class VehicleLink:
 
     def command(self, cmd: int, *params: float, timeout: float = 3.0, retries: int = 3) -> int:
         """COMMAND_LONG with retries (confirmation counts up); the MAV_RESULT of the
-        vehicle's COMMAND_ACK, or -1 if none came."""
+        vehicle's COMMAND_ACK, or -1 if none came. MAV_RESULT_TEMPORARILY_REJECTED ("retrying
+        later should work", common.xml; e.g. arming before the vehicle's first state) is
+        retried every 0.1 s until ``timeout`` has passed, then returned."""
         p = [float(v) for v in params] + [0.0] * (7 - len(params))
-        for attempt in range(retries):
+        deadline = time.monotonic() + timeout
+        attempt = 0
+        while attempt < retries:
             self.send(self.mav.command_long_encode(self.target[0], self.target[1], cmd,
                                                    attempt, *p))
             ack = self.wait_type("COMMAND_ACK", timeout / retries, src=self.target[0],
                                  where=lambda m: m.command == cmd)
-            if ack is not None:
+            if ack is None:
+                attempt += 1
+                continue
+            if ack.result != mav.MAV_RESULT_TEMPORARILY_REJECTED \
+                    or time.monotonic() + 0.1 > deadline:
                 return ack.result
+            self.poll(0.1)
+            attempt = 0                 # a new command, not a retransmission
         return -1
 
     def param_set(self, name: str, value: float, timeout: float = 3.0, retries: int = 3):
