@@ -204,6 +204,7 @@ def mission_metrics(mission: Mission, ref: MissionReference, r: RunResult,
         items.append({
             "seq": seq, "kind": item.kind, "north_m": item.north_m, "east_m": item.east_m,
             "acceptance_radius_m": radius,
+            "loiter_radius_m": item.radius_m if isinstance(item, Loiter) else None,
             "planned_arrival_s": plan.arrival_s, "arrival_s": reached.get(seq),
             "completed_s": completed.get(seq),
             "closest_m": float(d.min()) if d.size else None,

@@ -82,5 +82,7 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
         k = start_ms + int(round(it["arrival_s"] * 1000 / 5)) * 5
         near = [truth[j] for j in range(k - 25, k + 30, 5) if j in truth]
         assert near, it
-        d = min(math.hypot(p[0] - it["north_m"], p[1] - it["east_m"]) for p in near)
+        circle = it["loiter_radius_m"] or 0.0     # a loiter is reached at its circle
+        d = min(abs(math.hypot(p[0] - it["north_m"], p[1] - it["east_m"]) - circle)
+                for p in near)
         assert d <= it["acceptance_radius_m"] + 0.05, (it, d)
