@@ -3,6 +3,8 @@
     python benchmarks/bench_sitl.py              # all placements, median of 5 runs each
     python benchmarks/bench_sitl.py --repeats 1  # quicker, noisier
     python benchmarks/bench_sitl.py --signing    # also the lockstep signed (issue 12)
+    python benchmarks/bench_sitl.py --vehicles remus100-paper,remus100-prestero-2001
+                                                 # the truth model beside the paper's (issue 11)
 
 Prints, side by side in one run, for each placement of the two processes (both on one
 CPU; one CPU each; left to the scheduler) and the way they wait for a datagram there
@@ -24,7 +26,13 @@ given one signing key (MAVLink 2 signing, docs/signing.md), so the two share the
 machine's load as far as possible; the table adds the signed speed and its ratio to the
 unsigned one of the same placement (medians of the runs).
 
+With ``--vehicles`` each placement runs the lockstep once per vehicle, interleaved: the
+same name for the sim's plant and the autopilot's nominal model (a truth model of
+``sim/vehicles`` with its gains file ``autopilot/control/gains-NAME.yaml`` where one is
+shipped), one row per placement and vehicle.
+
 Targets (issue 4): >= 50x real time, >= 0.5 of the ceiling, p99 jitter < 1 ms.
+Target (issue 11): >= 50x real time on remus100-prestero-2001 (rudder and propeller).
 Target (issue 12): signed lockstep >= 0.8 of unsigned.
 """
 
@@ -40,7 +48,8 @@ import sys
 import tempfile
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
 from autopilot.link import fastcodec, hil  # noqa: E402
 from autopilot.link.signing import new_key, write_key  # noqa: E402
 from autopilot.link.udp import wait_readable  # noqa: E402
@@ -146,18 +155,28 @@ def _run_pair(sim_args: list[str], ap_args: list[str], timeout: float) -> tuple[
     return sim_err, ap_err
 
 
+def _vehicle_args(vehicle: str) -> tuple[list[str], list[str]]:
+    """(sim, autopilot) arguments that fly ``vehicle``: its plant, its nominal model and,
+    where shipped, its gains."""
+    gains = os.path.join(ROOT, "autopilot", "control", f"gains-{vehicle}.yaml")
+    ap = ["--vehicle", vehicle] + (["--gains", gains] if os.path.exists(gains) else [])
+    return ["--vehicle", vehicle], ap
+
+
 def lockstep(cpu_sim: int | None, cpu_ap: int | None, poll: bool,
-             duration_s: float = 60.0, key_file: str | None = None) -> tuple[float, float]:
-    """(steps per second, times real time) of a lockstep run of the paper's line (signed
-    with ``key_file`` if given)."""
+             duration_s: float = 60.0, key_file: str | None = None,
+             vehicle: str = "remus100-paper") -> tuple[float, float]:
+    """(steps per second, times real time) of a lockstep run of the paper's line on
+    ``vehicle`` (signed with ``key_file`` if given)."""
     spin = ["--spin-us", str(SPIN_S * 1e6 if poll else 0.0)]
     pin_sim = ["--cpu", str(cpu_sim)] if cpu_sim is not None else []
     pin_ap = ["--cpu", str(cpu_ap)] if cpu_ap is not None else []
     key = ["--signing-key", key_file] if key_file is not None else []
+    sim_v, ap_v = _vehicle_args(vehicle)
     sim_err, _ = _run_pair(["--lockstep", "--duration", str(duration_s), *spin, *pin_sim,
-                            *key],
+                            *key, *sim_v],
                            ["--reference", "line", "--autostart", "--quiet", *spin, *pin_ap,
-                            *key], 120)
+                            *key, *ap_v], 120)
     m = re.search(r"lockstep (\d+) steps in ([\d.]+) s wall: (\d+) steps/s, ([\d.]+)x", sim_err)
     if not m:
         raise RuntimeError(f"no lockstep figure from auv-sim:\n{sim_err}")
@@ -178,7 +197,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5, help="runs per figure (median)")
     ap.add_argument("--signing", action="store_true",
                     help="also run every lockstep case signed, side by side")
+    ap.add_argument("--vehicles", default="remus100-paper", metavar="A,B",
+                    help="vehicles flown in lockstep, side by side (default remus100-paper)")
+    ap.add_argument("--no-realtime", action="store_true", help="skip the real-time jitter run")
     args = ap.parse_args()
+    vehicles = [v for v in args.vehicles.split(",") if v]
     if (os.cpu_count() or 1) < 2:
         sys.exit("bench_sitl: needs at least 2 CPUs for the placements")
     key_dir = tempfile.TemporaryDirectory() if args.signing else None
@@ -192,46 +215,53 @@ def main() -> None:
                                  for _ in range(args.repeats))
         codec = statistics.median(ping_pong(cpu_ap, cpu_sim, spin, True)
                                   for _ in range(args.repeats))
-        runs, signed_runs = [], []
-        for _ in range(args.repeats):          # interleaved: both see the same load
-            runs.append(lockstep(cpu_sim, cpu_ap, poll))
-            if key_file is not None:
-                signed_runs.append(lockstep(cpu_sim, cpu_ap, poll, key_file=key_file))
-        runs.sort()
-        steps, speed = runs[len(runs) // 2]
-        signed = sorted(signed_runs)[len(signed_runs) // 2] if signed_runs else None
-        rows.append((label, bare, codec, steps, speed, signed))
+        runs: dict[str, list] = {v: [] for v in vehicles}
+        signed_runs: dict[str, list] = {v: [] for v in vehicles}
+        for _ in range(args.repeats):          # interleaved: all see the same load
+            for v in vehicles:
+                runs[v].append(lockstep(cpu_sim, cpu_ap, poll, vehicle=v))
+                if key_file is not None:
+                    signed_runs[v].append(lockstep(cpu_sim, cpu_ap, poll, key_file=key_file,
+                                                   vehicle=v))
+        for v in vehicles:
+            steps, speed = sorted(runs[v])[len(runs[v]) // 2]
+            signed = (sorted(signed_runs[v])[len(signed_runs[v]) // 2] if signed_runs[v]
+                      else None)
+            rows.append((label, v, bare, codec, steps, speed, signed))
         print(f"  measured: {label}", file=sys.stderr, flush=True)
     if key_dir is not None:
         key_dir.cleanup()
-    ceiling = max(r[1] for r in rows)
-    best = max(rows, key=lambda r: r[3])
+    ceiling = max(r[2] for r in rows)
     print(f"median of {args.repeats} runs each; round trips or steps per second "
           f"(us per round trip or step)")
-    print(f"{'placement, wait':22} {'ping-pong':>16} {'codec ping-pong':>22} "
+    vw = max(len(v) for v in vehicles)
+    print(f"{'placement, wait':22} {'vehicle':{vw}} {'ping-pong':>16} {'codec ping-pong':>22} "
           f"{'lockstep SITL':>16} {'x real':>7} {'/ own':>6} {'/ ceiling':>9}"
           + (f" {'signed':>16} {'x real':>7} {'/ unsigned':>10}" if args.signing else ""))
-    for label, bare, codec, steps, speed, signed in rows:
-        line = (f"{label:22} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} ({1e6 / codec:4.1f}) "
-                f"{codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) {speed:6.1f}x "
-                f"{steps / bare:6.2f} {steps / ceiling:9.2f}")
+    for label, v, bare, codec, steps, speed, signed in rows:
+        line = (f"{label:22} {v:{vw}} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} "
+                f"({1e6 / codec:4.1f}) {codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) "
+                f"{speed:6.1f}x {steps / bare:6.2f} {steps / ceiling:9.2f}")
         if signed is not None:
             line += (f" {signed[0]:8.0f} ({1e6 / signed[0]:5.1f}) {signed[1]:6.1f}x "
                      f"{signed[0] / steps:10.2f}")
         print(line)
     print(f"ceiling (fastest bare ping-pong)  {ceiling:8.0f} round trips/s")
-    print(f"fastest lockstep ({best[0]})  {best[3]:8.0f} steps/s = {best[4]:.1f}x real time"
-          f"   [target >= 50]")
-    print(f"  fraction of the ceiling         {best[3] / ceiling:8.2f}"
-          f"   [target >= 0.5]")
-    print(f"  codec-only floor / ceiling      {max(r[2] for r in rows) / ceiling:8.2f}"
+    for v in vehicles:
+        mine = [r for r in rows if r[1] == v]
+        best = max(mine, key=lambda r: r[4])
+        print(f"{v}: fastest lockstep ({best[0]})  {best[4]:8.0f} steps/s = "
+              f"{best[5]:.1f}x real time   [target >= 50]")
+        print(f"  fraction of the ceiling         {best[4] / ceiling:8.2f}   [target >= 0.5]")
+        if args.signing:
+            fastest = max(mine, key=lambda r: r[6][0])
+            print(f"  fastest signed lockstep ({fastest[0]})  {fastest[6][0]:8.0f} steps/s = "
+                  f"{fastest[6][1]:.1f}x real time; / fastest unsigned "
+                  f"{fastest[6][0] / best[4]:.2f}   [target >= 0.8]")
+    print(f"  codec-only floor / ceiling      {max(r[3] for r in rows) / ceiling:8.2f}"
           f"   (no physics, no law)")
-    if args.signing:
-        fastest = max(rows, key=lambda r: r[5][0])
-        print(f"fastest signed lockstep ({fastest[0]})  {fastest[5][0]:8.0f} steps/s = "
-              f"{fastest[5][1]:.1f}x real time; / fastest unsigned {fastest[5][0] / best[3]:.2f}"
-              f"   [target >= 0.8]")
-    print(f"real time, 200 Hz   {realtime_jitter()}   [target p99 < 1 ms]")
+    if not args.no_realtime:
+        print(f"real time, 200 Hz   {realtime_jitter()}   [target p99 < 1 ms]")
 
 
 if __name__ == "__main__":

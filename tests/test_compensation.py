@@ -222,3 +222,24 @@ def test_controller_closes_the_gate_of_a_saturated_channel_and_holds_in_fallback
 def test_bad_compensation_gains_refused(changes, field):
     with pytest.raises(ParameterError, match=field):
         KinematicGains(**changes)
+
+
+def test_the_compensation_is_a_vehicle_parameter():
+    """KIN_CUR_COMP switches the current compensation of every law (0 the paper's laws);
+    KIN_CUR_KI/KV set its gains; values outside their ranges are refused."""
+    from autopilot.vehicle.parameters import ParamTable, build_specs
+    from autopilot.vehicle.settings import AutopilotSettings
+    s = AutopilotSettings()
+    table = ParamTable(build_specs(s))
+    assert table.get(s, "KIN_CUR_COMP") == 0.0
+    on, err = table.set(s, "KIN_CUR_COMP", 1.0)
+    assert err is None
+    assert all(c.kinematics.compensation is True for c in on.laws.values())
+    for pid, bad in (("KIN_CUR_COMP", 0.5), ("KIN_CUR_COMP", 2.0), ("KIN_CUR_KI", -0.1),
+                     ("KIN_CUR_KV", 6.0)):
+        same, err = table.set(on, pid, bad)
+        assert same is on and err is not None, (pid, bad)
+    tuned, err = table.set(on, "KIN_CUR_KV", 1.5)
+    assert err is None and {c.kinematics.kv for c in tuned.laws.values()} == {1.5}
+    off, err = table.set(tuned, "KIN_CUR_COMP", 0.0)
+    assert err is None and not any(c.kinematics.compensation for c in off.laws.values())

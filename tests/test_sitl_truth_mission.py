@@ -86,3 +86,38 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
         d = min(abs(math.hypot(p[0] - it["north_m"], p[1] - it["east_m"]) - circle)
                 for p in near)
         assert d <= it["acceptance_radius_m"] + 0.05, (it, d)
+
+
+SHIPPED_MISSIONS = ("line", "square", "hairpin", "survey", "loiter")
+FAST = {("survey", "ftsmc"), ("square", "ntsmc"), ("loiter", "tsmc")}   # in the default suite
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mission, scheme", [
+    (m, s) for m in SHIPPED_MISSIONS for s in ("tsmc", "ftsmc", "ntsmc") if (m, s) not in FAST])
+def test_truth_lockstep_flies_every_shipped_mission(tmp_path, mission, scheme):
+    """Issue 11's matrix: every shipped mission x terminal scheme in lockstep on the truth
+    model (the three of the default suite above are compared with offline too): every
+    navigation item reached in order, finite states, no fallback to another law."""
+    port = free_udp_port()
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE])
+    ap = ("autopilot.vehicle.cli",
+          ["--connect", f"127.0.0.1:{port}", "--scheme", scheme, "--quiet",
+           "--vehicle", VEHICLE, "--gains", GAINS])
+    items = load_items(f"missions/{mission}.yaml")
+    with processes(sim, ap, tmp_path=tmp_path):
+        gcs = Gcs(port)
+        try:
+            assert gcs.wait_vehicle(10) is not None
+            result = upload_blocking(gcs.link, items, timeout_s=30)
+            assert result.ok, result.message
+            reached, _, _, truth, _, texts = fly(gcs, len(items), timeout=600)
+        finally:
+            gcs.close()
+    n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
+                                                    mav.MAV_CMD_NAV_LOITER_TURNS,
+                                                    mav.MAV_CMD_NAV_LOITER_TIME,
+                                                    mav.MAV_CMD_NAV_LOITER_UNLIM))
+    assert len(reached) == n_nav and reached == sorted(reached), (reached, texts)
+    assert not any("fallback" in t for t in texts), texts
+    assert truth and np.isfinite(np.array(list(truth.values()))).all()

@@ -153,6 +153,12 @@ _SHARED = {
                              "the law at cruise"),
     "ud_min_m_s": Range(0.0, 0.2, "m/s", "the laws need ud > 0; at most the lowest planned "
                         "speed, so the law flies every plan"),
+    "compensation": Range(0, 1, "", "current compensation (not in the paper): 0 off, the "
+                          "paper's laws exactly; 1 on"),
+    "ki": Range(0.0, 1.0, "1/s^2", "current estimate from the position error: above 1 the "
+                "estimate's loop is faster than the position loop's k it rides on"),
+    "kv": Range(0.0, 5.0, "1/s", "current estimate from the sway velocity error: 5 1/s takes "
+                "up a current in 0.2 s, the rudder's lag"),
 }
 _RANGES = {
     "CTRL_SCHEME": Range(0, len(SCHEMES) - 1, "", "index of tsmc, ftsmc, ntsmc, smc"),
@@ -214,6 +220,13 @@ def build_specs(settings: AutopilotSettings,
     ]
     for field in ("kx", "ky", "lx", "ly"):
         specs.append(_shared_param(f"KIN_{field.upper()}", "kinematics", field, _SHARED[field]))
+    comp = _shared_param("KIN_CUR_COMP", "kinematics", "compensation",
+                         _SHARED["compensation"])
+    specs.append(dataclasses.replace(
+        comp, set=lambda s, v, _set=comp.set: _set(s, bool(_index(v, 2))), integer=True,
+        doc="current compensation, all laws: 0 off (the paper), 1 on"))
+    specs.append(_shared_param("KIN_CUR_KI", "kinematics", "ki", _SHARED["ki"]))
+    specs.append(_shared_param("KIN_CUR_KV", "kinematics", "kv", _SHARED["kv"]))
     for name, field in (("GRD_SING_FLOOR", "singular_floor"), ("GRD_DIV_MIN", "divisor_min_m_s"),
                         ("GRD_UD_MIN", "ud_min_m_s")):
         specs.append(_shared_param(name, "guards", field, _SHARED[field]))
