@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--initial-yaw-deg", type=float, default=0.0)
+    ap.add_argument("--initial-speed", type=float, default=0.0, metavar="M_S",
+                    help="surge speed at the start, m/s (default 0: at rest; a truth model's "
+                         "shaft starts at the speed that holds it)")
     ap.add_argument("--initial-xy", type=float, nargs=2, default=(0.0, 0.0),
                     metavar=("X_M", "Y_M"))
     ap.add_argument("--position-noise-m", type=float, default=0.0)
@@ -136,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
             peer_rate_hz=args.peer_rate, peer_burst=args.peer_burst,
             origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1],
             initial_x_m=args.initial_xy[0], initial_y_m=args.initial_xy[1],
-            initial_yaw_deg=args.initial_yaw_deg, position_noise_m=args.position_noise_m,
+            initial_yaw_deg=args.initial_yaw_deg, initial_speed_m_s=args.initial_speed,
+            position_noise_m=args.position_noise_m,
             yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration,
             spin_us=args.spin_us, actuator_report_steps=args.actuator_report_steps)
         plant = make_plant(args.vehicle, current_from_args(args), args.disturbance)

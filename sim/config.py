@@ -81,6 +81,7 @@ class SimSettings:
     initial_x_m: float = 0.0
     initial_y_m: float = 0.0
     initial_yaw_deg: float = 0.0
+    initial_speed_m_s: float = 0.0
     depth_m: float = 0.0
     position_noise_m: float = 0.0
     yaw_noise_rad: float = 0.0
@@ -108,6 +109,9 @@ class SimSettings:
             fail("clock", f"one of {list(CLOCK_MODES)}", self.clock)
         require_finite(self, "origin_lat_deg", "origin_lon_deg", "initial_x_m", "initial_y_m",
                        "initial_yaw_deg", "depth_m", "position_noise_m", "yaw_noise_rad")
+        if not (math.isfinite(self.initial_speed_m_s) and 0.0 <= self.initial_speed_m_s <= 3.0):
+            fail("initial_speed_m_s", "a surge speed in 0..3 m/s (the REMUS 100 tops out at "
+                 "2.5 m/s)", self.initial_speed_m_s)
         if abs(self.origin_lat_deg) >= 89.0:
             fail("origin_lat_deg", "a latitude within +-89 deg", self.origin_lat_deg)
         if not (math.isfinite(self.spin_us) and 0.0 <= self.spin_us <= 1e6):

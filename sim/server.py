@@ -127,7 +127,7 @@ class SimServer:
         # 6 states for a force plant, 8 with the actuators (shaft, rudder) of a truth model
         self.x: Any = initial_state(plant, (
             settings.initial_x_m, settings.initial_y_m, math.radians(settings.initial_yaw_deg),
-            0.0, 0.0, 0.0))
+            settings.initial_speed_m_s, 0.0, 0.0))
         self.interface = plant.interface
         self.actuated = isinstance(plant, ActuatorPlant)
         self.sensors = SensorModel(sensors) if sensors is not None and not sensors.exact \

@@ -179,3 +179,24 @@ def test_sim_refuses_a_current_for_a_force_plant_and_both_noise_options():
                  "0.1"]) == 2
     assert main(["--vehicle", "remus100-prestero-2001", "--position-noise-m", "0.1",
                  "--position-sigma", "0.1", "--duration", "0.1"]) == 2
+
+
+def test_initial_speed_starts_the_truth_model_at_speed_with_its_shaft_at_trim():
+    """--initial-speed: the surge speed at step 0, the shaft at the speed that holds it
+    (so a steady shaft command keeps it); out-of-range speeds are refused by name."""
+    from autopilot.validation import ParameterError
+    srv = _server(initial_speed_m_s=1.5)
+    try:
+        x0 = srv.x
+        assert x0[3] == 1.5 and x0[4] == 0.0 and x0[5] == 0.0
+        rpm = srv.plant.shaft_rpm(x0)
+        assert rpm == pytest.approx(srv.plant.trim_shaft_rpm(1.5), rel=1e-9) and rpm > 0
+        frac = rpm / srv.plant.truth.propeller.max_rpm
+        for _ in range(400):        # 2 s with the shaft held: the speed holds
+            srv.step((frac, 0.0))
+        assert srv.x[3] == pytest.approx(1.5, abs=1e-3)
+    finally:
+        srv.close()
+    for bad in (-0.1, 3.5, math.nan):
+        with pytest.raises(ParameterError, match="initial_speed_m_s"):
+            SimSettings(port=free_udp_port(), initial_speed_m_s=bad)

@@ -5,9 +5,11 @@ tracking error at the same instants within 1 % of the offline run's, the same ar
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from pymavlink.dialects.v20 import common as mav
 
 from experiments.mission_run import MissionCase, run_mission
@@ -19,15 +21,24 @@ from tests.test_sitl_mission import fly
 pytestmark = pytest.mark.sitl
 
 VEHICLE = "remus100-prestero-2001"
+
+
+def sim_start(mission: str) -> list[str]:
+    """auv-sim options that start the vehicle where the mission file says (position,
+    heading, speed), as the offline run does."""
+    start = yaml.safe_load(Path(f"missions/{mission}.yaml").read_text()).get("start", {})
+    return ["--initial-xy", str(start.get("north_m", 0.0)), str(start.get("east_m", 0.0)),
+            "--initial-yaw-deg", str(start.get("heading_deg", 0.0)),
+            "--initial-speed", str(start.get("speed_m_s", 0.0))]
 GAINS = "autopilot/control/gains-remus100-prestero-2001.yaml"
 
 
-# (Missions that start at rest: the sim starts the vehicle at rest, the hairpin at speed.)
 @pytest.mark.parametrize("mission, scheme", [("survey", "ftsmc"), ("square", "ntsmc"),
                                              ("loiter", "tsmc")])
 def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
     port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE])
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE,
+                       *sim_start(mission)])
     ap = ("autopilot.vehicle.cli",
           ["--connect", f"127.0.0.1:{port}", "--scheme", scheme, "--quiet",
            "--vehicle", VEHICLE, "--gains", GAINS])
@@ -100,7 +111,8 @@ def test_truth_lockstep_flies_every_shipped_mission(tmp_path, mission, scheme):
     model (the three of the default suite above are compared with offline too): every
     navigation item reached in order, finite states, no fallback to another law."""
     port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE])
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE,
+                       *sim_start(mission)])
     ap = ("autopilot.vehicle.cli",
           ["--connect", f"127.0.0.1:{port}", "--scheme", scheme, "--quiet",
            "--vehicle", VEHICLE, "--gains", GAINS])

@@ -1029,10 +1029,12 @@ class AutopilotCore:
         old = self.settings
         self.settings = new
         if self.controller is not None and self.nav is not None:
-            eu_int = self.controller.eu_int
+            eu_int, current = self.controller.eu_int, self.controller.current
             self.controller = Controller(new.law, self.vehicle, self.nav, new.rate_hz)
             if new.scheme == old.scheme:
                 self.controller.eu_int = eu_int     # same law, new gains: keep its state
+            if new.law.kinematics.compensation:
+                self.controller.current = current   # and the current estimate, if any
         if new.scheme != old.scheme:
             self.statustext(f"law {new.scheme}")
         self.telemetry.set_rate(new.telem_rate_hz)
