@@ -222,9 +222,12 @@ def build_specs(settings: AutopilotSettings,
         specs.append(_shared_param(f"KIN_{field.upper()}", "kinematics", field, _SHARED[field]))
     comp = _shared_param("KIN_CUR_COMP", "kinematics", "compensation",
                          _SHARED["compensation"])
-    specs.append(dataclasses.replace(
-        comp, set=lambda s, v, _set=comp.set: _set(s, bool(_index(v, 2))), integer=True,
-        doc="current compensation, all laws: 0 off (the paper), 1 on"))
+
+    def set_comp(s: AutopilotSettings, value: float) -> AutopilotSettings:
+        return comp.set(s, bool(_index(value, 2)))
+    specs.append(dataclasses.replace(comp, set=set_comp, integer=True,
+                                     doc="current compensation, all laws: 0 off (the "
+                                         "paper), 1 on"))
     specs.append(_shared_param("KIN_CUR_KI", "kinematics", "ki", _SHARED["ki"]))
     specs.append(_shared_param("KIN_CUR_KV", "kinematics", "kv", _SHARED["kv"]))
     for name, field in (("GRD_SING_FLOOR", "singular_floor"), ("GRD_DIV_MIN", "divisor_min_m_s"),
