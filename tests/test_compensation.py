@@ -111,6 +111,10 @@ def test_law_with_compensation_imposes_reaching_dynamics(scheme, cx, cy, off, c,
     ur = x[3] - (cs * c[0] + sn * c[1])
     uc = cs * c[0] + sn * c[1]
     assume(abs(k.ev) > 0.01 and P.M2 * P.a13 * ur - uc + k.ud > 0.1)
+    if scheme == "ntsmc":
+        # |e|^(p/q) is not differentiable in the chain rule's form at e = 0 (its factor
+        # |e|^(p/q - 1) vanishes there while central differences see the kink)
+        assume(abs(k.eu) > 1e-3 and abs(k.ev1) > 1e-3)
     s_at = []
     for sg in (-1, 1):
         xs, es, cs_ = at(sg * H)
