@@ -30,7 +30,10 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
     # datagram, and a slow reader loses datagrams at 40x real time); commands are skipped.
     while time.monotonic() < deadline and not done:
         msgs = []
-        for data in gcs.link.datagrams(0.05):
+        # (at most a batch per pass: a reader slower than the lockstep would drain forever)
+        for n, data in enumerate(gcs.link.datagrams(0.05)):
+            if n >= 2000:
+                break
             state = fastcodec.decode_state(data, ids.SIM_SYSID)
             if state is not None:
                 truth[state[0]] = (state[1], state[2])
