@@ -172,6 +172,29 @@ def test_params_list_set_and_refuse():
     assert h.of_type("PARAM_VALUE")[0].param_value == pytest.approx(0.3)
 
 
+def test_a_flood_of_param_list_requests_costs_one_list_per_second():
+    """Fuzz finding: one datagram of 4,679 PARAM_REQUEST_LISTs made 330,000 PARAM_VALUEs.
+    Requests within PARAM_LIST_INTERVAL_S of a list are answered by it."""
+    from autopilot.vehicle.core import PARAM_LIST_INTERVAL_S
+    h = Harness()
+    n = len(h.core.params)
+    for _ in range(1000):
+        h.gcs(GCS.param_request_list_encode(1, 1))
+    assert len(h.of_type("PARAM_VALUE")) == n
+    h.wall += PARAM_LIST_INTERVAL_S        # a second later a request gets the list again
+    h.gcs(GCS.param_request_list_encode(1, 1))
+    assert len(h.of_type("PARAM_VALUE")) == 2 * n
+    h.gcs(GCS.param_request_read_encode(1, 1, b"NTSMC_C2", -1))   # reads are not limited
+    assert len(h.of_type("PARAM_VALUE")) == 2 * n + 1
+
+
+def test_telemetry_values_beyond_float32_are_clipped_not_raised():
+    from autopilot.vehicle.core import FLOAT32_MAX, _f
+    assert _f(1e300) == FLOAT32_MAX and _f(-1e300) == -FLOAT32_MAX
+    assert _f(float("nan")) == 0.0 and _f(float("inf")) == 0.0 and _f(1.5) == 1.5
+    GCS.named_value_float_encode(0, b"x", _f(1e300)).pack(GCS)     # packs
+
+
 def test_param_takes_effect_at_once():
     runs = []
     for w1 in (None, 1.0):

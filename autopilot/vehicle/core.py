@@ -86,9 +86,16 @@ CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPAB
                 | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT)
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+PARAM_LIST_INTERVAL_S = 1.0
+
+
 def _f(x: float) -> float:
-    """Never put NaN or inf on the wire."""
-    return x if math.isfinite(x) else 0.0
+    """Never put NaN or inf on the wire, nor a value a float32 field cannot hold (clipped
+    to +-FLOAT32_MAX: packing it would raise)."""
+    if not math.isfinite(x):
+        return 0.0
+    return min(max(x, -FLOAT32_MAX), FLOAT32_MAX)
 
 
 @dataclass
@@ -230,6 +237,7 @@ class AutopilotCore:
         self._held: tuple[float, State] | None = None
         self._guided_target: tuple[float, float] | None = None
         self.handler_errors = 0                   # exceptions caught by the shell or here
+        self._param_list_wall = -math.inf         # wall time of the last full list sent
         # ground stations
         self.gcs_last_wall: float | None = None
         self.gcs_failsafe_active = False
@@ -920,6 +928,12 @@ class AutopilotCore:
                                            self.params.index[name])
 
     def _on_param_request_list(self, msg, wall: float) -> None:
+        """The whole table, at most once per PARAM_LIST_INTERVAL_S of wall time: requests
+        inside that window are answered by the list just sent (it goes to every peer), so
+        a flood of requests costs one list, not one each."""
+        if 0.0 <= wall - self._param_list_wall < PARAM_LIST_INTERVAL_S:
+            return
+        self._param_list_wall = wall
         for spec in self.params.specs:
             self.send(self._param_value(spec.name))
 
