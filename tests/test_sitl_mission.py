@@ -17,9 +17,10 @@ from tests.sitl import Gcs, free_udp_port, processes, value_name
 pytestmark = pytest.mark.sitl
 
 
-def fly(gcs: Gcs, n_items: int, timeout: float):
-    """Arm, start, and record until the mission completes: (reached seqs, start time,
-    truth positions by sim ms, reference by sim ms, texts)."""
+def fly(gcs: Gcs, n_items: int, timeout: float, until_seq: int | None = None):
+    """Arm, start, and record until the mission completes (or, with ``until_seq``, that
+    item is reached: a mission ending in an unlimited loiter never completes): (reached
+    seqs, start time, truth positions by sim ms, reference by sim ms, texts)."""
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
     reached, truth, ref, texts, texts_reached, hdl = [], {}, {}, [], [], []
@@ -48,6 +49,7 @@ def fly(gcs: Gcs, n_items: int, timeout: float):
                     t_start = m.time_boot_ms
             elif kind == "MISSION_ITEM_REACHED" and src == ids.VEHICLE_SYSID:
                 reached.append(m.seq)
+                done = done or m.seq == until_seq
             elif kind == "NAMED_VALUE_FLOAT" and src == ids.VEHICLE_SYSID \
                     and value_name(m) == "hdl_err":
                 hdl.append(m.value)

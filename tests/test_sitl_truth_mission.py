@@ -23,6 +23,15 @@ pytestmark = pytest.mark.sitl
 VEHICLE = "remus100-prestero-2001"
 
 
+NAV = (mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_CMD_NAV_LOITER_TURNS, mav.MAV_CMD_NAV_LOITER_TIME,
+       mav.MAV_CMD_NAV_LOITER_UNLIM)
+
+
+def last_nav(items) -> int:
+    """The sequence number of the last navigation item."""
+    return max(i for i, it in enumerate(items) if it.command in NAV)
+
+
 def sim_start(mission: str) -> list[str]:
     """auv-sim options that start the vehicle where the mission file says (position,
     heading, speed), as the offline run does."""
@@ -52,7 +61,8 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
                                5000) == mav.MAV_RESULT_ACCEPTED
             result = upload_blocking(gcs.link, items, timeout_s=30)
             assert result.ok, result.message
-            reached, item_msgs, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=240)
+            reached, item_msgs, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=240,
+                                                               until_seq=last_nav(items))
         finally:
             gcs.close()
     n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
@@ -123,7 +133,8 @@ def test_truth_lockstep_flies_every_shipped_mission(tmp_path, mission, scheme):
             assert gcs.wait_vehicle(10) is not None
             result = upload_blocking(gcs.link, items, timeout_s=30)
             assert result.ok, result.message
-            reached, _, _, truth, _, texts = fly(gcs, len(items), timeout=600)
+            reached, _, _, truth, _, texts = fly(gcs, len(items), timeout=600,
+                                                 until_seq=last_nav(items))
         finally:
             gcs.close()
     n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
