@@ -147,9 +147,11 @@ def test_analyze_of_sitl_square_agrees_with_offline(tmp_path, telemetry, capsys)
         compared += 1
         assert a["arrival_s"] == pytest.approx(b["arrival_s"], rel=0.01)
         if a["arrival_logged_s"] is not None:
-            # MISSION_ITEM_REACHED is stamped with the step it was sent at or the next one
+            # MISSION_ITEM_REACHED is stamped with the step it was sent at or a few later:
+            # the sim relays it from its bounded queue (sim/hub.py) after its own state of
+            # the next step, and a step's relay chunk may not reach it (measured 0-2 steps)
             lag = a["arrival_logged_s"] - a["arrival_from_position_s"]
-            assert -1e-9 <= lag <= STEP_S + 1e-9
+            assert -1e-9 <= lag <= 4 * STEP_S + 1e-9
     assert compared >= (2 if lossy else 4)
     if sitl["mission_time_flown_s"] is not None:
         assert sitl["mission_time_flown_s"] == pytest.approx(off["mission_time_flown_s"],
