@@ -335,9 +335,15 @@ class SimServer:
         if self.actuated and self.k % self.s.actuator_report_steps == 0:
             plant = self.plant
             assert isinstance(plant, ActuatorPlant)
-            extra += self._pack(mav.actuator_output_status_encode(*hil.encode_actuator_status(
-                self.t, plant.shaft_rpm(self.x), plant.rudder_deg(self.x))))
-        if extra:   # separate datagram: the state datagram stays on the fast path
+            report = fastcodec.encode_actuator_status(
+                mav.seq, ids.SIM_SYSID, ids.SIM_COMPID, *hil.encode_actuator_status(
+                    self.t, plant.shaft_rpm(self.x), plant.rudder_deg(self.x)))
+            mav.seq = (mav.seq + 1) % 256
+            if extra:
+                self._send_all(extra)
+            # its own datagram, which the vehicle can drop unread (autopilot/vehicle/cli.py)
+            self._send_all(report)
+        elif extra:   # separate datagram: the state datagram stays on the fast path
             self._send_all(extra)
 
     # -- stepping ------------------------------------------------------------------------

@@ -148,3 +148,22 @@ def test_commands_are_actuator_fractions_and_those_of_the_offline_control_path()
     assert all(math.isfinite(v) for v in nv.values())
     # at rest the propeller gives far less than the law asks: saturated, said so
     assert nv["tau_u_dem"] > nv["tau_u_av"] > 0.0
+
+
+def test_the_sims_actuator_report_is_dropped_unread_by_the_vehicle():
+    """ACTUATOR_OUTPUT_STATUS from the sim is for loggers; the vehicle's shell drops it by
+    its length fields, without pymavlink (it comes every 4 steps of the lockstep)."""
+    from autopilot.link import fastcodec
+    from autopilot.vehicle.cli import serve_datagram
+    h = Harness(ACT)
+    report = fastcodec.encode_actuator_status(0, ids.SIM_SYSID, ids.SIM_COMPID,
+                                              *hil.encode_actuator_status(1.0, 900.0, 3.0))
+    decoded = []
+    assert serve_datagram(h.core, lambda d: decoded.append(d) or [], report,
+                          lambda: 0.0) is False
+    assert decoded == []
+    # the same message from another system is decoded and handled as usual
+    other = fastcodec.encode_actuator_status(0, ids.GCS_SYSID, ids.GCS_COMPID,
+                                             *hil.encode_actuator_status(1.0, 900.0, 3.0))
+    serve_datagram(h.core, lambda d: decoded.append(d) or [], other, lambda: 0.0)
+    assert decoded == [other]

@@ -336,3 +336,29 @@ def test_other_messages_are_refused():
     assert fastcodec.decode_hil(hb) is None
     assert fastcodec.decode_state(hb, 1) is None
     assert fastcodec.decode_state(b"", 1) is None and fastcodec.decode_hil(b"") is None
+
+
+@given(U8, U8, U8, U64, U32, st.lists(F32, min_size=32, max_size=32))
+def test_actuator_status_frame_is_pymavlinks_bytes_and_decodes_there(seq, sysid, compid,
+                                                                     t_us, active, actuator):
+    """The sim's actuator report (ACTUATOR_OUTPUT_STATUS) as pymavlink encodes it."""
+    data = fastcodec.encode_actuator_status(seq, sysid, compid, t_us, active, actuator)
+    expected = pymav_pack(pymav(sysid, compid),
+                          mav.MAVLink_actuator_output_status_message(t_us, active, actuator),
+                          seq)
+    assert data == expected
+    (msg,) = pymav_parse(data)
+    assert (msg.time_usec, msg.active) == (t_us, active)
+    assert same_f32(msg.actuator, actuator)
+    assert fastcodec.single_frame_msgid(data) == (mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
+                                                  sysid)
+
+
+def test_single_frame_msgid_by_lengths_only():
+    state = fastcodec.encode_state(0, 250, 191, 5, 1.0, 2.0, 0.0, 0.5, 0.1, 0.2, 0.01)
+    assert fastcodec.single_frame_msgid(state) is None            # two frames
+    one = state[:12 + state[1]]                                  # its first frame
+    assert fastcodec.single_frame_msgid(one) == (mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 250)
+    assert fastcodec.single_frame_msgid(one[:-1]) is None         # truncated
+    assert fastcodec.single_frame_msgid(b"") is None
+    assert fastcodec.single_frame_msgid(b"\xfe" + one[1:]) is None   # MAVLink 1 / garbage

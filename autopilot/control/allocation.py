@@ -192,7 +192,9 @@ def allocate(act: ActuatorParams, tau_u_N: float, tau_r_Nm: float, u_m_s: float)
 
     out = Allocation(shaft_cmd, rudder_cmd, n, delta, tau_u_N, tau_r_Nm, tau_u, tau_r,
                      t_min, t_max, authority, sat_u, sat_r, AllocationStatus.OK, "")
-    if not all(isfinite(x) for x in out[:11]):
+    # (one sum: NaN or inf in any term makes it non-finite)
+    if not isfinite(shaft_cmd + rudder_cmd + n + delta + tau_u + tau_r + t_min + t_max
+                    + authority):
         return _zero(tau_u_N, tau_r_Nm, AllocationStatus.NONFINITE_OUTPUT,
                      f"non-finite allocation at u = {u_m_s} m/s (speed out of range)")
     return out

@@ -9,7 +9,9 @@ message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (payloa
 zero-truncated as the spec prescribes); the encoders write unsigned frames, which the link
 signs when it has a key (:mod:`autopilot.link.signing`); the decoders also take signed
 frames, skipping their 13-byte signature without checking it: whoever has a key verifies
-a datagram before it gets here. Anything else is left to pymavlink.
+a datagram before it gets here. It also encodes the sim's actuator report
+(ACTUATOR_OUTPUT_STATUS, every few steps on a truth model). Anything else is left to
+pymavlink.
 """
 
 from __future__ import annotations
@@ -49,7 +51,12 @@ _F7 = struct.Struct("<Iffffff")            # LOCAL_POSITION_NED and ATTITUDE
 assert LPN.unpacker.format == "<Iffffff" and ATT.unpacker.format == "<Iffffff"
 assert HIL.unpacker.format == _HIL_STRUCT.format
 
+AOS = mav.MAVLink_actuator_output_status_message
+_AOS_STRUCT = struct.Struct("<QI32f")      # time_usec, active, actuator[32]
+assert AOS.unpacker.format == _AOS_STRUCT.format
+
 _CRC_EXTRA = {LPN.id: LPN.crc_extra, ATT.id: ATT.crc_extra, HIL.id: HIL.crc_extra}
+_ENCODE_CRC_EXTRA = {**_CRC_EXTRA, AOS.id: AOS.crc_extra}   # (AOS is encoded, not decoded)
 _FULL_LEN = {LPN.id: 28, ATT.id: 28, HIL.id: 81}
 
 
@@ -62,7 +69,7 @@ def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int,
     header = _HEADER.pack(STX2, len(payload), 0 if signer is None else IFLAG_SIGNED, 0,
                           seq & 0xFF, sysid, compid, msgid & 0xFFFF, msgid >> 16)
     crc = _mcrf4xx(header[1:] + payload)
-    crc = _mcrf4xx(bytes((_CRC_EXTRA[msgid],)), crc)
+    crc = _mcrf4xx(bytes((_ENCODE_CRC_EXTRA[msgid],)), crc)
     if signer is None:
         return header + payload + _CRC.pack(crc)
     return signer.seal(header + payload + _CRC.pack(crc))
@@ -84,6 +91,27 @@ def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls: Sequ
     """HIL_ACTUATOR_CONTROLS frame (signed by ``signer`` if given)."""
     return frame(HIL.id, _HIL_STRUCT.pack(time_usec, flags, *controls, mode), seq, sysid, compid,
                  signer)
+
+
+def encode_actuator_status(seq: int, sysid: int, compid: int, time_usec: int, active: int,
+                           actuator: Sequence[float], signer: Signer | None = None) -> bytes:
+    """ACTUATOR_OUTPUT_STATUS frame (the sim's actuator report, 32 entries; signed by
+    ``signer`` if given): what pymavlink's encoder makes, in a tenth of its time."""
+    return frame(AOS.id, _AOS_STRUCT.pack(time_usec, active, *actuator), seq, sysid, compid,
+                 signer)
+
+
+def single_frame_msgid(data: bytes) -> tuple[int, int] | None:
+    """``(msgid, sysid)`` if ``data`` is exactly one MAVLink 2 frame (signed or not) by its
+    length fields, else None. Nothing is checked beyond the lengths: for skipping a
+    datagram unread, never for trusting one."""
+    n = len(data)
+    if n < 12 or data[0] != STX2:
+        return None
+    size = 12 + data[1] + (SIGNATURE_LEN if data[2] & IFLAG_SIGNED else 0)
+    if size != n:
+        return None
+    return data[7] | data[8] << 8 | data[9] << 16, data[5]
 
 
 def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:

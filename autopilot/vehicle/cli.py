@@ -97,6 +97,9 @@ def build_core(args, send, log, send_hil: HilSender | None = None,
                          planner=planner, store=store)
 
 
+SIM_ACTUATOR_REPORT = (fastcodec.AOS.id, ids.SIM_SYSID)
+
+
 def guarded(core: AutopilotCore, where: str, fn: Callable[..., object], *args) -> bool:
     """``fn(*args)``; an exception is printed with its traceback on stderr, counted and
     reported by the core (:meth:`AutopilotCore.handler_failed`), and not raised. Returns
@@ -130,6 +133,8 @@ def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: b
                        now()):
             guarded(core, "state recovery", core.recover_state, t_ms)
         return True
+    if fastcodec.single_frame_msgid(data) == SIM_ACTUATOR_REPORT:
+        return False        # the sim's actuator report, for loggers: not decoded here
     msgs: list = []
     if not guarded(core, "decode", lambda: msgs.extend(decode(data))):
         return False
