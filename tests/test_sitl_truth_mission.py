@@ -42,9 +42,10 @@ def sim_start(mission: str) -> list[str]:
 GAINS = "autopilot/control/gains-remus100-prestero-2001.yaml"
 
 
-@pytest.mark.parametrize("mission, scheme", [("survey", "ftsmc"), ("square", "ntsmc"),
-                                             ("loiter", "tsmc")])
-def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
+def fly_truth(tmp_path, mission: str, scheme: str, timeout: float, reference: bool = False):
+    """Start the truth sim in lockstep and the autopilot on its nominal fit and gains, upload
+    ``mission`` and fly it to its last navigation item: (items, :func:`fly`'s result). With
+    ``reference`` the vehicle streams its reference at every step."""
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE,
                        *sim_start(mission)])
@@ -56,22 +57,31 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
         gcs = Gcs(port)
         try:
             assert gcs.wait_vehicle(10) is not None
-            assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
-                               mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
-                               5000) == mav.MAV_RESULT_ACCEPTED
+            if reference:
+                assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                   mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+                                   5000) == mav.MAV_RESULT_ACCEPTED
             result = upload_blocking(gcs.link, items, timeout_s=30)
             assert result.ok, result.message
-            reached, item_msgs, t0_ms, truth, ref, texts = fly(gcs, len(items), timeout=240,
-                                                               until_seq=last_nav(items))
+            return items, fly(gcs, len(items), timeout=timeout, until_seq=last_nav(items))
         finally:
             gcs.close()
-    n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
-                                                    mav.MAV_CMD_NAV_LOITER_TURNS,
-                                                    mav.MAV_CMD_NAV_LOITER_TIME,
-                                                    mav.MAV_CMD_NAV_LOITER_UNLIM))
+
+
+def check_flown(items, reached, texts) -> None:
+    """Every navigation item reached, in order; no fallback to another law."""
+    n_nav = sum(1 for it in items if it.command in NAV)
     assert len(reached) == n_nav and reached == sorted(reached), (reached, texts)
-    assert item_msgs == reached
     assert not any("fallback" in t for t in texts), texts
+
+
+@pytest.mark.parametrize("mission, scheme", [("survey", "ftsmc"), ("square", "ntsmc"),
+                                             ("loiter", "tsmc")])
+def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
+    items, flown = fly_truth(tmp_path, mission, scheme, timeout=240, reference=True)
+    reached, item_msgs, _, truth, ref, texts = flown
+    check_flown(items, reached, texts)
+    assert item_msgs == reached
     keys = sorted(k for k in ref if k in truth)
     assert len(keys) > 0.9 * (keys[-1] - keys[0]) / 5
     pos = np.array([truth[k] for k in keys])
@@ -120,27 +130,6 @@ def test_truth_lockstep_flies_every_shipped_mission(tmp_path, mission, scheme):
     """Issue 11's matrix: every shipped mission x terminal scheme in lockstep on the truth
     model (the three of the default suite above are compared with offline too): every
     navigation item reached in order, finite states, no fallback to another law."""
-    port = free_udp_port()
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--quiet", "--vehicle", VEHICLE,
-                       *sim_start(mission)])
-    ap = ("autopilot.vehicle.cli",
-          ["--connect", f"127.0.0.1:{port}", "--scheme", scheme, "--quiet",
-           "--vehicle", VEHICLE, "--gains", GAINS])
-    items = load_items(f"missions/{mission}.yaml")
-    with processes(sim, ap, tmp_path=tmp_path):
-        gcs = Gcs(port)
-        try:
-            assert gcs.wait_vehicle(10) is not None
-            result = upload_blocking(gcs.link, items, timeout_s=30)
-            assert result.ok, result.message
-            reached, _, _, truth, _, texts = fly(gcs, len(items), timeout=600,
-                                                 until_seq=last_nav(items))
-        finally:
-            gcs.close()
-    n_nav = sum(1 for it in items if it.command in (mav.MAV_CMD_NAV_WAYPOINT,
-                                                    mav.MAV_CMD_NAV_LOITER_TURNS,
-                                                    mav.MAV_CMD_NAV_LOITER_TIME,
-                                                    mav.MAV_CMD_NAV_LOITER_UNLIM))
-    assert len(reached) == n_nav and reached == sorted(reached), (reached, texts)
-    assert not any("fallback" in t for t in texts), texts
+    items, (reached, _, _, truth, _, texts) = fly_truth(tmp_path, mission, scheme, timeout=600)
+    check_flown(items, reached, texts)
     assert truth and np.isfinite(np.array(list(truth.values()))).all()
