@@ -16,6 +16,16 @@ from autopilot.link import ids
 from gcs_tools.vehicle.link import VehicleLink
 
 
+class ManualClock:
+    """A wall clock (s) the test advances by hand (``clock.t += dt``)."""
+
+    def __init__(self, t: float = 1000.0) -> None:
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+
 def free_udp_port() -> int:
     """A UDP port on 127.0.0.1 that was free a moment ago."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

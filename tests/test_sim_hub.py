@@ -25,7 +25,7 @@ from sim import hub as hubmod
 from sim.config import SimSettings
 from sim.plant import Plant
 from sim.server import SimServer
-from tests.sitl import free_udp_port, processes
+from tests.sitl import ManualClock, free_udp_port, processes
 
 
 def _socket() -> socket.socket:
@@ -125,23 +125,13 @@ def test_peer_limit_evicts_the_least_recently_heard(tmp_path):
     assert got == set(range(5, n + 4))
 
 
-class _Clock:
-    """A wall clock the test advances by hand."""
-
-    def __init__(self) -> None:
-        self.t = 1000.0
-
-    def __call__(self) -> float:
-        return self.t
-
-
 @pytest.fixture
 def server():
     """A SimServer on a free port with a hand-advanced clock; the test calls its methods."""
     made = []
 
-    def make(**fields) -> tuple[SimServer, _Clock]:
-        clock = _Clock()
+    def make(**fields) -> tuple[SimServer, ManualClock]:
+        clock = ManualClock()
         srv = SimServer(SimSettings(port=free_udp_port(), **fields),
                         Plant(load_vehicle("remus100-paper")), log=lambda text: None,
                         clock=clock)

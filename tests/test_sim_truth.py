@@ -18,15 +18,7 @@ from sim.config import SimSettings
 from sim.plants import make_plant
 from sim.server import SimServer
 from sim.truth import CurrentParams, SensorParams
-from tests.sitl import free_udp_port
-
-
-class _Clock:
-    def __init__(self) -> None:
-        self.t = 1000.0
-
-    def __call__(self) -> float:
-        return self.t
+from tests.sitl import ManualClock, free_udp_port
 
 
 @pytest.fixture
@@ -41,7 +33,7 @@ def peer():
 
 def _server(vehicle="remus100-prestero-2001", sensors=None, current=None, **fields):
     srv = SimServer(SimSettings(port=free_udp_port(), **fields),
-                    make_plant(vehicle, current), log=lambda text: None, clock=_Clock(),
+                    make_plant(vehicle, current), log=lambda text: None, clock=ManualClock(),
                     sensors=sensors)
     return srv
 

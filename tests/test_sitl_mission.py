@@ -17,6 +17,21 @@ from tests.sitl import Gcs, free_udp_port, processes, value_name
 pytestmark = pytest.mark.sitl
 
 
+def mission_start_ms(ref, keys, xd, yd) -> int:
+    """The SITL's sim time (ms) of the offline run's t = 0: where the first 50 reference
+    samples received (``ref[k]`` at sim ms ``keys``) coincide with the offline reference
+    ``xd``, ``yd`` (5 ms steps); asserted to within 1 mm (float32 on the wire)."""
+    head = keys[:50]
+
+    def mismatch(start_ms: int) -> float:
+        return max(math.hypot(ref[k][0] - xd[(k - start_ms) // 5],
+                              ref[k][1] - yd[(k - start_ms) // 5]) for k in head)
+
+    start_ms = min(range(keys[0] - 2000, keys[0] + 5, 5), key=mismatch)
+    assert mismatch(start_ms) < 1e-3
+    return start_ms
+
+
 def fly(gcs: Gcs, n_items: int, timeout: float, until_seq: int | None = None):
     """Arm, start, and record until the mission completes (or, with ``until_seq``, that
     item is reached: a mission ending in an unlimited loiter never completes): (reached
@@ -96,14 +111,7 @@ def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
     run = run_mission(MissionCase("survey", scheme="tsmc"))
     r = run.result
     xd, yd = r["xd_m"], r["yd_m"]
-    head = keys[:50]
-
-    def mismatch(start_ms: int) -> float:
-        return max(math.hypot(ref[k][0] - xd[(k - start_ms) // 5],
-                              ref[k][1] - yd[(k - start_ms) // 5]) for k in head)
-
-    start_ms = min(range(keys[0] - 2000, keys[0] + 5, 5), key=mismatch)
-    assert mismatch(start_ms) < 1e-3          # float32 on the wire: the references coincide
+    start_ms = mission_start_ms(ref, keys, xd, yd)
     idx = np.array([(k - start_ms) // 5 for k in keys])
     idx = idx[idx < len(xd)]
     off = np.hypot(r["x_m"][idx] - xd[idx], r["y_m"][idx] - yd[idx])

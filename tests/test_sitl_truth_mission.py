@@ -16,7 +16,7 @@ from experiments.mission_run import MissionCase, run_mission
 from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items
 from tests.sitl import Gcs, free_udp_port, processes
-from tests.test_sitl_mission import fly
+from tests.test_sitl_mission import fly, mission_start_ms
 
 pytestmark = pytest.mark.sitl
 
@@ -89,14 +89,7 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
     run = run_mission(MissionCase(mission, scheme=scheme, vehicle=VEHICLE, gains=GAINS))
     r = run.result
     xd, yd = r["xd_m"], r["yd_m"]
-    head = keys[:50]
-
-    def mismatch(start_ms: int) -> float:
-        return max(math.hypot(ref[k][0] - xd[(k - start_ms) // 5],
-                              ref[k][1] - yd[(k - start_ms) // 5]) for k in head)
-
-    start_ms = min(range(keys[0] - 2000, keys[0] + 5, 5), key=mismatch)
-    assert mismatch(start_ms) < 1e-3          # float32 on the wire: the references coincide
+    start_ms = mission_start_ms(ref, keys, xd, yd)
     # the same instants: those of the offline run (the SITL flies on in an unlimited loiter)
     keys = [k for k in keys if (k - start_ms) // 5 < len(xd)]
     idx = np.array([(k - start_ms) // 5 for k in keys])

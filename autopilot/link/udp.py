@@ -42,15 +42,20 @@ def check_loopback(host: str) -> str:
     return host
 
 
-def parse_endpoint(text: str, default_port: int) -> tuple[str, int]:
-    """'127.0.0.1:14550', ':14550', '14550' or '127.0.0.1' -> (host, port), loopback only."""
+def _split_host_port(text: str, default_port: int) -> tuple[str, str]:
+    """'HOST:PORT', ':PORT', 'PORT' or 'HOST' -> (host, port text); no host is 127.0.0.1."""
     if ":" in text:
         host, port_s = text.rsplit(":", 1)
     elif text.isdigit():
         host, port_s = "", text
     else:
         host, port_s = text, str(default_port)
-    host = host or "127.0.0.1"
+    return host or "127.0.0.1", port_s
+
+
+def parse_endpoint(text: str, default_port: int) -> tuple[str, int]:
+    """'127.0.0.1:14550', ':14550', '14550' or '127.0.0.1' -> (host, port), loopback only."""
+    host, port_s = _split_host_port(text, default_port)
     try:
         port = int(port_s)
     except ValueError:
@@ -64,13 +69,7 @@ def parse_listen(text: str, default_port: int) -> tuple[str, int]:
     """'HOST:PORT', ':PORT', 'PORT' or 'HOST' -> (host, port) for the sim to bind: any IPv4
     address ('0.0.0.0' = every interface; 'localhost' = 127.0.0.1). Raises ValueError.
     Whether the address may be bound is :func:`listen_policy`'s decision."""
-    if ":" in text:
-        host, port_s = text.rsplit(":", 1)
-    elif text.isdigit():
-        host, port_s = "", text
-    else:
-        host, port_s = text, str(default_port)
-    host = host or "127.0.0.1"
+    host, port_s = _split_host_port(text, default_port)
     if host == "localhost":
         host = "127.0.0.1"
     try:

@@ -101,6 +101,19 @@ class Planner(Protocol):
     def close(self) -> None: ...
 
 
+def _deliver(finished: deque[tuple[PlanJob, PlanOutcome]]) -> int:
+    """Call ``done`` of every finished job, oldest first (a cancelled job's plan is
+    reported as cancelled, not delivered); returns how many."""
+    n = 0
+    while finished:
+        job, outcome = finished.popleft()
+        if job.cancelled and outcome.ok:
+            outcome = PlanOutcome(cancelled=True)
+        job.done(outcome)
+        n += 1
+    return n
+
+
 class InlinePlanner:
     """Runs each job at :meth:`submit`; its ``done`` is called by the next :meth:`poll`."""
 
@@ -115,14 +128,7 @@ class InlinePlanner:
         return True
 
     def poll(self) -> int:
-        n = 0
-        while self._finished:
-            job, outcome = self._finished.popleft()
-            if job.cancelled and outcome.ok:
-                outcome = PlanOutcome(cancelled=True)
-            job.done(outcome)
-            n += 1
-        return n
+        return _deliver(self._finished)
 
     @property
     def busy(self) -> bool:
@@ -277,14 +283,7 @@ class ProcessPlanner:
         if now >= self._next_expiry_check:
             self._next_expiry_check = now + _EXPIRY_CHECK_S
             self._expire()
-        n = 0
-        while self._finished:
-            job, outcome = self._finished.popleft()
-            if job.cancelled and outcome.ok:
-                outcome = PlanOutcome(cancelled=True)
-            job.done(outcome)
-            n += 1
-        return n
+        return _deliver(self._finished)
 
     @property
     def busy(self) -> bool:
