@@ -28,6 +28,7 @@ from autopilot.link.signing import (
     SigningClock,
     Verdict,
     Verifier,
+    frame_length,
     key_from_passphrase,
     load_key,
     mavproxy_command,
@@ -297,6 +298,78 @@ def test_filter_keeps_only_accepted_frames_of_a_datagram():
     totals = verifier.totals
     assert totals[Verdict.ACCEPTED] == 2 and totals[Verdict.BAD_SIGNATURE] == 1
     assert totals[Verdict.MALFORMED] == 1 and totals[Verdict.REPLAYED] == 1
+
+
+def _filter_by_check(verifier: Verifier, data: bytes) -> bytes:
+    """Verifier.filter written as its rule: split at the frames' length fields, check each
+    frame in turn, count what is left after the last whole frame as one malformed frame."""
+    kept, i = [], 0
+    while i < len(data):
+        flen = frame_length(data, i)
+        if flen == 0 or i + flen > len(data):
+            verifier._reject(data[i:], Verdict.MALFORMED)
+            break
+        if verifier.check(data[i:i + flen]) is Verdict.ACCEPTED:
+            kept.append(data[i:i + flen])
+        i += flen
+    return b"".join(kept)
+
+
+def test_filter_gives_the_verdicts_of_check_frame_by_frame():
+    """filter's one-loop implementation against check applied frame by frame, over seeded
+    random datagrams of 1-4 frames: good, replayed, too old, ahead of the clock (which
+    raises it), wrongly keyed, tampered, unsigned, MAVLink 1, and truncated or foreign
+    bytes; from a few streams. Same output bytes, same counts, same clock, same streams."""
+    rng = random.Random(12)
+    wall = WallClock()
+    fast_clock, slow_clock = SigningClock(wall), SigningClock(wall)
+    fast, slow = Verifier(KEY, fast_clock), Verifier(KEY, slow_clock)
+    sent: list[bytes] = []
+    kinds = ["good"] * 6 + ["replay", "old", "ahead", "wrong key", "tampered", "unsigned",
+                            "v1", "tail"]
+    for case in range(600):
+        wall.unix_s = T0_UNIX + case * 0.01
+        now = fast_clock.now()
+        frames = []
+        for _ in range(rng.randint(1, 4)):
+            kind = rng.choice(kinds)
+            sysid, link = rng.choice([(1, 0), (1, 1), (250, 0), (255, 3)])
+            ts = now + rng.randint(1, 50)
+            if kind == "good":
+                f = signed_frame(sysid=sysid, link=link, ts=ts, seq=case & 255)
+                sent.append(f)
+            elif kind == "replay" and sent:
+                f = rng.choice(sent)
+            elif kind == "old":
+                f = signed_frame(sysid=sysid, link=link, ts=now - WINDOW_TICKS - rng.randint(1, 9))
+            elif kind == "ahead":
+                f = signed_frame(sysid=sysid, link=link, ts=now + rng.randint(1, 3) * WINDOW_TICKS)
+            elif kind == "wrong key":
+                f = signed_frame(key=bytes(32 * [9]), sysid=sysid, ts=ts)
+            elif kind == "tampered":
+                bad = bytearray(signed_frame(sysid=sysid, link=link, ts=ts))
+                bad[rng.randrange(3, len(bad))] ^= 1 << rng.randrange(8)
+                f = bytes(bad)
+            elif kind == "unsigned":
+                f = pymavlink_sender(sysid, 1).heartbeat_encode(1, 2, 3, 4, 5).pack(
+                    pymavlink_sender(sysid, 1))
+            elif kind == "v1":
+                f = b"\xfe\x09" + bytes(rng.randrange(256) for _ in range(15))
+            else:
+                f = bytes(rng.randrange(256) for _ in range(rng.randint(1, 30)))
+            frames.append(f)
+        data = b"".join(frames)
+        expected = _filter_by_check(slow, data)
+        got = fast.filter(data)
+        assert got == expected, case
+        if got == data:
+            assert got is data, case        # all accepted: the datagram itself
+        assert fast.totals == slow.totals, case
+        assert fast._pending == slow._pending, case
+        assert fast._streams == slow._streams, case
+        assert fast_clock.now() == slow_clock.now(), case
+    totals = fast.totals
+    assert all(totals[v] > 0 for v in Verdict), totals      # every verdict was exercised
 
 
 def test_report_counts_per_reason_and_source_at_most_every_10_s():

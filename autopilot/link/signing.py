@@ -62,7 +62,6 @@ _V2_OVERHEAD = 12        # header 10 + CRC 2
 _V1_OVERHEAD = 8         # header 6 + CRC 2
 _SIG_ONLY = 6
 _CRC_LINK_TS = struct.Struct("<HBIH")      # CRC, link id, timestamp low 32 and high 16 bits
-_LINK_TS = struct.Struct("<BIH")           # link id, timestamp low 32 and high 16 bits
 
 
 class KeyFileError(ValueError):
@@ -339,13 +338,15 @@ class Signer:
     (system, component) this signer signs are strictly increasing on its link id.
     """
 
-    __slots__ = ("_keyed", "_link", "_clock_next")
+    __slots__ = ("_keyed", "_keyed_copy", "_link", "_link_byte", "_clock_next")
 
     def __init__(self, key: bytes, clock: SigningClock, link_id: int = 0) -> None:
         if not 0 <= link_id <= 255:
             raise ValueError("link_id is one byte (0..255)")
         self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
+        self._keyed_copy = self._keyed.copy
         self._link = link_id
+        self._link_byte = bytes((link_id,))
         self._clock_next = clock.next
 
     def sign(self, frame: bytes) -> bytes:
@@ -372,15 +373,15 @@ class Signer:
         """Append link id, timestamp and signature to a MAVLink 2 frame that was built
         with the signed flag already set and its CRC computed over that header (an
         encoder that signs as it frames; :func:`autopilot.link.fastcodec.frame`). The
-        frame is not checked: :meth:`sign` is for frames from elsewhere."""
-        ts = self._clock_next()
-        if ts > TIMESTAMP_MAX:
-            raise OverflowError("signing timestamp exceeds 48 bits")
-        tail = _LINK_TS.pack(self._link, ts & 0xFFFFFFFF, ts >> 32)
-        h = self._keyed.copy()
-        h.update(frame)
-        h.update(tail)
-        return b"".join((frame, tail, h.digest()[:_SIG_ONLY]))
+        frame is not checked: :meth:`sign` is for frames from elsewhere. OverflowError
+        once the timestamp would exceed 48 bits (``int.to_bytes`` of 6 bytes raises it).
+
+        One concatenation and one hash update: every lockstep step seals three frames on
+        the critical path (two by the sim, one by the autopilot)."""
+        body = frame + self._link_byte + self._clock_next().to_bytes(6, "little")
+        h = self._keyed_copy()
+        h.update(body)
+        return body + h.digest()[:_SIG_ONLY]
 
     def sign_datagram(self, data: bytes) -> bytes:
         """A datagram of whole unsigned MAVLink 2 frames with every frame signed (each as
@@ -454,6 +455,7 @@ class Verifier:
 
     def __init__(self, key: bytes, clock: SigningClock) -> None:
         self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
+        self._clock = clock
         self._now = clock.now
         self._observe = clock.observe
         self._streams: dict[int, int] = {}       # sys << 16 | comp << 8 | link -> last ts
@@ -501,38 +503,72 @@ class Verifier:
     def filter(self, data: bytes) -> bytes:
         """The accepted frames of a datagram, concatenated in order (b"" if none; ``data``
         itself if all are accepted); bytes after the last whole frame count as one
-        malformed frame. One and two signed frames (the lockstep loop's datagrams) take
-        a short path; the verdicts are the same."""
+        malformed frame.
+
+        The verdicts are those of :meth:`check` on each frame in turn, with the receiver's
+        timestamp read once per datagram (then raised by each frame accepted, as
+        :meth:`SigningClock.observe` would). Written as one loop without a call per frame:
+        in lockstep every step verifies one datagram on each side, on the critical path."""
         n = len(data)
-        if n >= 3 and data[0] == STX_V2 and data[2] & IFLAG_SIGNED:
-            first = data[1] + 25
-            if first == n:
-                return data if self._check(data, self._now()) is _ACCEPTED else b""
-            if n > first + 2 and data[first] == STX_V2 and data[first + 2] & IFLAG_SIGNED \
-                    and n == first + data[first + 1] + 25:
-                a, b = data[:first], data[first:]
-                ok_a = self._check(a, self._now()) is _ACCEPTED
-                ok_b = self._check(b, self._now()) is _ACCEPTED   # after a raised the clock
-                if ok_a and ok_b:
-                    return data
-                return a if ok_a else (b if ok_b else b"")
-        check = self.check
+        clock = self._clock
+        newest = clock._last
+        now = int((clock._wall() - EPOCH_UNIX_S) * TICKS_PER_S)
+        if now < newest:
+            now = newest
+        streams = self._streams
+        keyed_copy = self._keyed.copy
+        accepted = 0
+        kept: list[bytes] | None = None      # made at the first frame not accepted
         i = 0
-        kept = []
-        whole = True
         while i < n:
-            flen = frame_length(data, i)
-            if flen == 0 or i + flen > n:
-                self._reject(data[i:], Verdict.MALFORMED)
-                whole = False
-                break
-            frame = data[i:i + flen]
-            if check(frame) is Verdict.ACCEPTED:
-                kept.append(frame)
+            if n - i < 3:
+                end = 0
+            elif data[i] == STX_V2:
+                if data[i + 2] & IFLAG_SIGNED:
+                    end = i + data[i + 1] + 25
+                    if end <= n:
+                        h = keyed_copy()
+                        h.update(data[i:end - _SIG_ONLY])
+                        if not _compare_digest(h.digest()[:_SIG_ONLY], data[end - _SIG_ONLY:end]):
+                            verdict = Verdict.BAD_SIGNATURE
+                        else:
+                            ts = int.from_bytes(data[end - 12:end - _SIG_ONLY], "little")
+                            stream = data[i + 5] << 16 | data[i + 6] << 8 | data[end - 13]
+                            if ts <= streams.get(stream, -1):
+                                verdict = Verdict.REPLAYED
+                            elif ts + WINDOW_TICKS < now:
+                                verdict = Verdict.TOO_OLD
+                            else:
+                                streams[stream] = ts
+                                if ts > now:
+                                    now = ts
+                                if ts > newest:
+                                    newest = ts
+                                accepted += 1
+                                if kept is not None:
+                                    kept.append(data[i:end])
+                                i = end
+                                continue
+                else:
+                    end = i + data[i + 1] + _V2_OVERHEAD
+                    verdict = Verdict.UNSIGNED
+            elif data[i] == STX_V1:
+                end = i + data[i + 1] + _V1_OVERHEAD
+                verdict = Verdict.UNSIGNED
             else:
-                whole = False
-            i += flen
-        return data if whole else b"".join(kept)
+                end = 0
+            if kept is None:
+                kept = [data[:i]] if i else []   # every frame before this one was accepted
+            if end == 0 or end > n:
+                self._reject(data[i:], Verdict.MALFORMED)
+                break
+            self._reject(data[i:end], verdict)
+            i = end
+        if accepted:
+            self._totals[0] += accepted
+            if newest > clock._last:
+                clock._last = newest                     # SigningClock.observe, inlined
+        return data if kept is None else b"".join(kept)
 
     def _reject(self, frame: bytes, verdict: Verdict) -> Verdict:
         self._totals[verdict] += 1
