@@ -24,7 +24,8 @@ period from 5 ms (wall clock) with auv-sim in real time.
 With ``--signing`` every lockstep run is followed by the same run with both processes
 given one signing key (MAVLink 2 signing, docs/signing.md), so the two share the
 machine's load as far as possible; the table adds the signed speed and its ratio to the
-unsigned one of the same placement (medians of the runs).
+unsigned one of the same placement (medians of the runs), and the median over the pairs
+of each signed run's speed over that of the unsigned run just before it ("pairs").
 
 With ``--vehicles`` each placement runs the lockstep once per vehicle, interleaved: the
 same name for the sim's plant and the autopilot's nominal model (a truth model of
@@ -199,6 +200,9 @@ def main() -> None:
                     help="also run every lockstep case signed, side by side")
     ap.add_argument("--vehicles", default="remus100-paper", metavar="A,B",
                     help="vehicles flown in lockstep, side by side (default remus100-paper)")
+    ap.add_argument("--duration", type=float, default=60.0, metavar="S",
+                    help="sim seconds of each lockstep run (default 60: about 1 s of wall "
+                         "time; longer runs vary less)")
     ap.add_argument("--no-realtime", action="store_true", help="skip the real-time jitter run")
     args = ap.parse_args()
     vehicles = [v for v in args.vehicles.split(",") if v]
@@ -219,15 +223,20 @@ def main() -> None:
         signed_runs: dict[str, list] = {v: [] for v in vehicles}
         for _ in range(args.repeats):          # interleaved: all see the same load
             for v in vehicles:
-                runs[v].append(lockstep(cpu_sim, cpu_ap, poll, vehicle=v))
+                runs[v].append(lockstep(cpu_sim, cpu_ap, poll, args.duration, vehicle=v))
                 if key_file is not None:
-                    signed_runs[v].append(lockstep(cpu_sim, cpu_ap, poll, key_file=key_file,
-                                                   vehicle=v))
+                    signed_runs[v].append(lockstep(cpu_sim, cpu_ap, poll, args.duration,
+                                                   key_file=key_file, vehicle=v))
         for v in vehicles:
             steps, speed = sorted(runs[v])[len(runs[v]) // 2]
             signed = (sorted(signed_runs[v])[len(signed_runs[v]) // 2] if signed_runs[v]
                       else None)
-            rows.append((label, v, bare, codec, steps, speed, signed))
+            # each signed run over the unsigned run just before it: the load of a shared
+            # machine drifts, and a pair shares it best
+            pair = (statistics.median(s[0] / u[0] for u, s in zip(runs[v], signed_runs[v],
+                                                                  strict=True))
+                    if signed_runs[v] else None)
+            rows.append((label, v, bare, codec, steps, speed, signed, pair))
         print(f"  measured: {label}", file=sys.stderr, flush=True)
     if key_dir is not None:
         key_dir.cleanup()
@@ -237,14 +246,15 @@ def main() -> None:
     vw = max(len(v) for v in vehicles)
     print(f"{'placement, wait':22} {'vehicle':{vw}} {'ping-pong':>16} {'codec ping-pong':>22} "
           f"{'lockstep SITL':>16} {'x real':>7} {'/ own':>6} {'/ ceiling':>9}"
-          + (f" {'signed':>16} {'x real':>7} {'/ unsigned':>10}" if args.signing else ""))
-    for label, v, bare, codec, steps, speed, signed in rows:
+          + (f" {'signed':>16} {'x real':>7} {'/ unsigned':>10} {'pairs':>6}"
+             if args.signing else ""))
+    for label, v, bare, codec, steps, speed, signed, pair in rows:
         line = (f"{label:22} {v:{vw}} {bare:8.0f} ({1e6 / bare:4.1f}) {codec:8.0f} "
                 f"({1e6 / codec:4.1f}) {codec / bare:5.2f} {steps:8.0f} ({1e6 / steps:5.1f}) "
                 f"{speed:6.1f}x {steps / bare:6.2f} {steps / ceiling:9.2f}")
         if signed is not None:
             line += (f" {signed[0]:8.0f} ({1e6 / signed[0]:5.1f}) {signed[1]:6.1f}x "
-                     f"{signed[0] / steps:10.2f}")
+                     f"{signed[0] / steps:10.2f} {pair:6.2f}")
         print(line)
     print(f"ceiling (fastest bare ping-pong)  {ceiling:8.0f} round trips/s")
     for v in vehicles:
@@ -258,6 +268,8 @@ def main() -> None:
             print(f"  fastest signed lockstep ({fastest[0]})  {fastest[6][0]:8.0f} steps/s = "
                   f"{fastest[6][1]:.1f}x real time; / fastest unsigned "
                   f"{fastest[6][0] / best[4]:.2f}   [target >= 0.8]")
+            print("  signed / unsigned, median of the pairs: "
+                  + ", ".join(f"{r[0]} {r[7]:.2f}" for r in mine))
     print(f"  codec-only floor / ceiling      {max(r[3] for r in rows) / ceiling:8.2f}"
           f"   (no physics, no law)")
     if not args.no_realtime:

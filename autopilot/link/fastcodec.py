@@ -57,7 +57,19 @@ assert AOS.unpacker.format == _AOS_STRUCT.format
 
 _CRC_EXTRA = {LPN.id: LPN.crc_extra, ATT.id: ATT.crc_extra, HIL.id: HIL.crc_extra}
 _ENCODE_CRC_EXTRA = {**_CRC_EXTRA, AOS.id: AOS.crc_extra}   # (AOS is encoded, not decoded)
+_EXTRA_BYTE = {m: bytes((e,)) for m, e in _ENCODE_CRC_EXTRA.items()}
 _FULL_LEN = {LPN.id: 28, ATT.id: 28, HIL.id: 81}
+
+
+def _unsigned_or_flagged(msgid: int, payload: bytes, seq: int, sysid: int, compid: int,
+                         flags: int) -> bytes:
+    """Header, truncated payload and CRC of a MAVLink 2 frame with incompat ``flags``."""
+    payload = payload.rstrip(b"\0") or b"\0"
+    header = _HEADER.pack(STX2, len(payload), flags, 0, seq & 0xFF, sysid, compid,
+                          msgid & 0xFFFF, msgid >> 16)
+    crc = _mcrf4xx(header[1:] + payload)
+    crc = _mcrf4xx(_EXTRA_BYTE[msgid], crc)
+    return header + payload + _CRC.pack(crc)
 
 
 def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int,
@@ -65,25 +77,22 @@ def frame(msgid: int, payload: bytes, seq: int, sysid: int, compid: int,
     """A MAVLink 2 frame of ``payload`` (already packed in wire order); signed by
     ``signer`` if given (the signed flag set before the CRC is computed, then
     :meth:`Signer.seal`: the same bytes as ``signer.sign`` of the unsigned frame)."""
-    payload = payload.rstrip(b"\0") or b"\0"
-    header = _HEADER.pack(STX2, len(payload), 0 if signer is None else IFLAG_SIGNED, 0,
-                          seq & 0xFF, sysid, compid, msgid & 0xFFFF, msgid >> 16)
-    crc = _mcrf4xx(header[1:] + payload)
-    crc = _mcrf4xx(bytes((_ENCODE_CRC_EXTRA[msgid],)), crc)
     if signer is None:
-        return header + payload + _CRC.pack(crc)
-    return signer.seal(header + payload + _CRC.pack(crc))
+        return _unsigned_or_flagged(msgid, payload, seq, sysid, compid, 0)
+    return signer.seal(_unsigned_or_flagged(msgid, payload, seq, sysid, compid, IFLAG_SIGNED))
 
 
 def encode_state(seq: int, sysid: int, compid: int, time_boot_ms: int, x: float, y: float,
                  z: float, vx: float, vy: float, yaw: float, yawspeed: float,
                  signer: Signer | None = None) -> bytes:
     """LOCAL_POSITION_NED followed by ATTITUDE (seq and seq + 1), one datagram (each frame
-    signed by ``signer`` if given)."""
-    return (frame(LPN.id, _F7.pack(time_boot_ms, x, y, z, vx, vy, 0.0), seq, sysid, compid,
-                  signer)
-            + frame(ATT.id, _F7.pack(time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, yawspeed),
-                    seq + 1, sysid, compid, signer))
+    signed by ``signer`` if given, :meth:`Signer.seal_pair`)."""
+    flags = 0 if signer is None else IFLAG_SIGNED
+    lpn = _unsigned_or_flagged(LPN.id, _F7.pack(time_boot_ms, x, y, z, vx, vy, 0.0), seq,
+                               sysid, compid, flags)
+    att = _unsigned_or_flagged(ATT.id, _F7.pack(time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0,
+                                                yawspeed), seq + 1, sysid, compid, flags)
+    return lpn + att if signer is None else signer.seal_pair(lpn, att)
 
 
 def encode_hil(seq: int, sysid: int, compid: int, time_usec: int, controls: Sequence[float],

@@ -383,6 +383,20 @@ class Signer:
         h.update(body)
         return body + h.digest()[:_SIG_ONLY]
 
+    def seal_pair(self, first: bytes, second: bytes) -> bytes:
+        """``seal(first) + seal(second)`` (the same bytes, the same clock readings), in one
+        call: the sim's state datagram, LOCAL_POSITION_NED and ATTITUDE, every step."""
+        keyed_copy = self._keyed_copy
+        clock_next = self._clock_next
+        link = self._link_byte
+        a = first + link + clock_next().to_bytes(6, "little")
+        b = second + link + clock_next().to_bytes(6, "little")
+        h = keyed_copy()
+        h.update(a)
+        g = keyed_copy()
+        g.update(b)
+        return b"".join((a, h.digest()[:_SIG_ONLY], b, g.digest()[:_SIG_ONLY]))
+
     def sign_datagram(self, data: bytes) -> bytes:
         """A datagram of whole unsigned MAVLink 2 frames with every frame signed (each as
         :meth:`sign` does; ValueError if the datagram is anything else).

@@ -275,11 +275,14 @@ class MavUdp:
         except OSError:
             pass  # nobody listening yet; UDP semantics
 
-    def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0) -> Iterator[bytes]:
+    def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0,
+                  skip: Callable[[bytes], bool] | None = None) -> Iterator[bytes]:
         """Yield waiting datagrams, waiting up to ``timeout`` s for the first one (the first
         ``spin_s`` of it polling, see :func:`wait_readable`); with a verifier, each is
-        reduced to its accepted frames (see the class) and dropped if none is left."""
-        return self._datagrams(timeout, spin_s, None)
+        reduced to its accepted frames (see the class) and dropped if none is left.
+        Datagrams ``skip`` is true for are dropped first, unread: not verified, not
+        counted (for what the caller would ignore anyway)."""
+        return self._datagrams(timeout, spin_s, skip)
 
     def _datagrams(self, timeout: float, spin_s: float,
                    skip: Callable[[bytes], bool] | None) -> Iterator[bytes]:

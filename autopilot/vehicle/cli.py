@@ -100,6 +100,14 @@ def build_core(args, send, log, send_hil: HilSender | None = None,
 SIM_ACTUATOR_REPORT = (fastcodec.AOS.id, ids.SIM_SYSID)
 
 
+def is_actuator_report(data: bytes) -> bool:
+    """True for a datagram that is, by its header, just the sim's actuator report
+    (ACTUATOR_OUTPUT_STATUS from the sim, every few steps on a truth model). It is for
+    loggers; the vehicle drops it unread, before a signed link would verify it: nothing in
+    it is used, so a forged one changes nothing either."""
+    return fastcodec.single_frame_msgid(data) == SIM_ACTUATOR_REPORT
+
+
 def guarded(core: AutopilotCore, where: str, fn: Callable[..., object], *args) -> bool:
     """``fn(*args)``; an exception is printed with its traceback on stderr, counted and
     reported by the core (:meth:`AutopilotCore.handler_failed`), and not raised. Returns
@@ -133,7 +141,7 @@ def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: b
                        now()):
             guarded(core, "state recovery", core.recover_state, t_ms)
         return True
-    if fastcodec.single_frame_msgid(data) == SIM_ACTUATOR_REPORT:
+    if is_actuator_report(data):
         return False        # the sim's actuator report, for loggers: not decoded here
     msgs: list = []
     if not guarded(core, "decode", lambda: msgs.extend(decode(data))):
@@ -220,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
                 if report is not None:
                     guarded(core, "signing report", core.statustext, report,
                             mavlink2.MAV_SEVERITY_WARNING)
-            for data in link.datagrams(timeout=0.02, spin_s=spin):
+            for data in link.datagrams(timeout=0.02, spin_s=spin, skip=is_actuator_report):
                 if serve_datagram(core, link.decode, data, mono, handle):
                     now = mono()
                     # States closer than 1 ms apart: lockstep (or a fast speed-up), where
