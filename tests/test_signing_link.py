@@ -244,6 +244,33 @@ def test_skipped_datagrams_are_neither_verified_nor_counted():
         tx.close()
 
 
+def test_the_vehicle_drops_the_sims_actuator_report_before_verifying_it():
+    """auv-autopilot's main loop reads with ``skip=is_actuator_report``: the sim's report
+    (signed or forged) is dropped unread and uncounted; its state datagram is verified."""
+    from autopilot.vehicle.cli import is_actuator_report
+
+    rx = _endpoint(1, KEY)
+    tx = _endpoint(ids.SIM_SYSID)
+    try:
+        tx.remote = ("127.0.0.1", rx.local_port)
+        forger = Signer(OTHER_KEY, SigningClock(time.time), 0)
+        signer = Signer(KEY, SigningClock(time.time), 0)
+        report = fastcodec.encode_actuator_status(0, ids.SIM_SYSID, ids.SIM_COMPID, 5, 3,
+                                                  [1.0] * 32, forger)
+        state = fastcodec.encode_state(1, ids.SIM_SYSID, ids.SIM_COMPID, 5, 1.0, 2.0, 0.0,
+                                       0.5, 0.0, 0.1, 0.0, signer)
+        assert is_actuator_report(report) and not is_actuator_report(state)
+        for data in (report, state, report):
+            tx.send_raw(data)
+        time.sleep(0.2)
+        got = list(rx.datagrams(0.05, skip=is_actuator_report))
+        assert got == [state] and rx.rx_datagrams == 3
+        assert rx.signing_report(0.0) is None          # the forged report was never checked
+    finally:
+        rx.close()
+        tx.close()
+
+
 def test_endpoints_draw_their_own_link_ids():
     ids_seen = set()
     for _ in range(40):
