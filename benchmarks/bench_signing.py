@@ -3,9 +3,9 @@
 Prints the median over repeats of the CPU time per call, for the frames the lockstep loop
 moves (HIL_ACTUATOR_CONTROLS, 81-byte payload; LOCAL_POSITION_NED + ATTITUDE, one datagram
 of two 28-byte payloads), and pymavlink's own signed encode and decode for comparison, then
-the cost added to one lockstep step and the speed ratio it implies. Issue 12's target:
-lockstep speed with signing >= 0.8 of without; unsigned, a step takes about 70 us (14,300
-steps/s), and the two processes take turns, so their signing costs add up per step.
+the CPU time signing adds to one lockstep step (the two processes take turns, so their
+costs add up). Issue 12's target, lockstep speed with signing >= 0.8 of without, is
+measured by ``benchmarks/bench_sitl.py --signing``.
 
     python benchmarks/bench_signing.py
 """
@@ -19,10 +19,6 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec
 from autopilot.link.signing import Signer, SigningClock, Verifier, new_key, strip_signature
-
-BASELINE_STEPS_PER_S = 14_300
-"""Unsigned lockstep speed, fastest placement (README, benchmarks/bench_sitl.py): two
-datagrams (about 28,600) per second."""
 
 
 def per_call_us(fn, n: int = 50000, repeats: int = 7) -> float:
@@ -101,11 +97,11 @@ def main() -> None:
     added = (us["encode_state LPN+ATT, signed (seal)"] - us["encode_state LPN+ATT, unsigned"]
              + us["encode_hil, signed (seal)"] - us["encode_hil, unsigned"]
              + us["verify HIL_ACTUATOR_CONTROLS (1 frame)"] + us["filter LPN+ATT (2 frames)"])
-    step_us = 1e6 / BASELINE_STEPS_PER_S
-    print(f"added per lockstep step (sim + autopilot): {added:.2f} us; estimated lockstep "
-          f"speed with signing / without: {step_us / (step_us + added):.3f} at "
-          f"{BASELINE_STEPS_PER_S} steps/s unsigned ({step_us:.0f} us per step; an estimate "
-          "from these figures, not a measurement of the loop)")
+    print(f"added per lockstep step (sim + autopilot): {added:.2f} us of CPU in this hot "
+          "loop: six SHA-256 (3 frames signed, 3 verified) and their Python. The lockstep "
+          "runs the same code 2-3x slower than a hot loop (each process resumes cold after "
+          "waiting for the other), the signed part and the unsigned part alike: measure the "
+          "ratio with python benchmarks/bench_sitl.py --signing")
 
 
 if __name__ == "__main__":
