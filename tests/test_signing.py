@@ -193,6 +193,22 @@ def test_signer_refuses_what_it_cannot_sign():
             Signer(key, SigningClock(WallClock()))
 
 
+def test_timestamps_stop_at_48_bits():
+    """The last 48-bit timestamp signs; the next one raises OverflowError, in every path
+    that signs (sign, sign_datagram, seal, seal_pair), rather than wrapping to 0."""
+    last = (1 << 48) - 1
+    hil = fastcodec.encode_hil(1, 1, 1, 5, [0.0] * 16, 0, 0)
+    flagged = fastcodec.encode_hil(1, 1, 1, 5, [0.0] * 16, 0, 0,
+                                   Signer(KEY, SigningClock(WallClock())))[:-SIGNATURE_LEN]
+    signed = Signer(KEY, FixedClock(last), 3).seal(flagged)
+    assert signed == Signer(KEY, FixedClock(last), 3).sign(hil)
+    assert signed[-12:-6] == b"\xff" * 6
+    for sign in (lambda s: s.sign(hil), lambda s: s.sign_datagram(hil + hil),
+                 lambda s: s.seal(flagged), lambda s: s.seal_pair(flagged, flagged)):
+        with pytest.raises(OverflowError):
+            sign(Signer(KEY, FixedClock(last + 1, last + 2), 3))
+
+
 # --- rejections -----------------------------------------------------------------------------
 
 def signed_frame(key=KEY, sysid=255, compid=190, link=0, ts=T0, seq=0) -> bytes:
