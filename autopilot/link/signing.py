@@ -50,6 +50,7 @@ EPOCH_UNIX_S = 1420070400
 """2015-01-01 00:00:00 GMT in Unix seconds: the signing timestamp's epoch."""
 TICKS_PER_S = 100_000
 """Signing timestamp units (10 us) per second."""
+_EPOCH_TICKS = EPOCH_UNIX_S * TICKS_PER_S      # the epoch in ticks of Unix time
 WINDOW_TICKS = 60 * TICKS_PER_S
 """The spec's one minute (6,000,000 units): how far behind the receiver's timestamp a
 signed frame may be and still be accepted."""
@@ -111,7 +112,7 @@ _CRC_DELTA = _signed_flag_crc_deltas()
 def timestamp_from_unix(unix_s: float) -> int:
     """Signing timestamp (10 us units since 2015-01-01 GMT) of a Unix time in seconds;
     0 for times before 2015 (as pymavlink and MAVProxy clamp them)."""
-    return max(0, int((unix_s - EPOCH_UNIX_S) * TICKS_PER_S))
+    return max(0, int(unix_s * TICKS_PER_S) - _EPOCH_TICKS)
 
 
 class SigningClock:
@@ -132,15 +133,16 @@ class SigningClock:
 
     def now(self) -> int:
         """The local timestamp: max(wall clock, last issued or observed timestamp)."""
-        wall = int((self._wall() - EPOCH_UNIX_S) * TICKS_PER_S)
+        wall = int(self._wall() * TICKS_PER_S) - _EPOCH_TICKS
         return wall if wall > self._last else self._last
 
     def next(self) -> int:
         """A timestamp for the next signed frame, larger than every earlier one (from the
         wall clock while it runs ahead, else the last one plus 1)."""
-        ts = int((self._wall() - EPOCH_UNIX_S) * TICKS_PER_S)
-        if ts <= self._last:
-            ts = self._last + 1
+        ts = int(self._wall() * TICKS_PER_S) - _EPOCH_TICKS    # one subtraction, of ints
+        last = self._last
+        if ts <= last:
+            ts = last + 1
         self._last = ts
         return ts
 
@@ -526,7 +528,7 @@ class Verifier:
         n = len(data)
         clock = self._clock
         newest = clock._last
-        now = int((clock._wall() - EPOCH_UNIX_S) * TICKS_PER_S)
+        now = int(clock._wall() * TICKS_PER_S) - _EPOCH_TICKS
         if now < newest:
             now = newest
         streams = self._streams
