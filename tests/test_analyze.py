@@ -73,6 +73,17 @@ VEH = (ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
 GCS = (ids.GCS_SYSID, ids.GCS_COMPID)
 
 
+def send_upload(s: _Session) -> None:
+    """The upload of WAYPOINTS, message by message (count, requests, items, ack)."""
+    s.send(GCS, "mission_count", 1, 1, len(WAYPOINTS), 0)
+    for seq, (n, e) in enumerate(WAYPOINTS):
+        s.send(VEH, "mission_request_int", GCS[0], GCS[1], seq, 0)
+        s.send(GCS, "mission_item_int", 1, 1, seq, mav.MAV_FRAME_LOCAL_NED,
+               mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, RADIUS_M, 0.0, math.nan,
+               int(round(n * 1e4)), int(round(e * 1e4)), 0.0, 0)
+    s.send(VEH, "mission_ack", GCS[0], GCS[1], mav.MAV_MISSION_ACCEPTED, 0)
+
+
 def tau_u_at(k: int) -> float:
     """+A in the first second after the start, -A in the next, ... (0 before)."""
     if k < K_START:
@@ -99,13 +110,7 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
     s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 1, 19,
            mav.MAV_STATE_STANDBY)
     if mission:
-        s.send(GCS, "mission_count", 1, 1, len(WAYPOINTS), 0)
-        for seq, (n, e) in enumerate(WAYPOINTS):
-            s.send(VEH, "mission_request_int", GCS[0], GCS[1], seq, 0)
-            s.send(GCS, "mission_item_int", 1, 1, seq, mav.MAV_FRAME_LOCAL_NED,
-                   mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, RADIUS_M, 0.0, math.nan,
-                   int(round(n * 1e4)), int(round(e * 1e4)), 0.0, 0)
-        s.send(VEH, "mission_ack", GCS[0], GCS[1], mav.MAV_MISSION_ACCEPTED, 0)
+        send_upload(s)
     reached = 0
     for k in range(N_STEPS):
         t = k * DT

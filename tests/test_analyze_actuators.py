@@ -21,7 +21,6 @@ from gcs_tools.analysis import analyze_file, comparison_table, write_plots
 from gcs_tools.cli import main as gcs_main
 from tests.test_analyze import (
     DT,
-    GCS,
     K_START,
     N_STEPS,
     RADIUS_M,
@@ -29,6 +28,7 @@ from tests.test_analyze import (
     VEH,
     WAYPOINTS,
     _Session,
+    send_upload,
     write_run,
 )
 
@@ -45,13 +45,7 @@ def write_actuator_run(path, bad_reports: bool = True):
     s = _Session(path)
     s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 1, 19,
            mav.MAV_STATE_STANDBY)
-    s.send(GCS, "mission_count", 1, 1, len(WAYPOINTS), 0)
-    for seq, (n, e) in enumerate(WAYPOINTS):
-        s.send(VEH, "mission_request_int", GCS[0], GCS[1], seq, 0)
-        s.send(GCS, "mission_item_int", 1, 1, seq, mav.MAV_FRAME_LOCAL_NED,
-               mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, RADIUS_M, 0.0, math.nan,
-               int(round(n * 1e4)), int(round(e * 1e4)), 0.0, 0)
-    s.send(VEH, "mission_ack", GCS[0], GCS[1], mav.MAV_MISSION_ACCEPTED, 0)
+    send_upload(s)
     reached = 0
     for k in range(N_STEPS):
         ms, us = 5 * k, 5000 * k
