@@ -84,6 +84,20 @@ def send_upload(s: _Session) -> None:
     s.send(VEH, "mission_ack", GCS[0], GCS[1], mav.MAV_MISSION_ACCEPTED, 0)
 
 
+def send_armed(s: _Session) -> None:
+    """The vehicle arms: STATUSTEXT "armed", then an armed HEARTBEAT (STANDBY mode)."""
+    s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"armed", 0, 0)
+    s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 129,
+           19, mav.MAV_STATE_ACTIVE)
+
+
+def send_started(s: _Session) -> None:
+    """The mission starts: an AUTO HEARTBEAT, then STATUSTEXT "mission started"."""
+    s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 133, 3,
+           mav.MAV_STATE_ACTIVE)
+    s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"mission started", 0, 0)
+
+
 def tau_u_at(k: int) -> float:
     """+A in the first second after the start, -A in the next, ... (0 before)."""
     if k < K_START:
@@ -126,13 +140,9 @@ def write_run(path: Path, offset_m: float = 0.1, ref_every: int = 1, params: boo
             s.send(VEH, "param_value", b"CTRL_SCHEME", 1.0, mav.MAV_PARAM_TYPE_REAL32, 60, 0)
             s.send(VEH, "param_value", b"FTSMC_PHI", 0.05, mav.MAV_PARAM_TYPE_REAL32, 60, 30)
         if k == 100:
-            s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"armed", 0, 0)
-            s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 129,
-                   19, mav.MAV_STATE_ACTIVE)
+            send_armed(s)
         if k == event_step:
-            s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 133, 3,
-                   mav.MAV_STATE_ACTIVE)
-            s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"mission started", 0, 0)
+            send_started(s)
         tu, tr = (tau_u_at(k), B_NM) if flying else (0.0, 0.0)
         mode = 133 if flying else (129 if 100 <= k < K_START else 1)
         if hil:

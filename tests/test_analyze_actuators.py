@@ -28,6 +28,8 @@ from tests.test_analyze import (
     VEH,
     WAYPOINTS,
     _Session,
+    send_armed,
+    send_started,
     send_upload,
     write_run,
 )
@@ -60,13 +62,9 @@ def write_actuator_run(path, bad_reports: bool = True):
         if bad_reports and k % 97 == 0:     # refused by the decoder: skipped
             s.send(SIM, "actuator_output_status", us + 1, 0b01, [9999.0, 40.0] + [0.0] * 30)
         if k == 100:
-            s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"armed", 0, 0)
-            s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 129,
-                   19, mav.MAV_STATE_ACTIVE)
+            send_armed(s)
         if k == K_START:
-            s.send(VEH, "heartbeat", mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_GENERIC, 133, 3,
-                   mav.MAV_STATE_ACTIVE)
-            s.send(VEH, "statustext", mav.MAV_SEVERITY_INFO, b"mission started", 0, 0)
+            send_started(s)
         mode = 133 if flying else (129 if 100 <= k < K_START else 1)
         s.send(VEH, "hil_actuator_controls", us,
                hil.encode_actuator_controls(0.8 if flying else 0.0, rudder / 13.6), mode, 1)
