@@ -24,6 +24,7 @@ from autopilot.link.signing import (
     WINDOW_TICKS,
     KeyFileError,
     PassphraseError,
+    SetupSigningRefused,
     Signer,
     SigningClock,
     Verdict,
@@ -33,6 +34,7 @@ from autopilot.link.signing import (
     load_key,
     mavproxy_command,
     new_key,
+    setup_signing_key,
     split_frames,
     strip_signature,
     timestamp_from_unix,
@@ -41,6 +43,7 @@ from autopilot.link.signing import (
 from gcs_tools.cli import main as gcs_main
 
 KEY = bytes(range(1, 33))
+KEY2 = bytes(range(101, 133))
 T0_UNIX = EPOCH_UNIX_S + 300_000_000.0          # some time in 2024
 T0 = 300_000_000 * 100_000                      # the same, in 10 us units since 2015
 
@@ -316,6 +319,48 @@ def test_filter_keeps_only_accepted_frames_of_a_datagram():
     assert totals[Verdict.MALFORMED] == 1 and totals[Verdict.REPLAYED] == 1
 
 
+def test_rekey_changes_the_key_of_every_system_but_the_kept_ones():
+    clock = SigningClock(WallClock())
+    verifier = Verifier(KEY, clock)
+    assert verifier.check(signed_frame(sysid=255, ts=T0 + 10)) is Verdict.ACCEPTED
+    verifier.rekey(KEY2, keep_systems=(250,))
+    assert verifier.check(signed_frame(sysid=255, ts=T0 + 20)) is Verdict.BAD_SIGNATURE
+    assert verifier.check(signed_frame(key=KEY2, sysid=255, ts=T0 + 20)) is Verdict.ACCEPTED
+    assert verifier.check(signed_frame(key=KEY2, sysid=7, ts=T0 + 21)) is Verdict.ACCEPTED
+    assert verifier.check(signed_frame(sysid=250, ts=T0 + 22)) is Verdict.ACCEPTED
+    assert verifier.check(signed_frame(key=KEY2, sysid=250, ts=T0 + 23)) is \
+        Verdict.BAD_SIGNATURE
+    # The stream's timestamp carried over: not newer than the last accepted is a replay,
+    # whatever the key.
+    assert verifier.check(signed_frame(key=KEY2, sysid=255, ts=T0 + 15)) is Verdict.REPLAYED
+    assert verifier.filter(signed_frame(sysid=250, ts=T0 + 30)
+                           + signed_frame(sysid=1, ts=T0 + 31)) == \
+        signed_frame(sysid=250, ts=T0 + 30)
+    with pytest.raises(ValueError):
+        verifier.rekey(bytes(32))
+    assert clock.now() == T0 + 30
+
+
+def test_setup_signing_key_takes_a_usable_key_and_a_timestamp_within_a_minute():
+    now = T0
+    assert setup_signing_key(list(KEY2), 0, now) == KEY2
+    assert setup_signing_key(KEY2, now + WINDOW_TICKS, now) == KEY2
+    refusals = {
+        "all-zero": ([0] * 32, now),
+        "31 bytes": (list(KEY2)[:31], now),
+        "not 32 bytes": ([256] + [1] * 31, now),
+        "not a timestamp": (list(KEY2), -1),
+        "61 s ahead": (list(KEY2), now + WINDOW_TICKS + 100_000),
+    }
+    for words, (key, ts) in refusals.items():
+        with pytest.raises(SetupSigningRefused, match=words):
+            setup_signing_key(key, ts, now)
+    with pytest.raises(SetupSigningRefused, match="not a timestamp"):
+        setup_signing_key(list(KEY2), True, now)
+    with pytest.raises(SetupSigningRefused, match="not 32 bytes"):
+        setup_signing_key("abc", 0, now)
+
+
 def _filter_by_check(verifier: Verifier, data: bytes) -> bytes:
     """Verifier.filter written as its rule: split at the frames' length fields, check each
     frame in turn, count what is left after the last whole frame as one malformed frame."""
@@ -335,8 +380,11 @@ def test_filter_gives_the_verdicts_of_check_frame_by_frame():
     """filter's one-loop implementation against check applied frame by frame, over seeded
     random datagrams of 1-4 frames: good, replayed, too old, ahead of the clock (which
     raises it), wrongly keyed, tampered, unsigned, MAVLink 1, and truncated or foreign
-    bytes; from a few streams. Same output bytes, same counts, same clock, same streams."""
+    bytes; from a few streams. Half way both are rekeyed with system 250 kept on the old
+    key (Verifier.rekey), and frames signed with the key a system no longer has join the
+    mix. Same output bytes, same counts, same clock, same streams."""
     rng = random.Random(12)
+    keys = {sysid: KEY for sysid in (1, 250, 255)}
     wall = WallClock()
     fast_clock, slow_clock = SigningClock(wall), SigningClock(wall)
     fast, slow = Verifier(KEY, fast_clock), Verifier(KEY, slow_clock)
@@ -344,6 +392,11 @@ def test_filter_gives_the_verdicts_of_check_frame_by_frame():
     kinds = ["good"] * 6 + ["replay", "old", "ahead", "wrong key", "tampered", "unsigned",
                             "v1", "tail"]
     for case in range(600):
+        if case == 300:
+            for v in (fast, slow):
+                v.rekey(KEY2, keep_systems=(250,))
+            keys.update({1: KEY2, 255: KEY2})
+            kinds.append("old key")
         wall.unix_s = T0_UNIX + case * 0.01
         now = fast_clock.now()
         frames = []
@@ -352,18 +405,23 @@ def test_filter_gives_the_verdicts_of_check_frame_by_frame():
             sysid, link = rng.choice([(1, 0), (1, 1), (250, 0), (255, 3)])
             ts = now + rng.randint(1, 50)
             if kind == "good":
-                f = signed_frame(sysid=sysid, link=link, ts=ts, seq=case & 255)
+                f = signed_frame(key=keys[sysid], sysid=sysid, link=link, ts=ts, seq=case & 255)
                 sent.append(f)
+            elif kind == "old key":
+                f = signed_frame(key=KEY if keys[sysid] == KEY2 else KEY2, sysid=sysid,
+                                 link=link, ts=ts)
             elif kind == "replay" and sent:
                 f = rng.choice(sent)
             elif kind == "old":
-                f = signed_frame(sysid=sysid, link=link, ts=now - WINDOW_TICKS - rng.randint(1, 9))
+                f = signed_frame(key=keys[sysid], sysid=sysid, link=link,
+                                 ts=now - WINDOW_TICKS - rng.randint(1, 9))
             elif kind == "ahead":
-                f = signed_frame(sysid=sysid, link=link, ts=now + rng.randint(1, 3) * WINDOW_TICKS)
+                f = signed_frame(key=keys[sysid], sysid=sysid, link=link,
+                                 ts=now + rng.randint(1, 3) * WINDOW_TICKS)
             elif kind == "wrong key":
                 f = signed_frame(key=bytes(32 * [9]), sysid=sysid, ts=ts)
             elif kind == "tampered":
-                bad = bytearray(signed_frame(sysid=sysid, link=link, ts=ts))
+                bad = bytearray(signed_frame(key=keys[sysid], sysid=sysid, link=link, ts=ts))
                 bad[rng.randrange(3, len(bad))] ^= 1 << rng.randrange(8)
                 f = bytes(bad)
             elif kind == "unsigned":

@@ -147,7 +147,7 @@ def test_unsigned_commands_change_nothing_and_the_same_signed_are_accepted(tmp_p
             unsigned.close()
 
 
-def test_replayed_wrongly_signed_and_setup_signing_packets_are_ignored(tmp_path, key_file):
+def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(tmp_path, key_file):
     port = free_udp_port()
     with processes(*_specs(port, key_file), tmp_path=tmp_path):
         gcs = Gcs(port, key=_key(key_file))
@@ -177,15 +177,63 @@ def test_replayed_wrongly_signed_and_setup_signing_packets_are_ignored(tmp_path,
             assert _vehicle_state(gcs)[0] is False
             report = _texts(gcs, "badly signed", 15.0)
             assert report is not None
-            # SETUP_SIGNING, even signed with the key, changes no key.
+            # SETUP_SIGNING unsigned, or with another key, changes no key; signed with the
+            # key it is refused for the all-zero key ("signing off").
+            for sender in (Gcs(port), wrong):
+                try:
+                    sender.send(sender.mav.setup_signing_encode(
+                        ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, [7] * 32, 0))
+                finally:
+                    if sender is not wrong:
+                        sender.close()
             gcs.send(gcs.mav.setup_signing_encode(ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
-                                                  [7] * 32, 0))
-            assert _texts(gcs, "SETUP_SIGNING refused", 5.0) is not None
+                                                  [0] * 32, 0))
+            refused = _texts(gcs, "SETUP_SIGNING from 255/190 refused", 5.0)
+            assert refused is not None and "all-zero" in refused
             assert gcs.command(ARM, 1.0) == mav.MAV_RESULT_ACCEPTED    # the old key works
+            assert _texts(gcs, "signing: new key", 0.5) is None
         finally:
             attacker.close()
             gcs.close()
             wrong.close()
+
+
+def test_setup_signing_with_the_current_key_moves_ground_stations_to_the_new_key(
+        tmp_path, key_file):
+    """A key holder sends SETUP_SIGNING with a new key and switches to it (as MAVProxy's
+    `signing setup` does). Then the vehicle obeys only the new key; a ground station left
+    on the start key is ignored; the sim link keeps the start key, so the vehicle still
+    flies a mission: the sim's own state stream, which only the start key verifies, shows
+    it moving."""
+    port = free_udp_port()
+    start, new = _key(key_file), new_key()
+    with processes(*_specs(port, key_file, ["--speedup", "4"]), tmp_path=tmp_path):
+        gcs = Gcs(port, key=start)
+        stale = Gcs(port, key=start, skip_sim_stream=False)
+        try:
+            _ready(gcs)
+            assert stale.wait_type("LOCAL_POSITION_NED", 10, src=ids.SIM_SYSID) is not None
+            clock = SigningClock(time.time)
+            gcs.send(gcs.mav.setup_signing_encode(ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
+                                                  list(new), clock.now()))
+            gcs.link.rekey(new)
+            assert _texts(gcs, "signing: new key from 255/190", 5.0) is not None
+            # The start key no longer commands the vehicle, nor hears it.
+            assert stale.command(ARM, 1.0, timeout=2.0, retries=2) == -1
+            assert _vehicle_state(gcs) == (False, Mode.STANDBY)
+            assert stale.wait_vehicle(1.0) is None
+            report = _texts(gcs, "signing: rejected", 12.0)
+            assert report is not None and "badly signed" in report
+            # The new key does; and the vehicle flies on the sim link's start key.
+            up = upload_blocking(gcs.link, load_items(MISSION, "remus100-paper"), timeout_s=30)
+            assert up.ok, up.message
+            assert gcs.command(ARM, 1.0) == mav.MAV_RESULT_ACCEPTED
+            assert gcs.command(mav.MAV_CMD_MISSION_START, 0, 0) == mav.MAV_RESULT_ACCEPTED
+            top, _ = _north_speed(stale, 4.0)
+            assert top > 0.3, top
+        finally:
+            gcs.close()
+            stale.close()
 
 
 def _north_speed(gcs: Gcs, seconds: float) -> tuple[float, float]:
@@ -256,28 +304,45 @@ while time.monotonic() < deadline:
         print("ACK", ack.result, "signed" if ack.get_signed() else "unsigned", flush=True)
         if ack.result == m.MAV_RESULT_ACCEPTED:
             break
+if len(sys.argv) > 3:                  # then a new key for ground stations, and disarm
+    new_key = bytes.fromhex(open(sys.argv[3]).read().strip())
+    conn.mav.setup_signing_send(1, 1, list(new_key), conn.mav.signing.timestamp)
+    conn.setup_signing(new_key, sign_outgoing=True)
+    conn.mav.command_long_send(1, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+    ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=5.0)
+    print("NEW KEY ACK", None if ack is None else ack.result, flush=True)
 """
 
 
 def test_pymavlink_setup_signing_commands_the_vehicle(tmp_path, key_file):
-    """The pymavlink recipe of docs/signing.md, as its own process."""
+    """The pymavlink recipes of docs/signing.md, as their own process: sign and arm; then
+    SETUP_SIGNING, switch to the new key and disarm."""
     port = free_udp_port()
+    new_file = write_key(tmp_path / "new.key", new_key())
     with processes(*_specs(port, key_file), tmp_path=tmp_path):
         watcher = Gcs(port, key=_key(key_file))
+        renewed = Gcs(port, key=_key(new_file))
         try:
             done = _run([sys.executable, "-c", PYMAVLINK_RECIPE, str(port), str(key_file)])
             assert f"ACK {mav.MAV_RESULT_ACCEPTED} signed" in done.stdout, \
                 done.stdout + done.stderr
             assert _vehicle_state(watcher)[0] is True
+            done = _run([sys.executable, "-c", PYMAVLINK_RECIPE, str(port), str(key_file),
+                         str(new_file)])
+            assert f"NEW KEY ACK {mav.MAV_RESULT_ACCEPTED}" in done.stdout, \
+                done.stdout + done.stderr
+            assert _vehicle_state(renewed)[0] is False
         finally:
             watcher.close()
+            renewed.close()
 
 
 MAVPROXY = shutil.which("mavproxy.py")
 
 
 @pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")
-def test_mavproxy_with_signing_key_uploads_a_mission_and_arms(tmp_path):
+def test_mavproxy_with_signing_key_uploads_a_mission_and_arms_and_signing_setup_rekeys(
+        tmp_path):
     from tests.test_mavproxy import Console
     passphrase = "sea trial 12"                   # a space: the command must quote it
     key_file = write_key(tmp_path / "mavproxy.key", key_from_passphrase(passphrase))
@@ -299,6 +364,21 @@ def test_mavproxy_with_signing_key_uploads_a_mission_and_arms(tmp_path):
             assert armed is not None, "\n".join(console.transcript)
             down = download_blocking(watcher.link, timeout_s=30)
             assert down.ok and len(down.items) > 1
+            # `signing setup` sends SETUP_SIGNING signed with the key in use, then takes
+            # the new key: the vehicle follows, and obeys MAVProxy's disarm.
+            renewed = Gcs(port, key=key_from_passphrase("second watch"))
+            try:
+                console.send('signing setup "second watch"')
+                console.expect("Sent secret_key")
+                assert _texts(renewed, "signing: new key", 10.0) is not None, \
+                    "\n".join(console.transcript)
+                console.send("disarm")
+                disarmed = renewed.wait_type("HEARTBEAT", 10,
+                                             where=lambda m: not m.base_mode & 128)
+                assert disarmed is not None, "\n".join(console.transcript)
+                assert watcher.wait_vehicle(1.0) is None     # the start key hears nothing
+            finally:
+                renewed.close()
         finally:
             console.stop()
             watcher.close()

@@ -271,6 +271,87 @@ def test_the_vehicle_drops_the_sims_actuator_report_before_verifying_it():
         tx.close()
 
 
+class _TextCore:
+    """The part of AutopilotCore a signed handler uses: it records texts and messages."""
+
+    def __init__(self) -> None:
+        self.texts: list[str] = []
+        self.handled: list[str] = []
+
+    def statustext(self, text: str, severity: int) -> None:
+        self.texts.append(text)
+
+    def handle(self, msg, wall: float) -> None:
+        self.handled.append(msg.get_type())
+
+
+def _setup_signing(sysid: int, key, initial_timestamp: int = 0, target=(1, 1)):
+    m = mav.MAVLink(None, sysid, 190)
+    msg = m.setup_signing_encode(target[0], target[1], list(key), initial_timestamp)
+    msg.pack(m)                        # gives it its header: source system and component
+    return msg
+
+
+def _command(sysid: int, key: bytes, clock: SigningClock) -> bytes:
+    m = mav.MAVLink(None, sysid, 190)
+    frame = m.command_long_encode(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(m)
+    return Signer(key, clock, 3).sign(frame)
+
+
+def test_the_vehicle_applies_setup_signing_to_ground_stations_only():
+    """auv-autopilot's signed handler: a SETUP_SIGNING (verified with the current key) for
+    this vehicle moves what it signs and accepts from ground stations to the new key,
+    raises its timestamp to initial_timestamp, and leaves the sim's link on the start key.
+    From the sim's or our own id, for another vehicle, or with the all-zero key it changes
+    nothing."""
+    from autopilot.vehicle.cli import signed_handler
+
+    wall = WallClock()
+    link = MavUdp(("127.0.0.1", 9), ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, key=KEY,
+                  wall_time_s=wall)
+    sim_signer = link.signer
+    core = _TextCore()
+    handle = signed_handler(core, link, lambda text: None)
+    now = link.clock.now()
+    try:
+        for msg in (_setup_signing(ids.SIM_SYSID, OTHER_KEY),
+                    _setup_signing(ids.VEHICLE_SYSID, OTHER_KEY),
+                    _setup_signing(255, OTHER_KEY, target=(7, 1)),
+                    _setup_signing(255, OTHER_KEY, target=(1, 5))):
+            handle(msg, 0.0)
+        assert core.texts == [] and link.signer is sim_signer
+        handle(_setup_signing(255, bytes(32)), 0.0)
+        assert link.signer is sim_signer and "all-zero" in core.texts[-1]
+        handle(_setup_signing(255, OTHER_KEY, now + 10 * 100_000), 0.0)
+        assert core.texts[-1].startswith("signing: new key from 255/190")
+        assert link.clock.now() == now + 10 * 100_000
+        assert link.signer is not sim_signer and link.signer.link_id == sim_signer.link_id
+        # What the vehicle sends now: ground traffic with the new key, HIL with the old.
+        unsigned = mav.MAVLink(None, 1, 1).heartbeat_encode(1, 2, 3, 4, 5).pack(
+            mav.MAVLink(None, 1, 1))
+        new_rx = Verifier(OTHER_KEY, SigningClock(wall))
+        old_rx = Verifier(KEY, SigningClock(wall))
+        assert new_rx.check(link.signer.sign(unsigned)) is Verdict.ACCEPTED
+        assert old_rx.check(sim_signer.sign(unsigned)) is Verdict.ACCEPTED
+        # What it accepts now: ground stations with the new key only; the sim with the old.
+        clock = SigningClock(lambda: wall() + 20)
+        verify = link.verifier.filter
+        assert verify(_command(255, KEY, clock)) == b""
+        good = _command(255, OTHER_KEY, clock)
+        assert verify(good) == good
+        assert verify(_command(ids.SIM_SYSID, OTHER_KEY, clock)) == b""
+        sim = _command(ids.SIM_SYSID, KEY, clock)
+        assert verify(sim) == sim
+        # Other messages go to the core, as before.
+        gcs = mav.MAVLink(None, 255, 190)
+        heartbeat = gcs.heartbeat_encode(6, 8, 0, 0, 4)
+        heartbeat.pack(gcs)
+        handle(heartbeat, 0.0)
+        assert core.handled == ["HEARTBEAT"]
+    finally:
+        link.close()
+
+
 def test_endpoints_draw_their_own_link_ids():
     ids_seen = set()
     for _ in range(40):

@@ -37,7 +37,7 @@ import os
 import secrets
 import stat
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 
 IFLAG_SIGNED = 0x01
@@ -333,6 +333,42 @@ def strip_signature(frame: bytes) -> bytes:
     return bytes(out)
 
 
+class SetupSigningRefused(ValueError):
+    """Why a SETUP_SIGNING is not applied (a short text for a STATUSTEXT)."""
+
+
+def setup_signing_key(secret_key: Sequence[int] | bytes, initial_timestamp: int,
+                      now: int) -> bytes:
+    """The key a SETUP_SIGNING carries (common.xml, message 256: ``secret_key`` uint8[32],
+    ``initial_timestamp`` uint64 in signing units), if it may be applied at the receiver's
+    timestamp ``now`` (:meth:`SigningClock.now`).
+
+    The caller has already checked that the message verified with the current key.
+    Refused with :class:`SetupSigningRefused`: a key that is not 32 bytes; the all-zero
+    key (common.xml: with a zero timestamp it means "disable signing", which would open
+    the vehicle to every process); an ``initial_timestamp`` that is not an integer, or is
+    more than :data:`WINDOW_TICKS` (one minute) ahead of ``now`` (it would push the
+    vehicle's timestamps ahead of every other sender's clock, towards the 48-bit end).
+    """
+    try:
+        key = bytes(secret_key)
+    except (TypeError, ValueError):
+        raise SetupSigningRefused("secret_key is not 32 bytes") from None
+    if len(key) != KEY_LEN:
+        raise SetupSigningRefused(f"secret_key is {len(key)} bytes, not {KEY_LEN}")
+    if not any(key):
+        raise SetupSigningRefused("the all-zero key would switch signing off (to fly "
+                                  "unsigned, restart without --signing-key)")
+    if isinstance(initial_timestamp, bool) or not isinstance(initial_timestamp, int) \
+            or initial_timestamp < 0:
+        raise SetupSigningRefused("initial_timestamp is not a timestamp")
+    if initial_timestamp > now + WINDOW_TICKS:
+        ahead_s = (initial_timestamp - now) / TICKS_PER_S
+        raise SetupSigningRefused(f"initial_timestamp is {ahead_s:.0f} s ahead of the "
+                                  f"vehicle's clock (at most {WINDOW_TICKS // TICKS_PER_S})")
+    return key
+
+
 class Signer:
     """Signs outgoing unsigned MAVLink 2 frames with one key, one link id and a clock.
 
@@ -350,6 +386,11 @@ class Signer:
         self._link = link_id
         self._link_byte = bytes((link_id,))
         self._clock_next = clock.next
+
+    @property
+    def link_id(self) -> int:
+        """The link id this signer puts in every frame."""
+        return self._link
 
     def sign(self, frame: bytes) -> bytes:
         """The signed form of one whole unsigned MAVLink 2 frame (header, payload, CRC).
@@ -466,11 +507,15 @@ class Verifier:
     of its stream (system, component, link id); and it must not be more than one minute
     (:data:`WINDOW_TICKS`) behind ``clock.now()``, for a new stream and a known one alike.
     An accepted frame sets its stream's timestamp and raises the clock
-    (:meth:`SigningClock.observe`); a rejected one changes neither.
+    (:meth:`SigningClock.observe`); a rejected one changes neither. The key is chosen by
+    the frame's system id: one for all, until :meth:`rekey` gives some systems another.
     """
 
     def __init__(self, key: bytes, clock: SigningClock) -> None:
         self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
+        # By system id: the keyed hash state a frame from that system is checked against
+        # (one key for all until rekey); a list, so the lookup costs one index per frame.
+        self._copies = [self._keyed.copy] * 256
         self._clock = clock
         self._now = clock.now
         self._observe = clock.observe
@@ -478,6 +523,16 @@ class Verifier:
         self._pending: dict[tuple[int, int] | None, list[int]] = {}
         self._totals = [0] * len(Verdict)
         self._last_report_s: float | None = None
+
+    def rekey(self, key: bytes, keep_systems: Collection[int] = ()) -> None:
+        """From now on check frames from every system id except ``keep_systems`` against
+        ``key``; those keep the key they were checked against. Stream timestamps, the
+        clock and the counts carry over (a frame is still new only if its timestamp is
+        newer than its stream's last). ValueError for an unusable key (:func:`check_key`)."""
+        copy = hashlib.sha256(check_key(key)).copy
+        for system in range(256):
+            if system not in keep_systems:
+                self._copies[system] = copy
 
     @property
     def totals(self) -> dict[Verdict, int]:
@@ -496,7 +551,7 @@ class Verifier:
             return self._reject(frame, _unsigned_or_malformed(frame))
         if n != frame[1] + 25:
             return self._reject(frame, Verdict.MALFORMED)
-        h = self._keyed.copy()
+        h = self._copies[frame[5]]()
         h.update(frame[:-_SIG_ONLY])
         if not _compare_digest(h.digest()[:_SIG_ONLY], frame[-_SIG_ONLY:]):
             return self._reject(frame, Verdict.BAD_SIGNATURE)
@@ -532,7 +587,7 @@ class Verifier:
         if now < newest:
             now = newest
         streams = self._streams
-        keyed_copy = self._keyed.copy
+        copies = self._copies
         accepted = 0
         kept: list[bytes] | None = None      # made at the first frame not accepted
         i = 0
@@ -543,7 +598,7 @@ class Verifier:
                 if data[i + 2] & IFLAG_SIGNED:
                     end = i + data[i + 1] + 25
                     if end <= n:
-                        h = keyed_copy()
+                        h = copies[data[i + 5]]()
                         h.update(data[i:end - _SIG_ONLY])
                         if not _compare_digest(h.digest()[:_SIG_ONLY], data[end - _SIG_ONLY:end]):
                             verdict = Verdict.BAD_SIGNATURE

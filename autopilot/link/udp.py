@@ -20,7 +20,7 @@ import secrets
 import select
 import socket
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -234,8 +234,9 @@ class MavUdp:
         self.remote = (check_loopback(remote[0]), int(remote[1]))
         self.signer: Signer | None = None
         self.verifier: Verifier | None = None
+        self.clock: SigningClock | None = None
         if key is not None:
-            clock = SigningClock(wall_time_s)
+            clock = self.clock = SigningClock(wall_time_s)
             self.signer = Signer(key, clock, new_link_id() if link_id is None else link_id)
             if verify:
                 self.verifier = Verifier(key, clock)
@@ -274,6 +275,19 @@ class MavUdp:
             self.sock.sendto(data, self.remote)
         except OSError:
             pass  # nobody listening yet; UDP semantics
+
+    def rekey(self, key: bytes, keep_systems: Collection[int] = ()) -> None:
+        """Sign what is sent from now on with ``key`` (the same clock and link id), and
+        verify frames from every system but ``keep_systems`` against it (those keep the
+        old key: :meth:`autopilot.link.signing.Verifier.rekey`). A signer taken from
+        ``self.signer`` earlier keeps the old key. ValueError without a key, or for an
+        unusable one."""
+        if self.signer is None or self.clock is None:
+            raise ValueError("this endpoint signs nothing: it has no key to change")
+        signer = Signer(key, self.clock, self.signer.link_id)
+        if self.verifier is not None:
+            self.verifier.rekey(key, keep_systems)
+        self.signer = signer
 
     def datagrams(self, timeout: float = 0.0, spin_s: float = 0.0,
                   skip: Callable[[bytes], bool] | None = None) -> Iterator[bytes]:

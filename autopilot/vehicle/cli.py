@@ -27,7 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.control.gains import SCHEMES, load_gains
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
-from autopilot.link.signing import KeyFileError, load_key
+from autopilot.link.signing import KeyFileError, load_key, setup_signing_key
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
@@ -176,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     out = FrameBatcher(link)
     mav = link.mav
 
+    # The sim link's signer, for good: SETUP_SIGNING changes only link.signer, the ground
+    # stations' (apply_setup_signing), as the sim knows only the start key.
     signer = link.signer
 
     def send_hil(time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
@@ -216,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     mono = time.monotonic
     spin_s, spin = args.spin_us * 1e-6, 0.0
     last_state = -1.0
-    handle = core.handle if key is None else signed_handler(core)
+    handle = core.handle if key is None else signed_handler(core, link, log)
     next_report = 0.0 if key is not None else float("inf")
     try:
         while running:
@@ -250,22 +252,51 @@ def main(argv: list[str] | None = None) -> int:
 
 
 LOCKSTEP_GAP_S = 1e-3
-SETUP_SIGNING_REFUSED = ("SETUP_SIGNING refused: the signing key is set only at start "
-                         "(--signing-key)")
+SIM_LINK_SYSTEMS = (ids.SIM_SYSID,)
+"""Systems whose frames keep the start key after a SETUP_SIGNING: the sim's, which holds
+only the key file it started with."""
 
 
-def signed_handler(core: AutopilotCore):
-    """``core.handle`` for a signed link (whose messages all verified): SETUP_SIGNING for
-    this vehicle is refused with a STATUSTEXT, never applied. A new key from the air would
-    cut the vehicle off the sim and the tools that share the key file, and the all-zero
-    key would turn signing off (docs/signing.md)."""
+def signed_handler(core: AutopilotCore, link: MavUdp, log: Callable[[str], None]):
+    """``core.handle`` for a signed link (whose messages all verified), with SETUP_SIGNING
+    for this vehicle applied (:func:`apply_setup_signing`); the sim's and our own system
+    ids never change the key."""
     def handle(msg, wall: float) -> None:
         if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
-            if msg.target_system in (0, ids.VEHICLE_SYSID):
-                core.statustext(SETUP_SIGNING_REFUSED, mavlink2.MAV_SEVERITY_WARNING)
+            if msg.get_srcSystem() not in (ids.SIM_SYSID, ids.VEHICLE_SYSID) \
+                    and msg.target_system in (0, ids.VEHICLE_SYSID) \
+                    and msg.target_component in (0, ids.VEHICLE_COMPID):
+                apply_setup_signing(core, link, msg, log)
             return
         core.handle(msg, wall)
     return handle
+
+
+def apply_setup_signing(core: AutopilotCore, link: MavUdp, msg,
+                        log: Callable[[str], None]) -> bool:
+    """Apply a SETUP_SIGNING that verified with the current key (so it comes from a key
+    holder): from now on the vehicle signs its ground traffic with the new key and accepts
+    only it from every system but the sim's; the sim link (HIL_ACTUATOR_CONTROLS out, the
+    sim's state in) keeps the start key, which the sim holds. The vehicle's timestamp is
+    raised to ``initial_timestamp``. Refused, with the reason, for what
+    :func:`autopilot.link.signing.setup_signing_key` refuses (the all-zero key among
+    them). Either way a STATUSTEXT says what happened, signed with the key now in use.
+    Returns whether the key changed."""
+    source = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
+    assert link.clock is not None
+    try:
+        key = setup_signing_key(msg.secret_key, msg.initial_timestamp, link.clock.now())
+        link.rekey(key, SIM_LINK_SYSTEMS)
+    except ValueError as exc:
+        core.statustext(f"SETUP_SIGNING from {source} refused: {exc}",
+                        mavlink2.MAV_SEVERITY_WARNING)
+        return False
+    link.clock.observe(msg.initial_timestamp)
+    text = (f"signing: new key from {source} for ground stations; the sim link keeps "
+            "the start key")
+    log(text)
+    core.statustext(text, mavlink2.MAV_SEVERITY_NOTICE)
+    return True
 
 
 class FrameBatcher:
