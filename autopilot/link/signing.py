@@ -512,10 +512,10 @@ class Verifier:
     """
 
     def __init__(self, key: bytes, clock: SigningClock) -> None:
-        self._keyed = hashlib.sha256(check_key(key))     # copied per frame: key hashed once
-        # By system id: the keyed hash state a frame from that system is checked against
-        # (one key for all until rekey); a list, so the lookup costs one index per frame.
-        self._copies = [self._keyed.copy] * 256
+        # By system id: the copy method of the keyed hash state (key hashed once) a frame
+        # from that system is checked against, one key for all until rekey; a list, so
+        # the lookup costs one index per frame.
+        self._copies = [hashlib.sha256(check_key(key)).copy] * 256
         self._clock = clock
         self._now = clock.now
         self._observe = clock.observe
