@@ -9,7 +9,12 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
 from autopilot.mission.protocol import MissionItem
-from gcs_tools.mission.client import MissionClient, download_blocking, upload_blocking
+from gcs_tools.mission.client import (
+    MissionClient,
+    MissionClientSettings,
+    download_blocking,
+    upload_blocking,
+)
 from gcs_tools.mission.files import load_items
 from tests.lossy_relay import LossyBridge
 from tests.sitl import Gcs, free_udp_port, processes
@@ -17,6 +22,11 @@ from tests.sitl import Gcs, free_udp_port, processes
 pytestmark = pytest.mark.sitl
 
 VEHICLE = (ids.VEHICLE_SYSID, ids.VEHICLE_COMPID)
+# Through the 20 % lossy link the ground station retries up to 12 times, not the spec's 5:
+# with 5, a download (only the GCS retries) legitimately gives up on ~0.2 % of items
+# (tests/test_mission_protocol_lossy.py measures it): for the survey's items, 2-3 % of
+# runs, and it was seen in a full run. The spec budget's success rates are measured there.
+ROBUST = MissionClientSettings(max_retries=12)
 
 
 @pytest.fixture
@@ -45,9 +55,9 @@ def test_upload_through_lossy_link_and_cut_off_upload(sitl):
         gcs = Gcs(bridge.address[1])
         try:
             assert gcs.wait_vehicle(10) is not None
-            up = upload_blocking(gcs.link, survey, timeout_s=60)
+            up = upload_blocking(gcs.link, survey, timeout_s=60, settings=ROBUST)
             assert up.ok, up.message
-            down = download_blocking(gcs.link, timeout_s=60)
+            down = download_blocking(gcs.link, timeout_s=60, settings=ROBUST)
             assert down.ok, down.message
             assert _same(down.items, survey)
             assert bridge.dropped["up"] > 0 and bridge.dropped["down"] > 0
@@ -69,7 +79,7 @@ def test_upload_through_lossy_link_and_cut_off_upload(sitl):
             bridge.cut()                       # the GCS goes silent mid-upload
             time.sleep(3.0)                    # longer than the vehicle's upload timeouts
             bridge.restore()
-            down = download_blocking(gcs.link, timeout_s=30)
+            down = download_blocking(gcs.link, timeout_s=30, settings=ROBUST)
             assert down.ok and _same(down.items, survey)   # the old mission is in force
         finally:
             gcs.close()
