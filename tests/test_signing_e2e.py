@@ -156,6 +156,7 @@ def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(t
         gcs.link.send_raw = lambda data: (sent.append(data), send_raw(data))
         attacker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         wrong = Gcs(port, key=new_key())
+        unsigned = Gcs(port)
         try:
             _ready(gcs)
             sent.clear()
@@ -179,13 +180,9 @@ def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(t
             assert report is not None
             # SETUP_SIGNING unsigned, or with another key, changes no key; signed with the
             # key it is refused for the all-zero key ("signing off").
-            for sender in (Gcs(port), wrong):
-                try:
-                    sender.send(sender.mav.setup_signing_encode(
-                        ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, [7] * 32, 0))
-                finally:
-                    if sender is not wrong:
-                        sender.close()
+            for sender in (unsigned, wrong):
+                sender.send(sender.mav.setup_signing_encode(
+                    ids.VEHICLE_SYSID, ids.VEHICLE_COMPID, [7] * 32, 0))
             gcs.send(gcs.mav.setup_signing_encode(ids.VEHICLE_SYSID, ids.VEHICLE_COMPID,
                                                   [0] * 32, 0))
             refused = _texts(gcs, "SETUP_SIGNING from 255/190 refused", 5.0)
@@ -196,6 +193,7 @@ def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(t
             attacker.close()
             gcs.close()
             wrong.close()
+            unsigned.close()
 
 
 def test_setup_signing_with_the_current_key_moves_ground_stations_to_the_new_key(

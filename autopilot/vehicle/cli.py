@@ -273,15 +273,14 @@ def signed_handler(core: AutopilotCore, link: MavUdp, log: Callable[[str], None]
 
 
 def apply_setup_signing(core: AutopilotCore, link: MavUdp, msg,
-                        log: Callable[[str], None]) -> bool:
+                        log: Callable[[str], None]) -> None:
     """Apply a SETUP_SIGNING that verified with the current key (so it comes from a key
     holder): from now on the vehicle signs its ground traffic with the new key and accepts
     only it from every system but the sim's; the sim link (HIL_ACTUATOR_CONTROLS out, the
     sim's state in) keeps the start key, which the sim holds. The vehicle's timestamp is
     raised to ``initial_timestamp``. Refused, with the reason, for what
     :func:`autopilot.link.signing.setup_signing_key` refuses (the all-zero key among
-    them). Either way a STATUSTEXT says what happened, signed with the key now in use.
-    Returns whether the key changed."""
+    them). Either way a STATUSTEXT says what happened, signed with the key now in use."""
     source = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
     assert link.clock is not None
     try:
@@ -290,13 +289,12 @@ def apply_setup_signing(core: AutopilotCore, link: MavUdp, msg,
     except ValueError as exc:
         core.statustext(f"SETUP_SIGNING from {source} refused: {exc}",
                         mavlink2.MAV_SEVERITY_WARNING)
-        return False
+        return
     link.clock.observe(msg.initial_timestamp)
     text = (f"signing: new key from {source} for ground stations; the sim link keeps "
             "the start key")
     log(text)
     core.statustext(text, mavlink2.MAV_SEVERITY_NOTICE)
-    return True
 
 
 class FrameBatcher:
