@@ -20,7 +20,7 @@ from experiments import metrics
 from experiments.runner import RunResult, event_dict, simulate
 from sim.disturbances import DISTURBANCES
 from sim.plants import AnyPlant, make_plant, plant_name
-from sim.truth import CurrentParams, SensorParams
+from sim.truth import CurrentParams, PlantScale, SensorParams
 
 # The paper starts every run at rest with psi(0) = 0. For its circle that gives
 # ud(0) = -0.49 m/s, which breaks the laws' assumption ud > 0; our default for the
@@ -46,6 +46,8 @@ class Case:
     ``sensors``: the environment (None: still water, exact measurements).
     ``current_compensation``: the current compensation on or off in place of the gains file's
     ``kinematics.compensation`` (None: the file's, off by default).
+    ``plant_scale``: factors on the truth model's coefficients, ``((name, factor), ...)``
+    (:func:`sim.truth.scale_truth`; default none).
     """
 
     scheme: str = "tsmc"
@@ -62,6 +64,7 @@ class Case:
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
+    plant_scale: PlantScale = ()
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
@@ -98,7 +101,8 @@ def build(case: Case) -> tuple[AnyPlant, Controller, tuple[float, ...], VehicleP
     cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
                             case.current_compensation)
     controller = Controller(cfg, vehicle, paper_reference(case.reference), case.rate_hz)
-    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
+    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance,
+                       case.plant_scale)
     x0 = (0.0, 0.0, math.radians(case.yaw0_deg), 0.0, 0.0, 0.0)
     return plant, controller, x0, vehicle
 
@@ -113,7 +117,7 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
                       SupervisorSettings(case.on_law_failure), case.sensors)
     out = summarize(case, result, vehicle)
     out.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
-                                   result, controller.cfg.kinematics))
+                                   result, controller.cfg.kinematics, case.plant_scale))
     return result, out
 
 
@@ -177,13 +181,15 @@ def summarize(case: Case, r: RunResult, vehicle: VehicleParams) -> dict[str, Any
 
 def environment_summary(plant: str, vehicle: VehicleParams, current: CurrentParams | None,
                         sensors: SensorParams | None, r: RunResult,
-                        kinematics: KinematicGains | None = None) -> dict[str, Any]:
+                        kinematics: KinematicGains | None = None,
+                        scale: PlantScale = ()) -> dict[str, Any]:
     """The plant, current and sensors of a run and its actuator metrics, as JSON.
 
     Empty for a force run of the vehicle's own plant in still water with exact sensors (the
     paper's runs keep their published keys). Otherwise ``plant``, ``current`` and
     ``sensors`` (their fields, or None), ``current_compensation`` (whether it flew) with
-    its ``ki``, ``kv``; with actuators: the share of control steps whose
+    its ``ki``, ``kv``, and with coefficient factors on the truth ``plant_scale``
+    (``{name: factor}``); with actuators: the share of control steps whose
     surge / yaw command saturated (``saturation_share_tau_u`` / ``_tau_r``, from the
     allocation's flags: the force limits of :func:`summarize` are None), the rudder's
     activity (:func:`experiments.metrics.activity`: ``rudder_tv_deg``,
@@ -193,8 +199,10 @@ def environment_summary(plant: str, vehicle: VehicleParams, current: CurrentPara
     out: dict[str, Any] = {}
     comp = kinematics is not None and kinematics.compensation
     if plant != vehicle.name or current is not None or sensors is not None \
-            or r.interface == "actuators" or comp:
+            or r.interface == "actuators" or comp or scale:
         out["plant"] = plant
+        if scale:
+            out["plant_scale"] = dict(scale)
         out["current_compensation"] = comp
         if comp:
             assert kinematics is not None

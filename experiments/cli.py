@@ -10,6 +10,9 @@ Examples::
     auv-experiment --vehicle remus100-prestero-2001 --mission survey --current 0.3 90 \
         --gains autopilot/control/gains-remus100-prestero-2001.yaml
 
+In Python, :func:`run_experiment` takes the same arguments as a list of strings and returns
+what ``--json`` prints, without printing (``auv-campaign`` flies its runs through it).
+
 Exit status: 0 the run was clean (and, with --mission, every item was reached); 1 the law
 reported a failure of its assumptions (the run stopped or fell back to the fallback law; the
 JSON's ``law_failure`` says which) or, with --mission, an item was not reached; 2 bad input.
@@ -20,7 +23,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from autopilot.control.gains import SCHEMES
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
@@ -29,11 +34,28 @@ from autopilot.validation import ParameterError
 from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
 from experiments.runner import write_csv
 from sim.disturbances import DISTURBANCES
-from sim.options import add_environment_args, current_from_args, sensors_from_args
+from sim.options import (
+    add_environment_args,
+    current_from_args,
+    plant_scale_from_args,
+    sensors_from_args,
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+class _RaisingParser(argparse.ArgumentParser):
+    """An argument parser that raises ParameterError instead of printing and exiting."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise ParameterError(message)
+
+    def exit(self, status: int = 0, message: str | None = None):  # type: ignore[override]
+        raise ParameterError(message or f"the options asked to exit ({status})")
+
+
+def build_parser(parser_class: type[argparse.ArgumentParser] = argparse.ArgumentParser
+                 ) -> argparse.ArgumentParser:
+    """The parser of ``auv-experiment`` (of class ``parser_class``)."""
+    ap = parser_class(
         prog="auv-experiment",
         description="Fly the REMUS model with a sliding-mode law in one process: the paper's "
                     "references and disturbances, metrics, CSV and plots; --reproduce runs "
@@ -109,39 +131,38 @@ def _switch(value: str | None) -> bool | None:
     return None if value is None else value == "on"
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def parse_argv(argv: Sequence[str]) -> argparse.Namespace:
+    """The options of an ``auv-experiment`` argument list. Raises ParameterError (what
+    argparse would print, e.g. an unknown option or a value out of its choices)."""
+    return build_parser(_RaisingParser).parse_args(list(argv))
+
+
+def case_from_args(args: argparse.Namespace) -> Case:
+    """The paper-reference case of parsed options (not ``--mission``). Raises
+    ParameterError."""
+    return Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
+               duration_s=30.0 if args.duration is None else args.duration,
+               rate_hz=args.rate_hz, substeps=args.substeps,
+               vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
+               gains=args.gains, on_law_failure=args.on_law_failure or "fallback",
+               plant=args.plant, current=current_from_args(args),
+               sensors=sensors_from_args(args),
+               current_compensation=_switch(args.current_compensation),
+               plant_scale=plant_scale_from_args(args))
+
+
+def run_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Fly the one run that parsed ``auv-experiment`` options describe (a paper reference or,
+    with ``--mission``, a mission), write ``--csv`` / ``--plots`` if given, and return the
+    summary that ``--json`` prints. Raises ParameterError (bad input; ``--reproduce`` is not
+    one run)."""
     if args.mission is not None:
-        from experiments.mission_run import cli_main
-        return cli_main(args)
-    if args.duration is None:
-        args.duration = 30.0
-    if args.reproduce is not None and args.on_law_failure == "fallback":
-        print("auv-experiment: error: --reproduce flies the laws as published "
-              "(--on-law-failure stop)", file=sys.stderr)
-        return 2
-    try:
-        case = Case(scheme=args.scheme, reference=args.reference, disturbance=args.disturbance,
-                    duration_s=args.duration, rate_hz=args.rate_hz, substeps=args.substeps,
-                    vehicle=args.vehicle, initial_yaw_deg=args.initial_yaw_deg,
-                    gains=args.gains, on_law_failure=args.on_law_failure or "fallback",
-                    plant=args.plant, current=current_from_args(args),
-                    sensors=sensors_from_args(args),
-                    current_compensation=_switch(args.current_compensation))
-        if args.reproduce is not None:
-            if case.plant is not None or case.current is not None or case.sensors is not None \
-                    or case.current_compensation:
-                raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
-                                     "own plant in still water with exact sensors (no --plant, "
-                                     "--current or sensor options)")
-            from experiments.reproduce import reproduce
-            out = reproduce(args.reproduce, case)
-            print(f"wrote {out['report']}")
-            return 0
-        result, summary = run_case(case)
-    except ParameterError as exc:
-        print(f"auv-experiment: error: {exc}", file=sys.stderr)
-        return 2
+        from experiments.mission_run import run_from_args
+        return run_from_args(args)
+    if args.reproduce is not None:
+        raise ParameterError("--reproduce runs every paper case, not one run")
+    case = case_from_args(args)
+    result, summary = run_case(case)
     if args.csv is not None:
         args.csv.parent.mkdir(parents=True, exist_ok=True)
         write_csv(result, args.csv)
@@ -152,11 +173,67 @@ def main(argv: list[str] | None = None) -> int:
         standard_figures([(case.scheme.upper(), {**result.columns, **result.extra})],
                          args.plots, f"{case.reference}_{case.disturbance}_{case.scheme}",
                          case.label, v.tau_u_max_N, v.tau_r_max_Nm)
+    return summary
+
+
+def run_experiment(argv: Sequence[str]) -> dict[str, Any]:
+    """``auv-experiment ARGV --json`` as a function: fly the run, write its ``--csv`` /
+    ``--plots`` if asked, and return the JSON object it prints (``--json`` itself changes
+    nothing here), printing nothing.
+
+    Raises
+    ------
+    ParameterError
+        Bad input, as ``auv-experiment`` reports it with exit status 2.
+    """
+    return run_args(parse_argv(argv))
+
+
+def exit_status(summary: dict[str, Any]) -> int:
+    """The exit status of ``auv-experiment`` for a run's summary: 0 clean (with a mission:
+    and every item reached), 1 otherwise."""
+    ok = summary["mission_ok"] if "mission_ok" in summary else summary["ok"]
+    return 0 if ok else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.reproduce is not None and args.mission is None:
+        if args.on_law_failure == "fallback":
+            print("auv-experiment: error: --reproduce flies the laws as published "
+                  "(--on-law-failure stop)", file=sys.stderr)
+            return 2
+        return _reproduce(args)
+    try:
+        summary = run_args(args)
+    except ParameterError as exc:
+        print(f"auv-experiment: error: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(summary))
+    elif args.mission is not None:
+        from experiments.mission_run import print_summary
+        print_summary(summary)
     else:
         _print_summary(summary)
-    return 0 if summary["ok"] else 1
+    return exit_status(summary)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    try:
+        case = case_from_args(args)
+        if case.plant is not None or case.current is not None or case.sensors is not None \
+                or case.current_compensation or case.plant_scale:
+            raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
+                                 "own plant in still water with exact sensors (no --plant, "
+                                 "--current, sensor or --plant-scale options)")
+        from experiments.reproduce import reproduce
+        out = reproduce(args.reproduce, case)
+    except ParameterError as exc:
+        print(f"auv-experiment: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {out['report']}")
+    return 0
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ water; with ``--current SPEED DIR`` also that current with the compensation off 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -53,9 +52,9 @@ from experiments.case import (
 )
 from experiments.runner import RunResult, simulate, write_csv
 from sim.disturbances import DISTURBANCES
-from sim.options import current_from_args, sensors_from_args
+from sim.options import current_from_args, plant_scale_from_args, sensors_from_args
 from sim.plants import make_plant, plant_name
-from sim.truth import CurrentParams, SensorParams
+from sim.truth import CurrentParams, PlantScale, SensorParams
 
 # Tracking error statistics exclude the first seconds, in which the vehicle (at rest)
 # catches up with a reference that starts at the lowest planned speed.
@@ -74,8 +73,9 @@ class MissionCase:
     ``initial_yaw_deg`` overrides the start heading of the file; ``guidance`` is an
     optional YAML file of :class:`GuidanceLimits` fields. ``on_law_failure``: "fallback"
     (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
-    ``plant``, ``current``, ``sensors``, ``current_compensation``: the simulated vehicle, its
-    environment and the current compensation, as in :class:`experiments.case.Case`.
+    ``plant``, ``current``, ``sensors``, ``current_compensation``, ``plant_scale``: the
+    simulated vehicle, its environment, the current compensation and the factors on the
+    truth's coefficients, as in :class:`experiments.case.Case`.
     """
 
     mission: str
@@ -93,6 +93,7 @@ class MissionCase:
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
+    plant_scale: PlantScale = ()
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
@@ -259,7 +260,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
                             case.current_compensation)
     controller = Controller(cfg, vehicle, ref, case.rate_hz)
-    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
+    plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance,
+                       case.plant_scale)
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
     duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
     result = simulate(plant, controller, x0, duration, case.substeps, progress,
@@ -270,7 +272,7 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
     summary.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
-                                       result, cfg.kinematics))
+                                       result, cfg.kinematics, case.plant_scale))
     summary.update(mission_metrics(mission, ref, result))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
@@ -306,34 +308,25 @@ def print_summary(s: dict[str, Any]) -> None:
         print(f"  {k:26s} {'-' if v is None else (v if isinstance(v, bool) else format(v, '.4g'))}")
 
 
-def cli_main(args: argparse.Namespace) -> int:
-    """The ``--mission`` branch of ``auv-experiment`` (exit 0: the law's assumptions held and
-    every item was reached; 1: the law reported a failure (stopped or fell back) or an item
-    was not reached; 2: bad input)."""
+def run_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--mission`` branch of ``auv-experiment``: fly the mission the parsed options
+    describe, write ``--csv`` / ``--plots`` if given, and return the summary that ``--json``
+    prints (:func:`run_mission`). Raises ParameterError (bad input)."""
     if args.reproduce is not None:
-        print("auv-experiment: error: --mission and --reproduce exclude each other",
-              file=sys.stderr)
-        return 2
-    try:
-        case = MissionCase(mission=str(args.mission), scheme=args.scheme, vehicle=args.vehicle,
-                           rate_hz=args.rate_hz, substeps=args.substeps,
-                           duration_s=args.duration, disturbance=args.disturbance,
-                           gains=args.gains, initial_yaw_deg=args.initial_yaw_deg,
-                           on_law_failure=args.on_law_failure or "fallback",
-                           plant=args.plant, current=current_from_args(args),
-                           sensors=sensors_from_args(args),
-                           current_compensation=(None if args.current_compensation is None
-                                                 else args.current_compensation == "on"))
-        run = run_mission(case)
-    except ParameterError as exc:
-        print(f"auv-experiment: error: {exc}", file=sys.stderr)
-        return 2
+        raise ParameterError("--mission and --reproduce exclude each other")
+    case = MissionCase(mission=str(args.mission), scheme=args.scheme, vehicle=args.vehicle,
+                       rate_hz=args.rate_hz, substeps=args.substeps,
+                       duration_s=args.duration, disturbance=args.disturbance,
+                       gains=args.gains, initial_yaw_deg=args.initial_yaw_deg,
+                       on_law_failure=args.on_law_failure or "fallback",
+                       plant=args.plant, current=current_from_args(args),
+                       sensors=sensors_from_args(args),
+                       current_compensation=(None if args.current_compensation is None
+                                             else args.current_compensation == "on"),
+                       plant_scale=plant_scale_from_args(args))
+    run = run_mission(case)
     write_outputs(run, args.csv, args.plots)
-    if args.json:
-        print(json.dumps(run.summary))
-    else:
-        print_summary(run.summary)
-    return 0 if run.summary["mission_ok"] else 1
+    return run.summary
 
 
 def table(vehicles=("remus100-paper", "remus100-prestero"), missions=SHIPPED,

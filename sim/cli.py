@@ -6,6 +6,7 @@
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
     auv-sim --udp 14550 --max-peers 8        # relay to at most 8 peers (default 32)
     auv-sim --udp 14550 --lockstep --vehicle remus100-prestero-2001 --current 0.3 90
+    auv-sim --udp 14550 --vehicle remus100-prestero-2001 --plant-scale N_uudr_kg=0.8
     auv-sim --udp 14550 --signing-key run.key    # signed MAVLink 2 (docs/signing.md)
     auv-sim --listen 0.0.0.0:14550 --signing-key run.key   # other machines may join
 
@@ -39,7 +40,12 @@ from autopilot.validation import ParameterError
 from sim.config import SimSettings
 from sim.disturbances import DISTURBANCES
 from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
-from sim.options import add_environment_args, current_from_args, sensors_from_args
+from sim.options import (
+    add_environment_args,
+    current_from_args,
+    plant_scale_from_args,
+    sensors_from_args,
+)
 from sim.plants import make_plant
 from sim.server import SimServer
 
@@ -143,7 +149,8 @@ def main(argv: list[str] | None = None) -> int:
             position_noise_m=args.position_noise_m,
             yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration,
             spin_us=args.spin_us, actuator_report_steps=args.actuator_report_steps)
-        plant = make_plant(args.vehicle, current_from_args(args), args.disturbance)
+        plant = make_plant(args.vehicle, current_from_args(args), args.disturbance,
+                           plant_scale_from_args(args))
         sensors = sensors_from_args(args)
         if sensors is not None and (args.position_noise_m > 0 or args.yaw_noise_rad > 0):
             raise ParameterError("sensor errors: give either --position-noise-m/--yaw-noise-rad "

@@ -21,14 +21,21 @@ Sensors (on what the plant emits; white noise per axis, constant bias)::
 
 ``--fix-period S`` gives position fixes every S s of sim time, held in between; ``K``
 delays the whole measurement by K samples.
+
+Truth model perturbation (truth models only; :func:`sim.truth.scale_truth`)::
+
+    --plant-scale NAME=FACTOR             multiply the coefficient NAME of the truth model's
+                                          hydrodynamic section (e.g. N_uudr_kg) by FACTOR;
+                                          repeatable, each name at most once
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 
 from autopilot.validation import ParameterError
-from sim.truth import CurrentParams, SensorParams
+from sim.truth import SCALE_FACTOR_MAX, CurrentParams, PlantScale, SensorParams
 
 _CURRENT_DEFAULTS = CurrentParams()
 
@@ -74,6 +81,38 @@ def add_environment_args(ap: argparse.ArgumentParser) -> None:
                      help="deliver each measurement K samples late (default 0)")
     sen.add_argument("--sensor-seed", type=int, default=0, metavar="N",
                      help="seed of the sensor noise (default 0)")
+    tru = ap.add_argument_group("truth model perturbation (truth models only)")
+    tru.add_argument("--plant-scale", type=scale_item, action="append", default=None,
+                     metavar="NAME=FACTOR",
+                     help="multiply the coefficient NAME of the truth model's hydrodynamic "
+                          "section (a field of its YAML, e.g. N_uudr_kg) by FACTOR "
+                          f"(in [{1 / SCALE_FACTOR_MAX:g}, {SCALE_FACTOR_MAX:g}]); "
+                          "repeatable, each NAME once; unknown names are refused")
+
+
+def scale_item(text: str) -> tuple[str, float]:
+    """``NAME=FACTOR`` -> ``(NAME, FACTOR)`` (argparse type of ``--plant-scale``).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not of that form, or FACTOR not a finite number.
+    """
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    try:
+        factor = float(value)
+    except ValueError:
+        factor = math.nan
+    if not sep or not name.isidentifier() or not math.isfinite(factor):
+        raise argparse.ArgumentTypeError(
+            f"expected NAME=FACTOR (a coefficient name and a finite number), got {text!r}")
+    return name, factor
+
+
+def plant_scale_from_args(args: argparse.Namespace) -> PlantScale:
+    """The ``--plant-scale`` factors in the order given (empty: the truth as shipped)."""
+    return tuple(args.plant_scale or ())
 
 
 def current_from_args(args: argparse.Namespace) -> CurrentParams | None:
@@ -122,4 +161,5 @@ def sensors_from_args(args: argparse.Namespace) -> SensorParams | None:
     return None if p.exact else p
 
 
-__all__ = ["add_environment_args", "current_from_args", "sensors_from_args"]
+__all__ = ["add_environment_args", "current_from_args", "plant_scale_from_args", "scale_item",
+           "sensors_from_args"]

@@ -26,7 +26,14 @@ from autopilot.model.vehicle import VehicleParams, load_vehicle, vehicle_names
 from autopilot.validation import ParameterError, load_yaml_mapping
 from sim.disturbances import paper_disturbance
 from sim.plant import Plant
-from sim.truth import ActuatorPlant, CurrentParams, load_truth, make_current, truth_names
+from sim.truth import (
+    ActuatorPlant,
+    CurrentParams,
+    PlantScale,
+    load_truth,
+    make_current,
+    truth_names,
+)
 
 AnyPlant = Plant | ActuatorPlant
 
@@ -36,15 +43,16 @@ def _is_truth_file(path: Path) -> bool:
 
 
 def make_plant(name_or_path: str | Path, current: CurrentParams | None = None,
-               disturbance: str = "none") -> AnyPlant:
-    """The plant of a vehicle name or YAML path (order in the module docstring).
+               disturbance: str = "none", scale: PlantScale = ()) -> AnyPlant:
+    """The plant of a vehicle name or YAML path (order in the module docstring); ``scale``:
+    factors on the truth model's coefficients (:func:`sim.truth.scale_truth`).
 
     Raises
     ------
     ParameterError
         No such vehicle; a nominal model with actuators given as a plant; a current for a
-        force plant or a paper disturbance for a truth model; a bad file (file and field
-        named).
+        force plant or a paper disturbance for a truth model; a scale for a force plant or
+        of an unknown coefficient; a bad file (file and field named).
     """
     name = str(name_or_path)
     path = Path(name_or_path)
@@ -55,10 +63,13 @@ def make_plant(name_or_path: str | Path, current: CurrentParams | None = None,
                 f"disturbance {disturbance!r}: the truth model {name} takes no paper "
                 "disturbance (eqs. (62)-(64) act on the force plant's accelerations); use a "
                 "current (--current) instead")
-        return ActuatorPlant(load_truth(name_or_path), make_current(current))
+        return ActuatorPlant(load_truth(name_or_path, scale), make_current(current))
     if not path.is_file() and name not in vehicle_names():
         raise ParameterError(f"{name}: no such plant; truth models {truth_names()}, "
                              f"force vehicles {vehicle_names()}, or a YAML path")
+    if scale:
+        raise ParameterError(f"plant scale: the force-input plant {name} has no truth-model "
+                             f"coefficients; fly a truth model ({', '.join(truth_names())})")
     vehicle = load_vehicle(name_or_path)
     if vehicle.actuators is not None:
         raise ParameterError(

@@ -19,20 +19,27 @@ from sim.truth.current import (
 )
 from sim.truth.hydro import crossflow_integrals, make_derivative, rudder_yaw_moment_Nm
 from sim.truth.params import (
+    HYDRO_COEFFICIENTS,
     MODELS,
+    SCALE_FACTOR_MAX,
     FossenHydro,
+    PlantScale,
     PresteroHydro,
     PropellerParams,
     RudderParams,
     TruthVehicle,
     load_truth,
+    scalable_names,
+    scale_truth,
     truth_names,
 )
 from sim.truth.plant import RAD_S_PER_RPM, ActuatorPlant, TruthState
 from sim.truth.sensors import SensorModel, SensorParams
 
 __all__ = [
+    "HYDRO_COEFFICIENTS",
     "MODELS",
+    "SCALE_FACTOR_MAX",
     "RAD_S_PER_RPM",
     "ActuatorPlant",
     "ConstantCurrent",
@@ -40,6 +47,7 @@ __all__ = [
     "CurrentParams",
     "FossenHydro",
     "GaussMarkovCurrent",
+    "PlantScale",
     "PresteroHydro",
     "PropellerParams",
     "RudderParams",
@@ -52,5 +60,7 @@ __all__ = [
     "make_current",
     "make_derivative",
     "rudder_yaw_moment_Nm",
+    "scalable_names",
+    "scale_truth",
     "truth_names",
 ]

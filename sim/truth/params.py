@@ -19,7 +19,7 @@ Both take a rudder angle and a propeller shaft speed, so both need :class:`Rudde
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from autopilot.validation import (
@@ -34,6 +34,11 @@ from autopilot.validation import (
 
 VEHICLE_DIR = "vehicles"
 MODELS = ("prestero-2001", "fossen-2021")
+PlantScale = tuple[tuple[str, float], ...]
+"""Factors on coefficients of a truth model's hydrodynamic section, ``((name, factor), ...)``
+(:func:`scale_truth`)."""
+SCALE_FACTOR_MAX = 100.0
+"""Largest factor (and 1 / smallest) :func:`scale_truth` accepts."""
 RUDDER_LIMIT_MAX_DEG = 45.0
 TWO_PI = 2.0 * math.pi
 
@@ -332,26 +337,94 @@ class TruthVehicle:
                               "propeller thrust)", None)
 
 
+HYDRO_COEFFICIENTS = {
+    "prestero-2001": ("X_udot_kg", "Y_vdot_kg", "N_rdot_kg_m2", "Y_rdot_kg_m", "N_vdot_kg_m",
+                      "X_uu_kg_m", "X_vr_kg", "X_rr_kg_m", "Y_vv_kg_m", "Y_rr_kg_m",
+                      "Y_uv_kg_m", "Y_ur_kg", "Y_uudr_kg_m", "N_vv_kg", "N_rr_kg_m2",
+                      "N_uv_kg", "N_ur_kg_m", "N_uudr_kg"),
+    "fossen-2021": ("cd_surge", "crossflow_cd_2d", "T_surge_s", "T_sway_s", "T_yaw_s",
+                    "damping_decay_s_m", "rudder_cl_delta"),
+}
+"""The hydrodynamic coefficients of each model's section (no mass, inertia or geometry):
+what a Monte Carlo perturbs when it scales "every coefficient" of a truth model."""
+
+
+def scalable_names(truth: TruthVehicle) -> tuple[str, ...]:
+    """The numeric fields of ``truth``'s hydrodynamic section (``prestero`` or ``fossen``),
+    the names :func:`scale_truth` accepts."""
+    section = truth.prestero if truth.model == "prestero-2001" else truth.fossen
+    return tuple(f.name for f in fields(section) if f.init)  # type: ignore[arg-type]
+
+
+def scale_truth(truth: TruthVehicle, scale: PlantScale) -> TruthVehicle:
+    """``truth`` with coefficients of its hydrodynamic section multiplied by factors.
+
+    ``scale``: ``((name, factor), ...)``, each name a field of the model's section
+    (:func:`scalable_names`, e.g. ``N_uudr_kg`` for Prestero's rudder moment) at most once,
+    each factor finite and in [1 / SCALE_FACTOR_MAX, SCALE_FACTOR_MAX]. The scaled section
+    is validated again (a factor that makes it non-physical is refused) and the vehicle's
+    ``name`` keeps its own: the run's record carries the factors.
+
+    Raises
+    ------
+    ParameterError
+        An unknown or repeated name (the known names listed), a factor out of range, or a
+        scaled section that fails its checks (the field named).
+    """
+    if not scale:
+        return truth
+    names = scalable_names(truth)
+    section_name = "prestero" if truth.model == "prestero-2001" else "fossen"
+    section = getattr(truth, section_name)
+    changes: dict[str, float] = {}
+    for name, factor in scale:
+        if name not in names:
+            raise ParameterError(f"plant scale '{name}': not a coefficient of the "
+                                 f"{truth.model} model; expected one of {list(names)}")
+        if name in changes:
+            raise ParameterError(f"plant scale '{name}': given twice")
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) \
+                or not math.isfinite(factor) \
+                or not 1.0 / SCALE_FACTOR_MAX <= factor <= SCALE_FACTOR_MAX:
+            raise ParameterError(f"plant scale '{name}': expected a factor in "
+                                 f"[{1.0 / SCALE_FACTOR_MAX:g}, {SCALE_FACTOR_MAX:g}], "
+                                 f"got {factor!r}")
+        changes[name] = getattr(section, name) * float(factor)
+    try:
+        scaled = replace(section, **changes)
+    except ParameterError as exc:
+        raise ParameterError(f"plant scale {dict(scale)}: {section_name}: {exc}") from None
+    return replace(truth, **{section_name: scaled})
+
+
 def truth_names() -> list[str]:
     """Names of the truth-model files shipped in ``sim/vehicles``."""
     return shipped_names("sim", VEHICLE_DIR)
 
 
-def load_truth(name_or_path: str | Path) -> TruthVehicle:
-    """Load a truth vehicle from a YAML path, or by name from the shipped set.
+def load_truth(name_or_path: str | Path, scale: PlantScale = ()) -> TruthVehicle:
+    """Load a truth vehicle from a YAML path, or by name from the shipped set, with the
+    coefficient factors ``scale`` applied (:func:`scale_truth`; default none).
 
     Raises
     ------
     ParameterError
         The file is missing, unreadable, or a field is missing, unknown or non-physical;
-        the message names the file and the field.
+        the message names the file and the field. A bad scale names the coefficient.
     """
-    return load_dataclass(TruthVehicle, shipped_path(name_or_path, "sim", VEHICLE_DIR,
-                                                     "truth vehicle"))
+    path = shipped_path(name_or_path, "sim", VEHICLE_DIR, "truth vehicle")
+    truth = load_dataclass(TruthVehicle, path)
+    try:
+        return scale_truth(truth, scale)
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
 
 
 __all__ = [
+    "HYDRO_COEFFICIENTS",
     "MODELS",
+    "SCALE_FACTOR_MAX",
+    "PlantScale",
     "FossenHydro",
     "ParameterError",
     "PresteroHydro",
@@ -359,5 +432,7 @@ __all__ = [
     "RudderParams",
     "TruthVehicle",
     "load_truth",
+    "scalable_names",
+    "scale_truth",
     "truth_names",
 ]
