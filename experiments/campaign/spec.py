@@ -423,7 +423,7 @@ def _random_entry(field: str, action: argparse.Action, dest: str, value: Any) ->
         raise _fail(field, f"a distribution {{one of {list(DISTRIBUTIONS)}: ...}}", value)
     given = _component_list(field, action, value)
     comps = {}
-    for (full, short), v in zip(components(action), given, strict=True):
+    for (_, short), v in zip(components(action), given, strict=True):
         dist = parse_distribution(f"{field}.{short}", v)
         comps[short] = dist if dist is not None else v
     _check_constant(field, action, [c.low if isinstance(c, Distribution) else c

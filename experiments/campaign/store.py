@@ -43,8 +43,14 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from autopilot.validation import ParameterError
-from experiments.campaign.spec import SCALE_OPTION, Run, Spec, components, options, \
-    spec_difference
+from experiments.campaign.spec import (
+    SCALE_OPTION,
+    Run,
+    Spec,
+    components,
+    options,
+    spec_difference,
+)
 
 FORMAT = 1
 RUN_COLUMNS = ("key", "index", "condition", "label", "sample", "seed", "status", "error",
@@ -261,8 +267,10 @@ class Store:
         t = pa.concat_tables(tables, promote_options="permissive")
         t = t.take(pc.sort_indices(t, [("index", "ascending")]))
         keys = t.column("key").to_pylist()
-        seen: set[str] = set()
-        keep = [i for i, k in enumerate(keys) if not (k in seen or seen.add(k))]
+        first: dict[str, int] = {}
+        for i, k in enumerate(keys):
+            first.setdefault(k, i)
+        keep = sorted(first.values())
         return t.take(pa.array(keep, type=pa.int64())) if len(keep) < len(keys) else t
 
     def rows(self) -> list[dict[str, Any]]:
