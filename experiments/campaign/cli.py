@@ -29,7 +29,7 @@ from typing import Any
 
 from autopilot.validation import ParameterError
 from experiments.campaign import engine
-from experiments.campaign.spec import Run, load_spec, parse_spec
+from experiments.campaign.spec import load_spec
 from experiments.campaign.store import Store, make_row, summary_of
 from experiments.progressbar import ProgressBar
 
@@ -101,53 +101,63 @@ class Progress:
                         f"{rate:.2f} runs/s, {eta} left")
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    if args.workers is not None and not 1 <= args.workers <= engine.MAX_WORKERS:
-        raise ParameterError(f"--workers: expected 1..{engine.MAX_WORKERS}, got {args.workers}")
-    if args.batch_size is not None and not 1 <= args.batch_size <= engine.MAX_BATCH:
-        raise ParameterError(f"--batch-size: expected 1..{engine.MAX_BATCH}, "
-                             f"got {args.batch_size}")
-    if not 0 <= args.retries <= 10:
-        raise ParameterError(f"--retries: expected 0..10, got {args.retries}")
-    spec = load_spec(args.spec)
+def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
+                 scheduler: str | None = None, batch_size: int | None = None,
+                 retries: int = engine.DEFAULT_RETRIES, quiet: bool = False,
+                 runner: engine.Runner | None = None) -> tuple[int, int]:
+    """Fly the runs of the spec at ``spec_path`` that are not yet in ``out`` and return
+    (runs in the campaign, failed runs recorded). ``runner``: local engine only, in place of
+    ``auv-experiment``'s (tests). Raises ParameterError (bad spec or arguments, another spec
+    in ``out``) or OSError (no scheduler)."""
+    if workers is not None and not 1 <= workers <= engine.MAX_WORKERS:
+        raise ParameterError(f"--workers: expected 1..{engine.MAX_WORKERS}, got {workers}")
+    if batch_size is not None and not 1 <= batch_size <= engine.MAX_BATCH:
+        raise ParameterError(f"--batch-size: expected 1..{engine.MAX_BATCH}, got {batch_size}")
+    if not 0 <= retries <= 10:
+        raise ParameterError(f"--retries: expected 0..10, got {retries}")
+    spec = load_spec(spec_path)
     runs = spec.runs()
-    store = Store(args.out)
+    store = Store(out)
     with store.lock():
         store.open(spec)
         done = store.done_keys()
         todo = [r for r in runs if r.key not in done]
         by_key = {r.key: r for r in todo}
-        workers = args.workers or engine.cpu_count()
-        size = args.batch_size or engine.auto_batch(len(todo), workers)
-        where = f"Dask at {args.scheduler}" if args.scheduler else f"{workers} local workers"
-        print(f"auv-campaign: {spec.name}: {len(runs)} runs, {len(runs) - len(todo)} in "
-              f"{args.out} already, {len(todo)} to fly on {where}, {size} per batch",
-              file=sys.stderr)
-        progress = Progress(len(runs), len(runs) - len(todo), args.quiet)
-        failed = 0
+        n_workers = workers or engine.cpu_count()
+        size = batch_size or engine.auto_batch(len(todo), n_workers)
+        where = f"Dask at {scheduler}" if scheduler else f"{n_workers} local workers"
+        if not quiet:
+            print(f"auv-campaign: {spec.name}: {len(runs)} runs, {len(runs) - len(todo)} in "
+                  f"{out} already, {len(todo)} to fly on {where}, {size} per batch",
+                  file=sys.stderr)
+        progress = Progress(len(runs), len(runs) - len(todo), quiet)
 
         def on_batch(results: list[engine.Result]) -> None:
-            nonlocal failed
             store.write_part([make_row(by_key[k], s, e) for k, s, e in results])
-            failed += sum(1 for _, _, e in results if e is not None)
-            if args.scheduler:
+            if scheduler:
                 progress.add(len(results), sum(1 for _, _, e in results if e is not None))
 
         def on_run(result: engine.Result) -> None:
             progress.add(1, 1 if result[2] is not None else 0)
 
         items = [(r.key, list(r.argv)) for r in todo]
-        if todo:
-            if args.scheduler:
-                engine.run_dask(items, args.scheduler, size, on_batch, args.retries)
-            else:
-                engine.run_local(items, workers, size, on_batch, on_run, args.retries)
+        if items and scheduler:
+            engine.run_dask(items, scheduler, size, on_batch, retries)
+        elif items:
+            engine.run_local(items, n_workers, size, on_batch, on_run, retries, runner)
         progress.add(0, 0, force=True)
         if progress.bar is not None:
             progress.bar.__exit__()
     n_failed = sum(1 for r in store.rows() if r["status"] != "ok")
-    print(f"auv-campaign: {spec.name}: {len(runs)} runs in {args.out}, {n_failed} failed "
-          f"({failed} of them in this session)", file=sys.stderr)
+    if not quiet:
+        print(f"auv-campaign: {spec.name}: {len(runs)} runs in {out}, {n_failed} failed "
+              f"({progress.failed} in this session)", file=sys.stderr)
+    return len(runs), n_failed
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    _, n_failed = run_campaign(args.spec, args.out, args.workers, args.scheduler,
+                               args.batch_size, args.retries, args.quiet)
     return 1 if n_failed else 0
 
 
@@ -156,18 +166,6 @@ def find_row(store: Store, key: str) -> dict[str, Any]:
     if not rows:
         raise ParameterError(f"{store.root}: no run with key {key!r}")
     return rows[0]
-
-
-def spec_of(store: Store):
-    return parse_spec(store.manifest()["spec"], str(store.manifest_path))
-
-
-def run_of(store: Store, key: str) -> Run:
-    """The run of ``key`` in the campaign of ``store`` (from its spec)."""
-    for r in spec_of(store).runs():
-        if r.key == key:
-            return r
-    raise ParameterError(f"{store.root}: no run with key {key!r} in its spec")
 
 
 def experiment_command(argv: list[str] | tuple[str, ...]) -> str:

@@ -54,7 +54,7 @@ import numpy as np
 
 from autopilot.validation import ParameterError, load_yaml_mapping
 from experiments.cli import build_parser, parse_argv
-from sim.truth import HYDRO_COEFFICIENTS, load_truth, scalable_names, truth_names
+from sim.truth import HYDRO_COEFFICIENTS, load_truth, scalable_names, scale_truth, truth_names
 
 MAX_SAMPLES = 100_000
 MAX_SWEEP_VALUES = 1_000
@@ -388,15 +388,29 @@ def _hydro_names(plant: str) -> tuple[str, ...]:
     return HYDRO_COEFFICIENTS[load_truth(plant).model]
 
 
-def _check_scale_names(field: str, names: list[str], plants: set[str]) -> None:
+def _check_scale_names(field: str, entry: dict[str, Any], plants: set[str]) -> None:
+    """Every name of ``entry`` (name -> factor or distribution) is a coefficient of every
+    plant, and the constant factors and the ends of uniform ranges are accepted."""
     for plant in sorted(plants):
         if plant not in truth_names() and not Path(plant).is_file():
             raise _fail(field, f"a truth-model plant (one of {truth_names()}) to scale",
                         plant)
-        known = scalable_names(load_truth(plant))
-        for n in names:
-            if n not in known:
-                raise _fail(f"{field}.{n}", f"a coefficient of {plant}: {list(known)}", n)
+        truth = load_truth(plant)
+        known = scalable_names(truth)
+        for name, v in entry.items():
+            if name not in known:
+                raise _fail(f"{field}.{name}", f"a coefficient of {plant}: {list(known)}",
+                            name)
+            ends = ([v] if not isinstance(v, Distribution) else
+                    list(v.params) if v.kind == "uniform" else
+                    [1.0 - v.params[0], 1.0 + v.params[0]] if v.kind == "relative_uniform"
+                    else [])
+            for f in ends:
+                try:
+                    scale_truth(truth, ((name, f),))
+                except ParameterError as exc:
+                    raise _fail(f"{field}.{name}", f"a factor the model takes ({exc})",
+                                f) from None
 
 
 def _random_entry(field: str, action: argparse.Action, dest: str, value: Any) -> Any:
@@ -498,6 +512,11 @@ def _parse(data: Any) -> Spec:
             raise _fail(f"sweep.{dest}", f"at most {MAX_SWEEP_VALUES} values", len(values))
         sweep[dest] = [_check_constant(f"sweep.{dest}[{i}]", acts[dest], v)
                        for i, v in enumerate(values)]
+        for i, v in enumerate(sweep[dest]):
+            if v in sweep[dest][:i]:
+                raise _fail(f"sweep.{dest}[{i}]", "values different from each other (a "
+                            f"repeated value repeats runs; also at [{sweep[dest].index(v)}])",
+                            v)
     random = {d: _random_entry(f"random.{d}", acts[d], d, v)
               for d, v in sections["random"].items()}
     spec = Spec(name, seed, base, sweep, random, samples, crn, json.loads(canonical(data)))
@@ -513,14 +532,25 @@ def _parse(data: Any) -> Spec:
 def _check_scales(spec: Spec) -> None:
     """Every plant_scale name is a coefficient of every plant it is applied to."""
     plants = {RelativeAll.plant_of({**spec.base, **c}) for c in spec.conditions()}
-    for where, entry in (("base", spec.base.get(SCALE_OPTION)),
-                         ("random", spec.random.get(SCALE_OPTION))):
-        if isinstance(entry, RelativeAll):
-            _check_scale_names(f"random.{SCALE_OPTION}", [], plants)
-        elif entry:
-            _check_scale_names(f"{where}.{SCALE_OPTION}", list(entry), plants)
+    base, random = spec.base.get(SCALE_OPTION), spec.random.get(SCALE_OPTION)
+    if base:
+        _check_scale_names(f"base.{SCALE_OPTION}", base, plants)
+    if isinstance(random, RelativeAll):
+        for plant in plants:
+            _check_scale_names(f"random.{SCALE_OPTION}",
+                               dict.fromkeys(_hydro_names_checked(plant), random.dist),
+                               {plant})
+    elif random:
+        _check_scale_names(f"random.{SCALE_OPTION}", random, plants)
     for i, v in enumerate(spec.sweep.get(SCALE_OPTION, [])):
-        _check_scale_names(f"sweep.{SCALE_OPTION}[{i}]", list(v), plants)
+        _check_scale_names(f"sweep.{SCALE_OPTION}[{i}]", v, plants)
+
+
+def _hydro_names_checked(plant: str) -> tuple[str, ...]:
+    if plant not in truth_names() and not Path(plant).is_file():
+        raise _fail(f"random.{SCALE_OPTION}",
+                    f"a truth-model plant (one of {truth_names()}) to scale", plant)
+    return _hydro_names(plant)
 
 
 def load_spec(path: Path) -> Spec:
