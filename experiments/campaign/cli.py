@@ -48,6 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
                           f"{engine.cpu_count()} here; at most {engine.MAX_WORKERS})")
     run.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                      help="run on this Dask distributed scheduler instead")
+    run.add_argument("--connect-timeout", type=float, default=30.0, metavar="S",
+                     help="with --scheduler: give up when it does not answer within S s "
+                          "(default 30, at most 600)")
     run.add_argument("--batch-size", type=int, default=None, metavar="N",
                      help="runs per batch: per task and per part file (default: about 8 "
                           f"batches per worker, at most 16 runs; at most {engine.MAX_BATCH})")
@@ -104,7 +107,8 @@ class Progress:
 def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
                  scheduler: str | None = None, batch_size: int | None = None,
                  retries: int = engine.DEFAULT_RETRIES, quiet: bool = False,
-                 runner: engine.Runner | None = None) -> tuple[int, int]:
+                 runner: engine.Runner | None = None,
+                 connect_timeout_s: float = 30.0) -> tuple[int, int]:
     """Fly the runs of the spec at ``spec_path`` that are not yet in ``out`` and return
     (runs in the campaign, failed runs recorded). ``runner``: local engine only, in place of
     ``auv-experiment``'s (tests). Raises ParameterError (bad spec or arguments, another spec
@@ -115,6 +119,8 @@ def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
         raise ParameterError(f"--batch-size: expected 1..{engine.MAX_BATCH}, got {batch_size}")
     if not 0 <= retries <= 10:
         raise ParameterError(f"--retries: expected 0..10, got {retries}")
+    if not 0 < connect_timeout_s <= 600:
+        raise ParameterError(f"--connect-timeout: expected (0, 600] s, got {connect_timeout_s}")
     spec = load_spec(spec_path)
     runs = spec.runs()
     store = Store(out)
@@ -142,7 +148,7 @@ def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
 
         items = [(r.key, list(r.argv)) for r in todo]
         if items and scheduler:
-            engine.run_dask(items, scheduler, size, on_batch, retries)
+            engine.run_dask(items, scheduler, size, on_batch, retries, connect_timeout_s)
         elif items:
             engine.run_local(items, n_workers, size, on_batch, on_run, retries, runner)
         progress.add(0, 0, force=True)
@@ -157,7 +163,8 @@ def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
 
 def cmd_run(args: argparse.Namespace) -> int:
     _, n_failed = run_campaign(args.spec, args.out, args.workers, args.scheduler,
-                               args.batch_size, args.retries, args.quiet)
+                               args.batch_size, args.retries, args.quiet,
+                               connect_timeout_s=args.connect_timeout)
     return 1 if n_failed else 0
 
 

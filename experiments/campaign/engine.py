@@ -38,6 +38,7 @@ Result = tuple[str, dict[str, Any] | None, str | None]
 Runner = Callable[[Sequence[str]], dict[str, Any]]
 
 DEFAULT_RETRIES = 2
+PARENT_CHECK_S = 1.0
 MAX_WORKERS = 512
 MAX_BATCH = 1_000
 
@@ -83,11 +84,18 @@ def death_reason(exitcode: int | None) -> str:
     return f"worker process exited with status {exitcode}"
 
 
-def _worker(conn: multiprocessing.connection.Connection, runner: Runner | None) -> None:
-    """A local worker: fly batches from ``conn``, answer each run, then 'done'."""
+def _worker(conn: multiprocessing.connection.Connection, runner: Runner | None,
+            parent_pid: int) -> None:
+    """A local worker: fly batches from ``conn``, answer each run, then 'done'. It stops
+    when the pipe closes or, checked every second, when its parent is gone (a forked
+    worker holds copies of the parent's pipe ends, so a killed parent closes no pipe)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when to stop
     while True:
         try:
+            if not conn.poll(PARENT_CHECK_S):
+                if os.getppid() != parent_pid:
+                    return
+                continue
             msg = conn.recv()
         except (EOFError, OSError):
             return
@@ -138,7 +146,7 @@ def run_local(items: list[Item], workers: int, batch_size: int,
 
     def start() -> _Slot:
         parent, child = ctx.Pipe()
-        proc = ctx.Process(target=_worker, args=(child, runner), daemon=True)
+        proc = ctx.Process(target=_worker, args=(child, runner, os.getpid()), daemon=True)
         proc.start()
         child.close()
         return _Slot(proc, parent)
@@ -256,7 +264,7 @@ def run_dask(items: list[Item], address: str, batch_size: int,
         futures = {}
         for batch in batches(items, batch_size):
             futures[client.submit(run_batch, batch, pure=False)] = batch
-        pending = as_completed(list(futures))
+        pending = as_completed(list(futures), loop=client.loop)
         for fut in pending:
             batch = futures.pop(fut)
             try:

@@ -1,0 +1,137 @@
+"""Campaigns across processes: SIGKILL in the middle and a resume; a Dask cluster of a
+scheduler and two workers started here on 127.0.0.1 (always stopped). Both give the rows of
+an uninterrupted one-worker campaign."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from experiments.campaign import cli
+from experiments.campaign.store import Store
+from tests.test_campaign_run import write_spec
+
+pytestmark = pytest.mark.sitl
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    spec = write_spec(d / "tiny.yaml")
+    assert cli.run_campaign(spec, d / "out", workers=1, quiet=True) == (6, 0)
+    return spec, Store(d / "out").rows()
+
+
+def env() -> dict[str, str]:
+    return dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1")
+
+
+def group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
+    spec, rows = reference
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "experiments.campaign.cli", "run", str(spec), "--out",
+           str(out), "--workers", "1", "--batch-size", "1", "--quiet"]
+    log = open(tmp_path / "campaign.log", "w")  # noqa: SIM115 - closed in finally
+    p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env(),
+                         start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(Store(out).parts()) < 2 and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.02)
+        os.kill(p.pid, signal.SIGKILL)
+        assert p.wait(10) == -signal.SIGKILL
+        n_killed = len(Store(out).parts())
+        assert 2 <= n_killed < 6, "the kill came after the campaign had finished"
+        # the orphaned worker stops by itself (its pipe closed) once its run is over
+        deadline = time.monotonic() + 20
+        while group_alive(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not group_alive(p.pid)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        if group_alive(p.pid):
+            os.killpg(p.pid, signal.SIGKILL)
+        log.close()
+    assert not list((out / "runs").glob(".*"))     # no torn file: only whole parts
+    assert cli.run_campaign(spec, out, workers=2, batch_size=1, quiet=True) == (6, 0)
+    keys = [k for part in Store(out).parts()
+            for k in pq.read_table(part).column("key").to_pylist()]
+    assert sorted(keys) == sorted(r["key"] for r in rows)       # none missing or twice
+    assert Store(out).rows() == rows
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_dask_cluster_gives_the_same_rows(reference, tmp_path):
+    from distributed import Client
+
+    spec, rows = reference
+    port = free_tcp_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "dask"]
+    procs: list[subprocess.Popen] = []
+    logs = []
+    try:
+        commands = [dask + ["scheduler", "--host", "127.0.0.1", "--port", str(port),
+                            "--no-dashboard"]]
+        commands += [dask + ["worker", address, "--host", "127.0.0.1", "--nthreads", "1",
+                             "--no-dashboard", "--no-nanny", "--name", f"w{i}"]
+                     for i in range(2)]
+        for i, c in enumerate(commands):
+            logs.append(open(tmp_path / f"dask{i}.log", "w"))  # noqa: SIM115 - closed below
+            procs.append(subprocess.Popen(c, stdout=logs[-1], stderr=subprocess.STDOUT,
+                                          env=env(), cwd=tmp_path))
+            if i == 0:
+                time.sleep(1.0)
+        with Client(address, timeout=60, set_as_default=False) as client:
+            client.wait_for_workers(2, timeout=60)
+            assert len(client.scheduler_info()["workers"]) == 2
+        out = tmp_path / "out"
+        assert cli.main(["run", str(spec), "--out", str(out), "--scheduler", address,
+                         "--batch-size", "2", "--quiet"]) == 0
+        assert Store(out).rows() == rows
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for fh in logs:
+            fh.close()
+
+
+def test_no_scheduler_is_bad_input(reference, tmp_path, capsys):
+    spec, _ = reference
+    address = f"tcp://127.0.0.1:{free_tcp_port()}"
+    t = time.monotonic()
+    assert cli.main(["run", str(spec), "--out", str(tmp_path / "o"), "--scheduler", address,
+                     "--connect-timeout", "3", "--quiet"]) == 2
+    assert "no Dask scheduler" in capsys.readouterr().err
+    assert time.monotonic() - t < 60
