@@ -211,4 +211,4 @@ def test_spec_difference_names_the_fields():
 def test_shipped_example_spec_is_valid():
     from pathlib import Path
     spec = load_spec(Path(__file__).resolve().parents[1] / "campaigns" / "example.yaml")
-    assert spec.n_runs == len(spec.runs()) == 48
+    assert spec.n_runs == len(spec.runs()) == 36

@@ -276,11 +276,13 @@ def write_report(store: Store, out: Path) -> Path:
     swept = list(spec.get("sweep") or {})
     lines += [f"## {SECTIONS[5]}", "",
               *_paired(rows, metrics, bool(spec.get("common_random_numbers", True)), swept)]
+    query = ("SELECT label, count(*) AS runs, median(cross_track_rms_m) AS xt_median FROM "
+             f"read_parquet('{store.runs_dir}/*.parquet', union_by_name=true) "
+             "GROUP BY label ORDER BY xt_median")
     lines += [f"## {SECTIONS[6]}", "", "Every row is in the Parquet part files, e.g. with "
-              "DuckDB (`pip install duckdb`):", "", "```bash",
-              f"duckdb -c \"SELECT label, count(*), median(cross_track_rms_m) FROM "
-              f"read_parquet('{store.runs_dir}/*.parquet', union_by_name=true) "
-              "GROUP BY label\"", "```", ""]
+              "DuckDB (`pip install duckdb`; `union_by_name`: a part file of failed runs "
+              "only has no metric columns):", "", "```bash",
+              f"python -c \"import duckdb; print(duckdb.sql(\\\"{query}\\\"))\"", "```", ""]
     path = out / "REPORT.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path

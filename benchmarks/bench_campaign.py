@@ -1,0 +1,132 @@
+"""Benchmark: runs per second of a campaign, side by side.
+
+1. a bare in-process loop over the campaign's runs (``run_experiment`` on each argument
+   list, nothing stored): the cost of the runs themselves;
+2. the local engine with 1 worker, then 2 workers (``auv-campaign run``: spec, worker
+   processes, Parquet part files and manifest included);
+3. a Dask cluster with 2 workers (a scheduler and two ``dask worker`` processes started
+   here on 127.0.0.1 before the clock starts, stopped after).
+
+Targets: engine overhead at most 10 % against the bare loop (1 worker vs bare), 2 workers
+at least 1.7x one. The machine's other load counts: run it on an idle machine.
+
+    python benchmarks/bench_campaign.py                      # 2 schemes x 6 samples, 30 s
+    python benchmarks/bench_campaign.py --samples 3 --duration 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from experiments.campaign import cli  # noqa: E402
+from experiments.campaign.spec import load_spec  # noqa: E402
+from experiments.cli import run_experiment  # noqa: E402
+
+
+def spec_file(d: Path, samples: int, duration: float) -> Path:
+    data = {
+        "name": "bench", "seed": 1,
+        "base": {"mission": "square", "vehicle": "remus100-prestero-2001",
+                 "gains": str(ROOT / "autopilot/control/gains-remus100-prestero-2001.yaml"),
+                 "duration": duration},
+        "sweep": {"scheme": ["tsmc", "ftsmc"]},
+        "random": {"current": {"speed": {"uniform": [0.0, 0.3]},
+                               "direction": {"uniform": [0, 360]}},
+                   "position_sigma": {"uniform": [0.0, 0.5]},
+                   "plant_scale": {"relative_uniform": 0.25}},
+        "samples": samples,
+    }
+    path = d / "bench.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def timed(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def dask_run(spec: Path, out: Path, workers: int) -> float:
+    """Seconds for the campaign on a fresh local Dask cluster (start-up not counted)."""
+    from distributed import Client
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    dask = [sys.executable, "-m", "dask"]
+    procs = [subprocess.Popen(dask + ["scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                      "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        time.sleep(1.0)
+        for i in range(workers):
+            procs.append(subprocess.Popen(
+                dask + ["worker", address, "--host", "127.0.0.1", "--nthreads", "1",
+                        "--no-dashboard", "--no-nanny", "--name", f"w{i}"], env=env,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        with Client(address, timeout=60, set_as_default=False) as client:
+            client.wait_for_workers(workers, timeout=60)
+        return timed(lambda: cli.run_campaign(spec, out, scheduler=address, quiet=True))
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--samples", type=int, default=6, help="draws per scheme (default 6)")
+    ap.add_argument("--duration", type=float, default=30.0, help="run length, s (default 30)")
+    ap.add_argument("--no-dask", action="store_true", help="leave out the Dask cluster")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        spec = spec_file(d, args.samples, args.duration)
+        runs = load_spec(spec).runs()
+        n = len(runs)
+        print(f"{n} runs (2 schemes x {args.samples} draws, square mission, "
+              f"{args.duration:g} s each, remus100-prestero-2001), {os.cpu_count()} cores")
+        figures = {"bare loop": timed(lambda: [run_experiment(r.argv) for r in runs])}
+        for w in (1, 2):
+            figures[f"local, {w} worker{'s' if w > 1 else ''}"] = timed(
+                lambda w=w: cli.run_campaign(spec, d / f"local{w}", workers=w, quiet=True))
+        if not args.no_dask:
+            figures["Dask, 2 workers"] = dask_run(spec, d / "dask2", 2)
+        print(f"{'':18s} {'seconds':>8s} {'runs/s':>8s}")
+        for name, s in figures.items():
+            print(f"{name:18s} {s:8.2f} {n / s:8.3f}")
+        bare, one, two = figures["bare loop"], figures["local, 1 worker"], \
+            figures["local, 2 workers"]
+        print(f"engine overhead, 1 worker vs bare loop: {100 * (one / bare - 1):+.1f} % "
+              f"(target <= 10 %)")
+        print(f"speed-up, 2 workers vs 1: {one / two:.2f}x (target >= 1.7x)")
+        if "Dask, 2 workers" in figures:
+            print(f"Dask 2 workers vs local 2 workers: "
+                  f"{figures['Dask, 2 workers'] / two:.2f}x the time")
+
+
+if __name__ == "__main__":
+    main()
