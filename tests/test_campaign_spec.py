@@ -121,6 +121,19 @@ def test_too_many_runs_refused():
         parse_spec(data)
 
 
+def test_spec_file_errors_name_the_file(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * 1_000_001)
+    with pytest.raises(ParameterError, match="big.yaml: expected a spec of at most"):
+        load_spec(big)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: t\nseed: 1\nsweep: {scheme: [tsmc, pid]}\n")
+    with pytest.raises(ParameterError, match=r"bad.yaml: field 'sweep.scheme\[1\]'"):
+        load_spec(bad)
+    with pytest.raises(ParameterError, match="cannot read"):
+        load_spec(tmp_path / "none.yaml")
+
+
 def test_force_plant_cannot_be_scaled():
     data = with_("base.vehicle", "remus100-paper")
     with pytest.raises(ParameterError, match="field 'random.plant_scale'.*truth-model"):

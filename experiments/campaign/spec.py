@@ -32,7 +32,8 @@ seed, so adding a variable changes no other's draws. The options ending in ``_se
 A run's key is a hash of its fully resolved ``auv-experiment`` argument list.
 
 Bounds: at most :data:`MAX_SAMPLES` samples, :data:`MAX_SWEEP_VALUES` values per sweep key,
-:data:`MAX_CONDITIONS` conditions and :data:`MAX_RUNS` runs in all.
+:data:`MAX_CONDITIONS` conditions and :data:`MAX_RUNS` runs in all; a spec file of at
+most :data:`MAX_SPEC_BYTES` bytes.
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ MAX_SAMPLES = 100_000
 MAX_SWEEP_VALUES = 1_000
 MAX_CONDITIONS = 10_000
 MAX_RUNS = 100_000
+MAX_SPEC_BYTES = 1_000_000
 SEED_MAX = 2**63
 NAME_RE = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 TOP_KEYS = ("name", "seed", "base", "sweep", "random", "samples", "common_random_numbers",
@@ -554,7 +556,15 @@ def _hydro_names_checked(plant: str) -> tuple[str, ...]:
 
 
 def load_spec(path: Path) -> Spec:
-    """Read and validate a spec file (errors name the file and the field)."""
+    """Read and validate a spec file of at most :data:`MAX_SPEC_BYTES` (errors name the
+    file and the field)."""
+    try:
+        size = Path(path).stat().st_size
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read: {exc.strerror}") from None
+    if size > MAX_SPEC_BYTES:
+        raise ParameterError(f"{path}: expected a spec of at most {MAX_SPEC_BYTES} bytes, "
+                             f"got {size}")
     return parse_spec(load_yaml_mapping(Path(path)), str(path))
 
 
