@@ -128,7 +128,8 @@ def _figures(rows_by_label: dict[str, list[dict[str, Any]]], metrics: list[tuple
         ax.boxplot([d if d.size else np.array([np.nan]) for d in data], showfliers=True)
         ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, ha="right",
                       fontsize=8)
-        ax.set_ylabel(f"{title} ({unit})")
+        ax.set_title(title, fontsize=10)
+        ax.set_ylabel(unit)
         ax.grid(True, axis="y", alpha=0.3)
         fig.tight_layout()
         box = f"box_{name}.png"
@@ -138,8 +139,10 @@ def _figures(rows_by_label: dict[str, list[dict[str, Any]]], metrics: list[tuple
         for lab, d in zip(labels, data, strict=True):
             if d.size:
                 xs = np.sort(d)
-                ax.step(xs, np.arange(1, xs.size + 1) / xs.size, where="post", label=lab)
-        ax.set_xlabel(f"{title} ({unit})")
+                ax.step(np.r_[xs[0], xs], np.r_[0.0, np.arange(1, xs.size + 1) / xs.size],
+                        where="post", label=lab)
+        ax.set_title(f"{title}: empirical CDF", fontsize=10)
+        ax.set_xlabel(unit)
         ax.set_ylabel("share of runs")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
