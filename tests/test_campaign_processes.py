@@ -17,7 +17,7 @@ import pytest
 
 from experiments.campaign import cli
 from experiments.campaign.store import Store
-from tests.test_campaign_run import write_spec
+from tests.campaign_specs import write_spec
 
 pytestmark = pytest.mark.sitl
 ROOT = Path(__file__).resolve().parents[1]

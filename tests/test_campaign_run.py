@@ -16,32 +16,15 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-import yaml
 
 from autopilot.validation import ParameterError
 from experiments.campaign import cli
 from experiments.campaign.engine import default_runner
 from experiments.campaign.report import SECTIONS
 from experiments.campaign.store import Store, summary_of
+from tests.campaign_specs import GAINS, SPEC, write_spec
 
 ROOT = Path(__file__).resolve().parents[1]
-GAINS = str(ROOT / "autopilot" / "control" / "gains-remus100-prestero-2001.yaml")
-SPEC = {
-    "name": "tiny", "seed": 20261222,
-    "base": {"mission": "line", "vehicle": "remus100-prestero-2001", "gains": GAINS,
-             "duration": 4},
-    "sweep": {"scheme": ["tsmc", "smc"]},
-    "random": {"current": {"speed": {"uniform": [0.0, 0.3]},
-                           "direction": {"uniform": [0, 360]}},
-               "position_sigma": {"uniform": [0.0, 0.2]},
-               "plant_scale": {"relative_uniform": 0.25}},
-    "samples": 3, "common_random_numbers": True,
-}
-
-
-def write_spec(path: Path, data=SPEC) -> Path:
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return path
 
 
 @pytest.fixture(scope="module")
