@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import socket
 import subprocess
 import sys
@@ -53,10 +54,18 @@ def spec_file(d: Path, samples: int, duration: float) -> Path:
     return path
 
 
-def timed(fn) -> float:
-    t = time.perf_counter()
+def cpu_s() -> float:
+    """CPU seconds (user + system) of this process and its waited-for children."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def timed(fn) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of this process and its children) of ``fn()``."""
+    t, c = time.perf_counter(), cpu_s()
     fn()
-    return time.perf_counter() - t
+    return time.perf_counter() - t, cpu_s() - c
 
 
 def free_port() -> int:
@@ -65,13 +74,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def dask_run(spec: Path, out: Path, workers: int) -> float:
-    """Seconds for the campaign on a fresh local Dask cluster (start-up not counted)."""
+def dask_run(spec: Path, out: Path, workers: int) -> tuple[float, float]:
+    """(wall s, CPU s) of the campaign on a fresh local Dask cluster: the wall time without
+    the cluster's start-up, the CPU time with it (the processes' whole lives)."""
     from distributed import Client
     port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     dask = [sys.executable, "-m", "dask"]
+    c0 = cpu_s()
     procs = [subprocess.Popen(dask + ["scheduler", "--host", "127.0.0.1", "--port", str(port),
                                       "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)]
@@ -84,7 +95,7 @@ def dask_run(spec: Path, out: Path, workers: int) -> float:
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         with Client(address, timeout=60, set_as_default=False) as client:
             client.wait_for_workers(workers, timeout=60)
-        return timed(lambda: cli.run_campaign(spec, out, scheduler=address, quiet=True))
+        wall, _ = timed(lambda: cli.run_campaign(spec, out, scheduler=address, quiet=True))
     finally:
         for p in reversed(procs):
             p.terminate()
@@ -94,6 +105,7 @@ def dask_run(spec: Path, out: Path, workers: int) -> float:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+    return wall, cpu_s() - c0
 
 
 def main() -> None:
@@ -115,17 +127,18 @@ def main() -> None:
                 lambda w=w: cli.run_campaign(spec, d / f"local{w}", workers=w, quiet=True))
         if not args.no_dask:
             figures["Dask, 2 workers"] = dask_run(spec, d / "dask2", 2)
-        print(f"{'':18s} {'seconds':>8s} {'runs/s':>8s}")
-        for name, s in figures.items():
-            print(f"{name:18s} {s:8.2f} {n / s:8.3f}")
-        bare, one, two = figures["bare loop"], figures["local, 1 worker"], \
-            figures["local, 2 workers"]
-        print(f"engine overhead, 1 worker vs bare loop: {100 * (one / bare - 1):+.1f} % "
-              f"(target <= 10 %)")
+        print(f"{'':18s} {'wall s':>8s} {'runs/s':>8s} {'CPU s':>8s}")
+        for name, (wall, cpu) in figures.items():
+            print(f"{name:18s} {wall:8.2f} {n / wall:8.3f} {cpu:8.2f}")
+        (bare, bare_cpu), (one, one_cpu), (two, _) = (
+            figures["bare loop"], figures["local, 1 worker"], figures["local, 2 workers"])
+        print(f"engine overhead, 1 worker vs bare loop: wall {100 * (one / bare - 1):+.1f} %, "
+              f"CPU {100 * (one_cpu / bare_cpu - 1):+.1f} % (target <= 10 %)")
         print(f"speed-up, 2 workers vs 1: {one / two:.2f}x (target >= 1.7x)")
         if "Dask, 2 workers" in figures:
             print(f"Dask 2 workers vs local 2 workers: "
-                  f"{figures['Dask, 2 workers'] / two:.2f}x the time")
+                  f"{figures['Dask, 2 workers'][0] / two:.2f}x the time")
+        print(f"load average: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import json
 import os
 import re
 import shlex
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -139,6 +140,8 @@ def dying_runner(argv):
         marker = os.environ["CAMPAIGN_DIE"]
         if marker == "always":
             os._exit(3)
+        if marker == "always-sigkill":
+            os.kill(os.getpid(), signal.SIGKILL)
         if not os.path.exists(marker):
             Path(marker).touch()
             os._exit(3)
@@ -155,16 +158,20 @@ def test_a_worker_that_dies_is_replaced_and_its_run_retried(reference, tmp_path,
     assert Store(out).rows() == rows
 
 
-def test_a_run_that_kills_every_worker_is_recorded_failed(reference, tmp_path, monkeypatch):
+@pytest.mark.parametrize(("how", "reason"), [
+    ("always", "worker process exited with status 3"),
+    ("always-sigkill", "worker process killed by SIGKILL")])
+def test_a_run_that_kills_every_worker_is_recorded_failed(reference, tmp_path, monkeypatch,
+                                                           how, reason):
     spec, rows = reference
-    monkeypatch.setenv("CAMPAIGN_DIE", "always")
+    monkeypatch.setenv("CAMPAIGN_DIE", how)
     out = tmp_path / "out"
     assert cli.run_campaign(spec, out, workers=2, batch_size=3, retries=1, quiet=True,
                             runner=dying_runner) == (6, 3)
     got = Store(out).rows()
     assert [r["status"] for r in got] == ["ok"] * 3 + ["failed"] * 3
-    assert all(r["error"] == "worker process exited with status 3 while flying this run, "
-               "2 times (retried 1)" for r in got[3:])
+    assert all(r["error"] == f"{reason} while flying this run, 2 times (retried 1)"
+               for r in got[3:])
     assert got[:3] == rows[:3]
 
 
