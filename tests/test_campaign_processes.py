@@ -71,8 +71,9 @@ def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
         if group_alive(p.pid):
             os.killpg(p.pid, signal.SIGKILL)
         log.close()
-    assert not list((out / "runs").glob(".*"))     # no torn file: only whole parts
+    # only whole part files count; a temporary one (if the kill came mid-write) is removed
     assert cli.run_campaign(spec, out, workers=2, batch_size=1, quiet=True) == (6, 0)
+    assert not list((out / "runs").glob(".*"))
     keys = [k for part in Store(out).parts()
             for k in pq.read_table(part).column("key").to_pylist()]
     assert sorted(keys) == sorted(r["key"] for r in rows)       # none missing or twice

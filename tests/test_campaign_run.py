@@ -89,9 +89,12 @@ def test_resume_computes_only_what_is_missing(reference, tmp_path, capsys):
     assert len(parts) == 6
     for p in parts[1:4]:
         p.unlink()
+    torn = out / "runs" / ".part-0000002-0123456789ab.parquet.999.tmp"
+    torn.write_bytes(b"PAR1 torn")        # what a kill during a write leaves
     capsys.readouterr()
     cli.run_campaign(spec, out, workers=1, batch_size=1)
     assert "3 in " in capsys.readouterr().err and len(Store(out).parts()) == 6
+    assert not torn.exists()
     assert Store(out).rows() == rows
     cli.run_campaign(spec, out, workers=1, quiet=True)       # nothing left: no new part
     assert len(Store(out).parts()) == 6

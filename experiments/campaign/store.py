@@ -191,7 +191,8 @@ class Store:
 
     def open(self, spec: Spec) -> dict[str, Any]:
         """Create the directory for ``spec`` or check that it holds the same spec, and
-        add this session (time, package version, commit) to the manifest.
+        add this session (time, package version, commit) to the manifest. Call it holding
+        :meth:`lock`: it removes the temporary files a killed campaign left.
 
         Raises
         ------
@@ -200,6 +201,9 @@ class Store:
             named), or files that are not a campaign's.
         """
         self.runs_dir.mkdir(parents=True, exist_ok=True)
+        # left by a killed writer (the caller holds the lock: no writer is alive)
+        for tmp in [*self.runs_dir.glob(".part-*.tmp"), *self.root.glob(".manifest.json.*.tmp")]:
+            tmp.unlink()
         session = {"started_utc": datetime.now(UTC).isoformat(timespec="seconds"),
                    "package_version": package_version(), "git_commit": git_commit()}
         if self.manifest_path.exists():
