@@ -14,7 +14,7 @@ import statistics
 import time
 
 from autopilot.model import load_vehicle
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from sim.truth import ActuatorPlant, CurrentParams, load_truth, make_current, truth_names
 
 DT_S, SUBSTEPS = 0.005, 4
@@ -34,7 +34,7 @@ def bench(step, x, batch: int = 100, batches: int = 400) -> tuple[float, float]:
 
 
 def main() -> None:
-    force = Plant(load_vehicle("remus100-paper"))
+    force = ForcePlant(load_vehicle("remus100-paper"))
     cases = [("remus100-paper (force plant)",
               lambda t, x: force.step(t, x, 5.0, 0.1, DT_S, SUBSTEPS), (0, 0, 0, 1.0, 0, 0))]
     currents = (("still water", None), ("constant 0.3 m/s", CurrentParams(0.3, 90.0)),

@@ -19,7 +19,8 @@ from autopilot.validation import ParameterError
 from experiments import metrics
 from experiments.runner import RunResult, event_dict, simulate
 from sim.disturbances import DISTURBANCES
-from sim.plants import AnyPlant, make_plant, plant_name
+from sim.plant import Plant
+from sim.plants import make_plant
 from sim.truth import CurrentParams, SensorParams
 
 # The paper starts every run at rest with psi(0) = 0. For its circle that gives
@@ -92,7 +93,7 @@ class Case:
         return f"{self.reference}/{self.disturbance}/{self.scheme}"
 
 
-def build(case: Case) -> tuple[AnyPlant, Controller, tuple[float, ...], VehicleParams]:
+def build(case: Case) -> tuple[Plant, Controller, tuple[float, ...], VehicleParams]:
     """Plant, controller and initial state for ``case``. Raises ParameterError."""
     vehicle = load_vehicle(case.vehicle)
     cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
@@ -112,7 +113,7 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
     result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
                       SupervisorSettings(case.on_law_failure), case.sensors)
     out = summarize(case, result, vehicle)
-    out.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
+    out.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                    result, controller.cfg.kinematics))
     return result, out
 

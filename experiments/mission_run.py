@@ -54,7 +54,7 @@ from experiments.case import (
 from experiments.runner import RunResult, simulate, write_csv
 from sim.disturbances import DISTURBANCES
 from sim.options import current_from_args, sensors_from_args
-from sim.plants import make_plant, plant_name
+from sim.plants import make_plant
 from sim.truth import CurrentParams, SensorParams
 
 # Tracking error statistics exclude the first seconds, in which the vehicle (at rest)
@@ -269,7 +269,7 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
-    summary.update(environment_summary(plant_name(plant), vehicle, case.current, case.sensors,
+    summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics))
     summary.update(mission_metrics(mission, ref, result))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])

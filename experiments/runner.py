@@ -13,9 +13,9 @@ first failure.
 
 Each step is the vehicle's actuated control step (:class:`autopilot.control.actuated.
 ControlPath`): law, supervisor, allocation to the nominal vehicle's interface, with the
-law's integral held against actuator saturation. The plant is a force-input
-:class:`sim.plant.Plant` or a truth model :class:`sim.truth.ActuatorPlant` (shaft and rudder
-commands, current); a pairing whose interfaces differ is refused. The controller sees the
+law's integral held against actuator saturation. The plant is any :class:`sim.plant.Plant`
+(the force-input plant of eqs. (1)-(2), or a truth model with shaft and rudder commands in a
+current); a pairing whose interfaces differ is refused. The controller sees the
 plant's state through the sensor model (:class:`sim.truth.SensorModel`, exact by default);
 the series hold the true state.
 """
@@ -39,16 +39,14 @@ from autopilot.control.supervisor import (
     SupervisorEvent,
     SupervisorSettings,
 )
-from sim.plants import AnyPlant, check_pairing, initial_state
-from sim.truth import ActuatorPlant, SensorModel, SensorParams
+from sim.plant import Plant
+from sim.plants import check_pairing
+from sim.truth import SensorModel, SensorParams
 
 CSV_COLUMNS = (
     "t_s", "x_m", "y_m", "psi_rad", "u_m_s", "v_m_s", "r_rad_s", "xd_m", "yd_m",
     "ud_m_s", "vd_m_s", "s1", "s2", "tau_u_N", "tau_r_Nm",
 )
-ACTUATOR_COLUMNS = ("rudder_deg", "shaft_rpm")
-"""Appended to the CSV when the plant has actuators: the actual rudder angle (deg, positive
-to starboard) and shaft speed (rpm) at the row's time."""
 
 
 @dataclass
@@ -65,6 +63,8 @@ class RunResult:
     failure; ``message`` then says when and why and what followed, ``status`` and
     ``fail_time_s`` are those of the first failure, ``events`` lists what the supervisor did
     (policy ``on_law_failure``). With policy stop the series end before the failing step.
+    ``actuator_columns`` names the plant's actual actuators among ``columns``
+    (:attr:`sim.plant.Plant.actuator_columns`).
     """
 
     columns: dict[str, np.ndarray]
@@ -78,6 +78,7 @@ class RunResult:
     events: tuple[SupervisorEvent, ...] = ()
     fallback_time_s: float = 0.0
     interface: str = "force"
+    actuator_columns: tuple[str, ...] = ()
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -116,7 +117,7 @@ def _failure_message(events: list[SupervisorEvent], fallback_time_s: float) -> s
             f"{fallback_time_s:.3f} s in all, {end}")
 
 
-def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
+def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
              duration_s: float, substeps: int = 4,
              progress: Callable[[float], None] | None = None,
              supervision: SupervisorSettings | None = None,
@@ -125,14 +126,14 @@ def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
 
     Parameters
     ----------
-    plant : Plant or ActuatorPlant
+    plant : Plant
         Truth model with its disturbance (force plant) or current (truth model).
     controller : Controller
         Law, reference and integral; its ``dt`` is the control period (s); its nominal
         vehicle's interface must be the plant's.
     x0 : tuple of 6 floats
         Initial (x, y, psi, u, v, r); a truth model starts with the rudder centred and the
-        shaft at the speed that holds ``u`` (:func:`sim.plants.initial_state`).
+        shaft at the speed that holds ``u`` (:meth:`sim.plant.Plant.start_state`).
     substeps : int
         RK4 steps per control period (default 4: 1.25 ms at 200 Hz).
     progress : callable, optional
@@ -154,21 +155,22 @@ def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
     settings = supervision if supervision is not None else SupervisorSettings()
     supervisor = LawSupervisor(settings, controller.vehicle)
     path = ControlPath(controller.vehicle, supervisor)
-    actuated = isinstance(plant, ActuatorPlant)
+    # the wire commands and actual actuators are recorded for a plant with actuator states
+    actuator_columns = plant.actuator_columns
+    actuated = bool(actuator_columns)
+    n_act = len(actuator_columns)
     sensor = SensorModel(sensors) if sensors is not None and not sensors.exact else None
     dt = controller.dt
     n_steps = int(round(duration_s / dt))
     rows = np.empty((n_steps, len(CSV_COLUMNS)))
     # eu, ev, eu~, fallback flying, tau_u av, tau_r av, surge sat, yaw sat
-    # [+ shaft_cmd, rudder_cmd, rudder_deg, shaft_rpm]
-    extra = np.empty((n_steps, 12 if actuated else 8))
-    x = initial_state(plant, x0)
+    # [+ shaft_cmd, rudder_cmd, actuator columns]
+    extra = np.empty((n_steps, 10 + n_act if actuated else 8))
+    x = plant.start_state(x0)
     events: list[SupervisorEvent] = []
     every = max(1, n_steps // 50)
     fallback = Source.FALLBACK
-    if actuated:
-        assert isinstance(plant, ActuatorPlant)
-        rudder_deg, shaft_rpm = plant.rudder_deg, plant.shaft_rpm
+    actuators = plant.actuators
     k = 0
     for k in range(n_steps):
         t = k * dt
@@ -190,7 +192,7 @@ def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
         if actuated:
             extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
                         cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
-                        cmd.yaw_saturation, cmd.c0, cmd.c1, rudder_deg(x), shaft_rpm(x))
+                        cmd.yaw_saturation, cmd.c0, cmd.c1, *actuators(x))
         else:
             extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
                         cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
@@ -214,18 +216,18 @@ def simulate(plant: AnyPlant, controller: Controller, x0: tuple[float, ...],
              "surge_saturation", "yaw_saturation"]
     if actuated:
         names += ["shaft_cmd", "rudder_cmd"]
-        cols["rudder_deg"] = extra[:k, 10].copy()
-        cols["shaft_rpm"] = extra[:k, 11].copy()
+        for i, name in enumerate(actuator_columns):
+            cols[name] = extra[:k, 10 + i].copy()
     ext = {name: extra[:k, i].copy() for i, name in enumerate(names)}
     return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
-                     settings.policy, tuple(events), fallback_time_s,
-                     "actuators" if actuated else "force")
+                     settings.policy, tuple(events), fallback_time_s, plant.interface,
+                     actuator_columns)
 
 
 def csv_columns(result: RunResult) -> tuple[str, ...]:
-    """The CSV's columns: :data:`CSV_COLUMNS`, then :data:`ACTUATOR_COLUMNS` when the plant
-    has actuators."""
-    return CSV_COLUMNS + (ACTUATOR_COLUMNS if result.interface == "actuators" else ())
+    """The CSV's columns: :data:`CSV_COLUMNS`, then the plant's actual actuators (for a truth
+    model the rudder angle in deg, positive to starboard, and the shaft speed in rpm)."""
+    return CSV_COLUMNS + result.actuator_columns
 
 
 def write_csv(result: RunResult, path) -> None:

@@ -1,70 +1,64 @@
-"""Truth-model integration: fixed-step RK4 of eqs. (1)-(2) with eq. (61) disturbances and
-plant-side actuator saturation. The control is held constant over a call (zero-order hold).
+"""What a simulated vehicle is to the sim server and the offline runner: :class:`Plant`.
+
+Two kinds implement it, chosen by :func:`sim.plants.make_plant`:
+
+- :class:`sim.force_plant.ForcePlant`, eqs. (1)-(2) with the paper's disturbances; its
+  commands are the forces (tau_u in N, tau_r in N m) and its state the six rigid-body
+  components;
+- :class:`sim.truth.ActuatorPlant`, a REMUS 100 truth model with rudder and propeller in a
+  current; its commands are the shaft speed and rudder angle as fractions of their limits,
+  and its state adds the actual rudder angle and shaft speed.
+
+Both step with the command held over the call (zero-order hold) by fixed-step RK4. The
+``interface`` name is what the wire contract (:mod:`autopilot.link.hil`) pairs with the
+autopilot's nominal vehicle.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar, Protocol
 
-from autopilot.model.dynamics import State, state_derivative
-from autopilot.model.vehicle import VehicleParams
-from sim.disturbances import Disturbance, NoDisturbance
+PlantState = Any
+"""A plant's state: a tuple of floats, six rigid-body components then the actuator states
+(each implementation narrows it to its own fixed-length tuple)."""
 
 
-@dataclass(frozen=True)
-class Plant:
-    """The simulated vehicle: truth parameters, disturbance and actuator limits.
+class Plant(Protocol):
+    """A simulated vehicle: state ``x`` is a tuple whose first six components are
+    ``(x_m, y_m, psi_rad, u_m_s, v_m_s, r_rad_s)`` (NED position, heading, body velocity,
+    yaw rate); further components are the plant's actuator states.
 
-    ``vehicle.tau_u_max_N`` / ``tau_r_max_Nm`` (None = unlimited) clip the commands
-    symmetrically before they act. ``interface`` says what commands the plant takes:
-    'force' (tau_u, tau_r), against 'actuators' for ``sim.truth.ActuatorPlant``.
+    Attributes
+    ----------
+    interface : str
+        'force' or 'actuators': what the two wire channels of HIL_ACTUATOR_CONTROLS mean.
+    actuator_columns : tuple of str
+        Names (with units) of what :meth:`actuators` returns, e.g. ('rudder_deg',
+        'shaft_rpm'); empty for a plant without actuator states.
     """
 
-    vehicle: VehicleParams
-    disturbance: Disturbance = field(default_factory=NoDisturbance)
-    interface: ClassVar[str] = "force"
+    interface: ClassVar[str]
+    actuator_columns: ClassVar[tuple[str, ...]]
 
-    def saturate(self, tau_u: float, tau_r: float) -> tuple[float, float]:
-        """Commanded (N, N m) -> applied controls, clipped to the vehicle's limits."""
-        lu, lr = self.vehicle.tau_u_max_N, self.vehicle.tau_r_max_Nm
-        if lu is not None:
-            tau_u = lu if tau_u > lu else (-lu if tau_u < -lu else tau_u)
-        if lr is not None:
-            tau_r = lr if tau_r > lr else (-lr if tau_r < -lr else tau_r)
-        return tau_u, tau_r
+    @property
+    def name(self) -> str:
+        """The vehicle's name (for logs and summaries)."""
+        ...
 
-    def step(self, t: float, x: State, tau_u: float, tau_r: float, dt: float,
-             substeps: int) -> State:
-        """Advance the state from ``t`` to ``t + dt`` (s) by ``substeps`` RK4 steps.
+    def start_state(self, x6: tuple[float, ...]) -> PlantState:
+        """The full state at pose and velocities ``x6 = (x, y, psi, u, v, r)``, the
+        actuators trimmed for straight flight at ``u`` (see each implementation)."""
+        ...
 
-        The commands are saturated, then held; the disturbance is evaluated at every RK4
-        stage time.
-        """
-        tau_u, tau_r = self.saturate(tau_u, tau_r)
-        p = self.vehicle
-        dist = self.disturbance
-        f = state_derivative
-        h = dt / substeps
-        h2 = 0.5 * h
-        h6 = h / 6.0
-        for i in range(substeps):
-            ti = t + i * h
-            d1, d2 = dist(ti)
-            k1 = f(x, tau_u, tau_r, p, d1, d2)
-            d1, d2 = dist(ti + h2)
-            x0, x1, x2, x3, x4, x5 = x
-            k2 = f((x0 + h2 * k1[0], x1 + h2 * k1[1], x2 + h2 * k1[2],
-                    x3 + h2 * k1[3], x4 + h2 * k1[4], x5 + h2 * k1[5]), tau_u, tau_r, p, d1, d2)
-            k3 = f((x0 + h2 * k2[0], x1 + h2 * k2[1], x2 + h2 * k2[2],
-                    x3 + h2 * k2[3], x4 + h2 * k2[4], x5 + h2 * k2[5]), tau_u, tau_r, p, d1, d2)
-            d1, d2 = dist(ti + h)
-            k4 = f((x0 + h * k3[0], x1 + h * k3[1], x2 + h * k3[2],
-                    x3 + h * k3[3], x4 + h * k3[4], x5 + h * k3[5]), tau_u, tau_r, p, d1, d2)
-            x = (x0 + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
-                 x1 + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-                 x2 + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
-                 x3 + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
-                 x4 + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
-                 x5 + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]))
-        return x
+    def step(self, t: float, x: PlantState, c0: float, c1: float, dt: float,
+             substeps: int) -> PlantState:
+        """The state at ``t + dt`` (s) from ``x`` at ``t`` with the wire commands ``c0``,
+        ``c1`` held, by ``substeps`` RK4 steps."""
+        ...
+
+    def actuators(self, x: PlantState) -> tuple[float, ...]:
+        """The actual actuator positions in state ``x``, named by :attr:`actuator_columns`."""
+        ...
+
+
+__all__ = ["Plant", "PlantState"]

@@ -7,7 +7,7 @@
    ``remus100-fossen-2021``): :class:`sim.truth.ActuatorPlant`, which takes shaft speed and
    rudder commands, in the given current;
 2. a force-input vehicle shipped in ``autopilot/model/vehicles`` (``remus100-paper``,
-   ``remus100-prestero``): :class:`sim.plant.Plant`, eqs. (1)-(2) with the paper's
+   ``remus100-prestero``): :class:`sim.force_plant.ForcePlant`, eqs. (1)-(2) with the paper's
    disturbances;
 3. a YAML path: a truth model if the file has a ``model:`` field, else a force vehicle.
 
@@ -15,6 +15,8 @@ A nominal model with an ``actuators:`` section is the autopilot's belief, not a 
 refused with a pointer to the truth model of the same name. The force plants have no current
 model (the paper's disturbances act on the accelerations instead), and the truth models none
 of the paper's disturbances: either combination is refused, never silently dropped.
+Either kind is a :class:`sim.plant.Plant`: the sim server and the offline runner use only
+that protocol.
 """
 
 from __future__ import annotations
@@ -25,10 +27,9 @@ from autopilot.link.hil import interface_of, pairing_error
 from autopilot.model.vehicle import VehicleParams, load_vehicle, vehicle_names
 from autopilot.validation import ParameterError, load_yaml_mapping
 from sim.disturbances import paper_disturbance
+from sim.force_plant import ForcePlant
 from sim.plant import Plant
 from sim.truth import ActuatorPlant, CurrentParams, load_truth, make_current, truth_names
-
-AnyPlant = Plant | ActuatorPlant
 
 
 def _is_truth_file(path: Path) -> bool:
@@ -36,7 +37,7 @@ def _is_truth_file(path: Path) -> bool:
 
 
 def make_plant(name_or_path: str | Path, current: CurrentParams | None = None,
-               disturbance: str = "none") -> AnyPlant:
+               disturbance: str = "none") -> Plant:
     """The plant of a vehicle name or YAML path (order in the module docstring).
 
     Raises
@@ -67,10 +68,10 @@ def make_plant(name_or_path: str | Path, current: CurrentParams | None = None,
     if current is not None and (current.speed_m_s > 0 or current.varying):
         raise ParameterError(f"current: the force-input plant {vehicle.name} has no current "
                              f"model; fly a truth model ({', '.join(truth_names())})")
-    return Plant(vehicle, paper_disturbance(disturbance))
+    return ForcePlant(vehicle, paper_disturbance(disturbance))
 
 
-def check_pairing(vehicle: VehicleParams, plant: AnyPlant) -> None:
+def check_pairing(vehicle: VehicleParams, plant: Plant) -> None:
     """Refuse a nominal vehicle and a plant whose actuator interfaces differ.
 
     Raises
@@ -80,33 +81,7 @@ def check_pairing(vehicle: VehicleParams, plant: AnyPlant) -> None:
     """
     err = pairing_error(interface_of(vehicle), plant.interface)
     if err is not None:
-        raise ParameterError(f"vehicle {vehicle.name} with plant {plant_name(plant)}: {err}")
+        raise ParameterError(f"vehicle {vehicle.name} with plant {plant.name}: {err}")
 
 
-def plant_name(plant: AnyPlant) -> str:
-    """The vehicle name of a plant."""
-    return plant.truth.name if isinstance(plant, ActuatorPlant) else plant.vehicle.name
-
-
-def initial_state(plant: AnyPlant, x6: tuple[float, ...]) -> tuple[float, ...]:
-    """The plant's state at the pose and velocities ``x6 = (x, y, psi, u, v, r)``.
-
-    A truth model also needs its actuators: the rudder is centred and the shaft turns at the
-    speed that holds the start surge speed in straight flight through still water (the
-    limit if that speed is beyond the top speed; 0 at rest or going astern), so a vehicle
-    that starts at cruise speed does not first slow down while its propeller spins up.
-    """
-    x6 = tuple(float(c) for c in x6)
-    if not isinstance(plant, ActuatorPlant):
-        return x6
-    u0 = x6[3]
-    rpm = 0.0
-    if u0 > 0.0:
-        try:
-            rpm = plant.trim_shaft_rpm(u0)
-        except ValueError:            # beyond the top speed: the shaft at its limit
-            rpm = plant.truth.propeller.max_rpm if plant.truth.propeller else 0.0
-    return plant.initial_state(x6, shaft_rpm=rpm)
-
-
-__all__ = ["AnyPlant", "check_pairing", "initial_state", "make_plant", "plant_name"]
+__all__ = ["check_pairing", "make_plant"]

@@ -14,11 +14,11 @@ sim time) to every peer; GLOBAL_POSITION_INT at 10 Hz and SYSTEM_TIME at 1 Hz of
 HEARTBEAT at 1 Hz wall time (and at once to a new peer), as MAV_TYPE_ONBOARD_CONTROLLER /
 MAV_AUTOPILOT_INVALID so no ground station takes the sim for the vehicle, its
 ``custom_mode`` announcing the plant's actuator interface. It applies HIL_ACTUATOR_CONTROLS
-(the wire contract of :mod:`autopilot.link.hil`): forces for a force plant
-(:class:`sim.plant.Plant`), shaft and rudder fractions for a truth model
-(:class:`sim.truth.ActuatorPlant`); a command whose interface marker is not the plant's is
-refused (actuators kept as they were, a STATUSTEXT saying why), never flown. A truth model
-also reports its actual shaft speed and rudder angle in ACTUATOR_OUTPUT_STATUS every
+(the wire contract of :mod:`autopilot.link.hil`) to any :class:`sim.plant.Plant`: forces
+for the force-input plant, shaft and rudder fractions for a truth model; a command whose
+interface marker is not the plant's is refused (actuators kept as they were, a STATUSTEXT
+saying why), never flown. A plant with actuator states (a truth model) also reports its
+actual shaft speed and rudder angle in ACTUATOR_OUTPUT_STATUS every
 ``actuator_report_steps`` steps. With sensor errors (:class:`sim.truth.SensorModel`) the
 emitted position, heading, body velocity (as NED velocity rotated by the emitted heading)
 and yaw rate are the measurement; without, the truth.
@@ -59,7 +59,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.geo import ned_to_latlon
 from autopilot.link import fastcodec, hil, ids, statustext
-from autopilot.link.hil import decode_actuator_controls, decode_controls, sim_time_usec
+from autopilot.link.hil import sim_time_usec
 from autopilot.link.signing import Signer, SigningClock, Verifier
 from autopilot.link.udp import (
     is_loopback,
@@ -72,8 +72,8 @@ from autopilot.link.udp import (
 )
 from sim.config import SimSettings
 from sim.hub import RELAY_CHUNK, Hub, HubStats
-from sim.plants import AnyPlant, initial_state, plant_name
-from sim.truth import ActuatorPlant, SensorModel, SensorParams
+from sim.plant import Plant
+from sim.truth import SensorModel, SensorParams
 
 MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 HOLD_RESEND_S = 0.1
@@ -114,7 +114,7 @@ class SimServer:
     loopback, signed or ``insecure``.
     """
 
-    def __init__(self, settings: SimSettings, plant: AnyPlant, log=None,
+    def __init__(self, settings: SimSettings, plant: Plant, log=None,
                  clock=time.monotonic, timing: bool = False,
                  sensors: SensorParams | None = None, key: bytes | None = None,
                  host: str = ids.LOOPBACK, insecure: bool = False) -> None:
@@ -125,11 +125,12 @@ class SimServer:
         self.clock = clock
         self.dt = settings.dt
         # 6 states for a force plant, 8 with the actuators (shaft, rudder) of a truth model
-        self.x: Any = initial_state(plant, (
+        self.x: Any = plant.start_state((
             settings.initial_x_m, settings.initial_y_m, math.radians(settings.initial_yaw_deg),
             settings.initial_speed_m_s, 0.0, 0.0))
         self.interface = plant.interface
-        self.actuated = isinstance(plant, ActuatorPlant)
+        self._decode = hil.decoder(plant.interface)
+        self.actuated = plant.interface == hil.INTERFACE_ACTUATORS
         self.sensors = SensorModel(sensors) if sensors is not None and not sensors.exact \
             else None
         if self.sensors is not None and (settings.position_noise_m > 0
@@ -242,10 +243,7 @@ class SimServer:
                 self.log(f"sim: refused HIL_ACTUATOR_CONTROLS: {err}")
                 self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, "sim: " + err)
             return
-        if self.actuated:
-            a, b, ok = decode_actuator_controls(controls)
-        else:
-            a, b, ok = decode_controls(controls)
+        a, b, ok = self._decode(controls)
         if not ok:
             self.stats.rejected_commands += 1
             self._statustext(mavlink2.MAV_SEVERITY_WARNING,
@@ -333,11 +331,10 @@ class SimServer:
             unix_us = int(self.start_unix * 1e6) + sim_time_usec(self.k * self.dt)
             extra += self._pack(mav.system_time_encode(unix_us, tms))
         if self.actuated and self.k % self.s.actuator_report_steps == 0:
-            plant = self.plant
-            assert isinstance(plant, ActuatorPlant)
+            rudder_deg, shaft_rpm = self.plant.actuators(self.x)
             report = fastcodec.encode_actuator_status(
                 mav.seq, ids.SIM_SYSID, ids.SIM_COMPID, *hil.encode_actuator_status(
-                    self.t, plant.shaft_rpm(self.x), plant.rudder_deg(self.x)))
+                    self.t, shaft_rpm, rudder_deg))
             mav.seq = (mav.seq + 1) % 256
             if extra:
                 self._send_all(extra)
@@ -395,7 +392,7 @@ class SimServer:
         s = self.s
         speed = f" x{s.speedup:g}" if s.clock == "speedup" else (
             f" at most x{s.max_speedup:g}" if s.max_speedup else "")
-        self.log(f"auv-sim: {plant_name(self.plant)} ({self.interface}) on "
+        self.log(f"auv-sim: {self.plant.name} ({self.interface}) on "
                  f"{self.host}:{self.port}, {s.clock}{speed}, {s.rate_hz:g} Hz"
                  + (", signed" if self.verifier is not None else ""))
         lockstep = s.clock == "lockstep"

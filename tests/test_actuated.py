@@ -20,8 +20,9 @@ from autopilot.control.supervisor import LawSupervisor, Source, SupervisorSettin
 from autopilot.model.vehicle import load_vehicle
 from experiments.case import Case, run_case
 from experiments.cli import main
-from experiments.runner import ACTUATOR_COLUMNS, CSV_COLUMNS, simulate
-from sim.plants import initial_state, make_plant
+from experiments.runner import CSV_COLUMNS, simulate
+from sim.plants import make_plant
+from sim.truth import ActuatorPlant
 
 NOMINAL = load_vehicle("remus100-prestero-2001")
 
@@ -125,12 +126,32 @@ def test_stopped_law_commands_a_stopped_shaft_not_the_zero_thrust_speed():
     assert IDLE.c0 == IDLE.c1 == 0.0 and IDLE.step is None
 
 
-def test_initial_state_spins_the_shaft_for_the_start_speed():
+def test_start_state_spins_the_shaft_for_the_start_speed():
     plant = make_plant("remus100-prestero-2001")
-    x = initial_state(plant, (0.0, 0.0, 0.0, 1.5, 0.0, 0.0))
+    x = plant.start_state((0.0, 0.0, 0.0, 1.5, 0.0, 0.0))
     assert plant.rudder_deg(x) == 0.0
     assert plant.steady_speed_m_s(plant.shaft_rpm(x)) == pytest.approx(1.5, rel=1e-9)
-    assert plant.shaft_rpm(initial_state(plant, (0.0,) * 6)) == 0.0
+    assert plant.shaft_rpm(plant.start_state((0.0,) * 6)) == 0.0
+    # beyond the top speed the shaft starts at its limit
+    top = plant.truth.propeller.max_rpm
+    assert plant.shaft_rpm(plant.start_state((0.0, 0.0, 0.0, 50.0, 0.0, 0.0))) == \
+        pytest.approx(top, rel=1e-12)
+    assert plant.actuators(x) == (plant.rudder_deg(x), plant.shaft_rpm(x))
+
+
+def test_both_plants_implement_the_protocol():
+    """The sim server and the runner use only sim.plant.Plant: both kinds carry it."""
+    from sim.plant import Plant
+    for name, interface, columns in (("remus100-paper", "force", ()),
+                                     ("remus100-prestero-2001", "actuators",
+                                      ("rudder_deg", "shaft_rpm"))):
+        plant: Plant = make_plant(name)
+        assert plant.name == name and plant.interface == interface
+        assert plant.actuator_columns == columns
+        x = plant.start_state((1.0, 2.0, 0.3, 1.0, 0.0, 0.0))
+        assert x[:6] == (1.0, 2.0, 0.3, 1.0, 0.0, 0.0)
+        assert len(plant.actuators(x)) == len(columns) == len(x) - 6
+        assert len(plant.step(0.0, x, 0.1, 0.1, 0.005, 4)) == len(x)
 
 
 @pytest.mark.parametrize("vehicle, plant", [("remus100-paper", "remus100-prestero-2001"),
@@ -178,7 +199,7 @@ def test_csv_keeps_its_columns_and_appends_the_actuators(tmp_path):
                  "--json"]) in (0, 1)
     with open(out) as f:
         rows = list(csv.reader(f))
-    assert tuple(rows[0]) == CSV_COLUMNS + ACTUATOR_COLUMNS
+    assert tuple(rows[0]) == CSV_COLUMNS + ("rudder_deg", "shaft_rpm")
     assert len(rows) == 401 and all(math.isfinite(float(v)) for r in rows[1:] for v in r)
     rudder = [float(r[15]) for r in rows[1:]]
     assert max(abs(v) for v in rudder) <= 13.6 + 1e-9
@@ -199,7 +220,7 @@ def test_truth_run_in_current_and_noise_is_seeded_and_finite():
     assert s1["plant"] == "remus100-prestero-2001" and s1["current"]["speed_m_s"] == 0.3
     r3, _ = run_case(Case(vehicle="remus100-prestero-2001", duration_s=10.0))
     assert not (r1["y_m"] == r3["y_m"]).all()
-    for name in (*CSV_COLUMNS, *ACTUATOR_COLUMNS):
+    for name in (*CSV_COLUMNS, *ActuatorPlant.actuator_columns):
         assert all(math.isfinite(v) for v in r1[name])
     for key in ("saturation_share_tau_u", "saturation_share_tau_r", "rudder_activity_deg_s",
                 "rudder_rate_rms_deg_s"):

@@ -17,7 +17,7 @@ from autopilot.vehicle.core import AutopilotCore
 from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.settings import AutopilotSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from tests.lossy_relay import wire
 
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
@@ -31,7 +31,7 @@ class Loop:
         self.sent = []
         self.core = AutopilotCore(AutopilotSettings(guidance=missions.limits), v,
                                   self.sent.append, missions=missions, send_hil=self._hil)
-        self.plant = Plant(v)
+        self.plant = ForcePlant(v)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.k = 0
         self.tau = (0.0, 0.0)

@@ -26,7 +26,7 @@ from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.planning import InlinePlanner, ProcessPlanner, ThreadPlanner
 from autopilot.vehicle.settings import AutopilotSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from tests.lossy_relay import wire
 
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
@@ -51,7 +51,7 @@ class Loop:
                                   log=self.logged.append, **extra)
         self.planner = planner
         self.lockstep = lockstep
-        self.plant = Plant(V)
+        self.plant = ForcePlant(V)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.k = 0
         self.tau = (0.0, 0.0)

@@ -13,7 +13,7 @@ from sim.disturbances import (
     SinusoidalDisturbance,
     paper_disturbance,
 )
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def test_kinematics_rotate_body_velocity(paper):
 
 def test_rk4_surge_decay_matches_exponential(paper):
     # With v = r = 0 and tau_r = 0 the surge obeys u' = M1 (Xu u + tau): u(t) is exponential.
-    plant = Plant(paper)
+    plant = ForcePlant(paper)
     tau, u0, t_end = 5.0, 0.2, 10.0
     x = (0.0, 0.0, 0.0, u0, 0.0, 0.0)
     for k in range(1000):
@@ -72,7 +72,7 @@ def test_rk4_surge_decay_matches_exponential(paper):
 
 def test_saturation_applies_vehicle_limits():
     v = load_vehicle("remus100-prestero")
-    plant = Plant(v)
+    plant = ForcePlant(v)
     assert plant.saturate(1e3, -1e3) == (v.tau_u_max_N, -v.tau_r_max_Nm)
     assert plant.saturate(1.0, -0.5) == (1.0, -0.5)
     # Saturated and limit-valued commands give the same trajectory.

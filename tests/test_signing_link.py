@@ -27,8 +27,8 @@ from autopilot.link.signing import (
 from autopilot.link.udp import MavUdp, is_loopback, listen_policy, parse_listen
 from autopilot.model.vehicle import load_vehicle
 from sim.config import SimSettings
+from sim.force_plant import ForcePlant
 from sim.hub import Hub
-from sim.plant import Plant
 from sim.server import SimServer
 
 KEY = bytes(range(1, 33))
@@ -366,7 +366,7 @@ def test_endpoints_draw_their_own_link_ids():
 @pytest.fixture
 def signed_sim():
     settings = SimSettings(port=_free_port(), clock="lockstep")
-    server = SimServer(settings, Plant(load_vehicle("remus100-paper")), log=lambda t: None,
+    server = SimServer(settings, ForcePlant(load_vehicle("remus100-paper")), log=lambda t: None,
                        key=KEY)
     try:
         yield server
@@ -503,7 +503,7 @@ def test_sim_refuses_a_non_loopback_listen_without_a_key(no_sockets, capsys):
 
 def test_sim_server_refuses_it_too(no_sockets):
     with pytest.raises(ValueError, match="not loopback"):
-        SimServer(SimSettings(), Plant(load_vehicle("remus100-paper")), host="0.0.0.0")
+        SimServer(SimSettings(), ForcePlant(load_vehicle("remus100-paper")), host="0.0.0.0")
 
 
 def test_sim_refuses_a_key_file_others_can_read(no_sockets, capsys, tmp_path):

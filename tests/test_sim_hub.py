@@ -23,7 +23,7 @@ from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
 from sim import hub as hubmod
 from sim.config import SimSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from sim.server import SimServer
 from tests.sitl import ManualClock, free_udp_port, processes
 
@@ -133,7 +133,7 @@ def server():
     def make(**fields) -> tuple[SimServer, ManualClock]:
         clock = ManualClock()
         srv = SimServer(SimSettings(port=free_udp_port(), **fields),
-                        Plant(load_vehicle("remus100-paper")), log=lambda text: None,
+                        ForcePlant(load_vehicle("remus100-paper")), log=lambda text: None,
                         clock=clock)
         made.append(srv)
         return srv, clock

@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from autopilot.validation import ParameterError, load_dataclass
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from sim.truth import (
     ActuatorPlant,
     CurrentParams,
@@ -44,7 +44,7 @@ def test_unknown_name_lists_shipped():
 
 
 def test_interfaces_tell_force_from_actuator_plants():
-    assert Plant.interface == "force"
+    assert ForcePlant.interface == "force"
     assert ActuatorPlant.interface == "actuators"
     assert ActuatorPlant(load_truth(SHIPPED[0])).interface == "actuators"
 

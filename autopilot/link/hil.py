@@ -53,7 +53,7 @@ analyze`` reads, reports and plots them when present.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from math import isfinite
 from typing import Protocol
 
@@ -146,6 +146,16 @@ def encode_command(interface: str, a: float, b: float) -> list[float]:
         return encode_actuator_controls(a, b)
     if interface == INTERFACE_FORCE:
         return encode_controls(a, b)
+    raise ValueError(f"interface: expected one of {list(INTERFACES)}, got {interface!r}")
+
+
+def decoder(interface: str) -> Callable[[Sequence[float]], tuple[float, float, bool]]:
+    """The decoder of received controls for ``interface``: :func:`decode_controls` (force)
+    or :func:`decode_actuator_controls` (actuators)."""
+    if interface == INTERFACE_ACTUATORS:
+        return decode_actuator_controls
+    if interface == INTERFACE_FORCE:
+        return decode_controls
     raise ValueError(f"interface: expected one of {list(INTERFACES)}, got {interface!r}")
 
 

@@ -1,7 +1,7 @@
 """The actuator-input truth plant: fixed-step RK4 of a REMUS 100 truth model.
 
-Same stepping contract as :class:`sim.plant.Plant` (``step(t, x, ..., dt, substeps)``,
-commands held over the call), but it takes the wire commands of a real REMUS autopilot:
+It implements :class:`sim.plant.Plant` (``step(t, x, c0, c1, dt, substeps)``, commands held
+over the call) with the 'actuators' interface: the wire commands of a real REMUS autopilot:
 
 - ``shaft_cmd``: propeller shaft speed command as a fraction of its limit, in [-1, 1]
   (below 0 only if the vehicle file allows reverse; clipped otherwise);
@@ -35,12 +35,14 @@ class ActuatorPlant:
     """A truth vehicle in a current, stepped with rudder and shaft-speed commands.
 
     ``interface`` says what commands the plant takes ('actuators'); the force-input
-    :class:`sim.plant.Plant` says 'force', so a mismatched autopilot can be refused.
+    :class:`sim.force_plant.ForcePlant` says 'force', so a mismatched autopilot can be
+    refused.
     """
 
     truth: TruthVehicle
     current: Current = field(default_factory=ConstantCurrent)
     interface: ClassVar[str] = "actuators"
+    actuator_columns: ClassVar[tuple[str, ...]] = ("rudder_deg", "shaft_rpm")
     rudder_sign: float = field(init=False, repr=False)
     _f: Derivative = field(init=False, repr=False, compare=False)
     _h_max: float = field(init=False, repr=False, compare=False)
@@ -137,6 +139,31 @@ class ActuatorPlant:
         x0, y0, psi0, u0, v0, r0 = (float(c) for c in x6)
         delta = self.rudder_sign * math.radians(rudder_deg)
         return (x0, y0, psi0, u0, v0, r0, delta, shaft_rpm * RAD_S_PER_RPM)
+
+    @property
+    def name(self) -> str:
+        """The truth model's name."""
+        return self.truth.name
+
+    def start_state(self, x6: tuple[float, ...]) -> TruthState:
+        """The state at pose and velocities ``x6 = (x, y, psi, u, v, r)`` with the rudder
+        centred and the shaft at the speed that holds ``u`` in straight flight through still
+        water (its limit if ``u`` is beyond the top speed; 0 at rest or going astern), so a
+        vehicle that starts at cruise speed does not first slow down while its propeller
+        spins up."""
+        u0 = float(x6[3])
+        rpm = 0.0
+        if u0 > 0.0:
+            try:
+                rpm = self.trim_shaft_rpm(u0)
+            except ValueError:            # beyond the top speed: the shaft at its limit
+                rpm = self._prop.max_rpm
+        return self.initial_state(x6, shaft_rpm=rpm)
+
+    def actuators(self, x: TruthState) -> tuple[float, float]:
+        """(rudder angle in deg, signed like the command; shaft speed in rpm) in state ``x``,
+        named by :attr:`actuator_columns`."""
+        return (self.rudder_deg(x), self.shaft_rpm(x))
 
     def rudder_deg(self, x: TruthState) -> float:
         """Actual rudder angle (deg), signed like the command: positive turns to starboard."""
