@@ -104,8 +104,8 @@ def run(mission: Mission, planner_cls, switch_s: float, plan: bool,
             core.start_mission(0 if core.mode is Mode.AUTO else None)
             plan_running = True
             start = time.perf_counter()
-            before = core.nav
-            while core.nav is before:
+            before = core.flight
+            while core.flight is before:
                 state()
                 if time.perf_counter() - start > 60:
                     return "plan not ready after 60 s"

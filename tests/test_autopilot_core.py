@@ -175,7 +175,7 @@ def test_params_list_set_and_refuse():
 def test_a_flood_of_param_list_requests_costs_one_list_per_second():
     """Fuzz finding: one datagram of 4,679 PARAM_REQUEST_LISTs made 330,000 PARAM_VALUEs.
     Requests within PARAM_LIST_INTERVAL_S of a list are answered by it."""
-    from autopilot.vehicle.core import PARAM_LIST_INTERVAL_S
+    from autopilot.vehicle.param_protocol import PARAM_LIST_INTERVAL_S
     h = Harness()
     n = len(h.core.params)
     for _ in range(1000):
@@ -189,7 +189,8 @@ def test_a_flood_of_param_list_requests_costs_one_list_per_second():
 
 
 def test_telemetry_values_beyond_float32_are_clipped_not_raised():
-    from autopilot.vehicle.core import FLOAT32_MAX, _f
+    from autopilot.vehicle.telemetry_messages import FLOAT32_MAX
+    from autopilot.vehicle.telemetry_messages import wire_float as _f
     assert _f(1e300) == FLOAT32_MAX and _f(-1e300) == -FLOAT32_MAX
     assert _f(float("nan")) == 0.0 and _f(float("inf")) == 0.0 and _f(1.5) == 1.5
     GCS.named_value_float_encode(0, b"x", _f(1e300)).pack(GCS)     # packs
@@ -206,7 +207,7 @@ def test_param_takes_effect_at_once():
         if w1 is not None:
             h.gcs(GCS.param_set_encode(1, 1, b"TSMC_W1", w1, mav.MAV_PARAM_TYPE_REAL32))
         h.state()
-        runs.append(h.core.out.tau_u)
+        runs.append(h.core.steps.out.tau_u)
     # tau_u = ... - W1 sat(S1) / M1 with sat(S1) = -1 while reaching: W1 0.5 -> 1.0 adds
     # 0.5 / M1 at the very next control step.
     assert runs[1] - runs[0] == pytest.approx(0.5 / V.M1, rel=1e-6)
@@ -263,16 +264,16 @@ def test_state_recovery_replans_only_when_sim_time_went_on(sim_gap_ms, replanned
     h.cmd(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.AUTO)
     h.state()
     h.state()
-    nav = h.core.nav
+    nav = h.core.flight
     h.core.tick(h.wall + 1.0)
     assert h.core.state_failsafe
     h.wall += 1.0
     h.t_ms += sim_gap_ms - 5
     h.state()
     assert not h.core.state_failsafe
-    assert (h.core.nav is not nav) == replanned
+    assert (h.core.flight is not nav) == replanned
     if replanned:
-        assert h.core.nav.t0 == pytest.approx((h.t_ms - 5) / 1000.0)
+        assert h.core.flight.t0 == pytest.approx((h.t_ms - 5) / 1000.0)
 
 
 def test_gcs_heartbeat_loss_loiter_requires_planner_else_standby():
@@ -295,7 +296,7 @@ def test_law_failure_switches_to_fallback_and_never_nan():
     # Vehicle 4 m north of the line's start facing north: the reference is behind, ud < 0.
     for _ in range(50):
         h.state(x=5.0, y=0.0, yaw=0.0)
-    assert h.core.supervisor.in_fallback and any("fallback" in t for t in h.texts())
+    assert h.core.steps.supervisor.in_fallback and any("fallback" in t for t in h.texts())
     hil = h.of_type("HIL_ACTUATOR_CONTROLS")[-1]
     assert all(math.isfinite(c) for c in hil.controls)
     # Non-finite states are rejected, not flown.
@@ -324,11 +325,11 @@ def test_law_resumes_after_recover_s_and_says_so():
     heading = math.atan2(0.25, 0.5)               # the line's direction
     ok_from = h.t_ms / 1000                       # the first state on the reference
     for _ in range(200):
-        r = h.core.nav.sample(h.t_ms / 1000)
+        r = h.core.flight.sample(h.t_ms / 1000)
         h.state(x=r.xd, y=r.yd, yaw=heading, vx=r.xd1, vy=r.yd1)
-        if not h.core.supervisor.in_fallback:
+        if not h.core.steps.supervisor.in_fallback:
             break
-    assert not h.core.supervisor.in_fallback
+    assert not h.core.steps.supervisor.in_fallback
     assert h.t_ms / 1000 - 0.005 == pytest.approx(ok_from + 0.5)  # the step that resumed
     assert h.texts()[-1] == "tsmc: assumptions hold again, law resumed"
 
@@ -351,4 +352,4 @@ def test_after_a_sim_restart_every_stream_and_the_law_resume_at_once():
                "NAMED_VALUE_FLOAT", "SYS_STATUS"}
     assert streams <= {m.get_type() for m in h.sent}
     assert "sim time went backwards: restarting" in h.texts()
-    assert h.core.out.t == pytest.approx(0.995)     # the law ran at the last step
+    assert h.core.steps.out.t == pytest.approx(0.995)     # the law ran at the last step

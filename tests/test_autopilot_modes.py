@@ -129,7 +129,7 @@ def test_loiter_circles_where_it_was_entered(mode_params):
     hb = [m for m in loop.sent if m.get_type() == "HEARTBEAT"][-1]
     assert hb.custom_mode == 7      # MAVProxy shows CIRCLE
     loop.run(DT)                    # planned from the next state, as every activation
-    circle = loop.core.nav.plan.final_loiter
+    circle = loop.core.flight.plan.final_loiter
     # Through the start point, tangent to the heading: centre 20 m to the side.
     assert math.hypot(circle.cn, circle.ce) == pytest.approx(20.0, abs=1e-6)
     loop.run(60)

@@ -166,7 +166,7 @@ def test_lockstep_run_is_the_same_whatever_planning_takes(inline_run, where):
     assert inline.texts() == threaded.texts()
     assert threaded.param_values("GUID_CRUISE")[-1] == pytest.approx(1.2)
     # every kind of plan flew: AUTO, LOITER, GUIDED, the re-plan, AUTO from item 2
-    assert threaded.core.mode is Mode.AUTO and threaded.core.nav.current_seq >= 2
+    assert threaded.core.mode is Mode.AUTO and threaded.core.flight.current_seq >= 2
     assert not any("cannot plan" in t or "internal error" in t for t in threaded.texts())
 
 
@@ -193,7 +193,7 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
         loop.run(DT)                              # the LOITER plan is asked for ...
         assert planner.wait_idle(10.0)            # ... and made (no gate yet)
         loop.run(3)
-        loiter = loop.core.nav
+        loiter = loop.core.flight
         assert loiter is not None and loop.core.mode is Mode.LOITER
         loop.core.missions.plan_job = gated
         loop.gcs(GCS.set_position_target_local_ned_encode(
@@ -201,7 +201,7 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
             0, 0))
         k_asked = loop.k
         loop.run(2.0)                             # 400 states while the plan waits
-        assert loop.core.mode is Mode.GUIDED and loop.core.nav is loiter
+        assert loop.core.mode is Mode.GUIDED and loop.core.flight is loiter
         unanswered = [k for k in range(k_asked, loop.k)
                       if round(k * DT * 1e6) not in loop.answers]
         assert unanswered == [k_asked]            # only the step the plan was asked for
@@ -210,10 +210,10 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
         gate.set()
         assert planner.wait_idle(10.0)
         loop.run(DT)
-        assert loop.core.nav is not loiter and loop.core.nav.label == "goto"
+        assert loop.core.flight is not loiter and loop.core.flight.label == "goto"
         # planned from the state it was asked at, in sim time from then
-        assert loop.core.nav.plan.t0 == pytest.approx(k_asked * DT)
-        assert loop.core.nav.fixed_target == (30.0, 20.0)
+        assert loop.core.flight.plan.t0 == pytest.approx(k_asked * DT)
+        assert loop.core.flight.fixed_target == (30.0, 20.0)
     finally:
         gate.set()
         planner.close()
@@ -227,7 +227,7 @@ def test_a_failed_plan_leaves_the_one_that_flies_and_its_mode():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(2)
-    loiter = loop.core.nav
+    loiter = loop.core.flight
     plan_job = loop.core.missions.plan_job
 
     def failing(kind, *args, **kwargs):
@@ -239,7 +239,7 @@ def test_a_failed_plan_leaves_the_one_that_flies_and_its_mode():
     loop.core.missions.plan_job = failing
     assert loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.GUIDED) == mav.MAV_RESULT_ACCEPTED
     loop.run(1)
-    assert loop.core.mode is Mode.LOITER and loop.core.nav is loiter and loop.core.armed
+    assert loop.core.mode is Mode.LOITER and loop.core.flight is loiter and loop.core.armed
     assert "GUIDED: cannot plan: the goto planner is broken today" in loop.texts()
     assert "mode LOITER goes on" in loop.texts()
     hb = [m for m in loop.sent if m.get_type() == "HEARTBEAT"][-1]
@@ -255,14 +255,14 @@ def test_a_planner_exception_is_counted_and_the_flying_plan_kept():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_MISSION_START)
     loop.run(2)
-    auto = loop.core.nav
+    auto = loop.core.flight
 
     def broken(*args, **kwargs):
         return lambda: 1 / 0
     loop.core.missions.plan_job = broken
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(1)
-    assert loop.core.mode is Mode.AUTO and loop.core.nav is auto
+    assert loop.core.mode is Mode.AUTO and loop.core.flight is auto
     assert loop.core.handler_errors == 1
     assert any(t.startswith("internal error in LOITER plan: ZeroDivisionError")
                for t in loop.texts())
@@ -277,7 +277,7 @@ def test_a_target_beyond_the_range_limit_is_refused(how):
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(1)
-    loiter = loop.core.nav
+    loiter = loop.core.flight
     before = len(loop.logged)
     if how == "set_position_target":
         loop.gcs(GCS.set_position_target_local_ned_encode(
@@ -292,7 +292,7 @@ def test_a_target_beyond_the_range_limit_is_refused(how):
     assert len(texts) == 1 and texts[0].startswith("GUIDED refused: ")
     assert "km away: the range limit is 10 km" in texts[0]
     loop.run(0.5)
-    assert loop.core.mode is Mode.LOITER and loop.core.nav is loiter
+    assert loop.core.mode is Mode.LOITER and loop.core.flight is loiter
 
 
 def test_upload_trial_plan_runs_beside_the_loop():
@@ -343,14 +343,14 @@ def test_a_guidance_parameter_the_flying_plan_cannot_take_is_refused():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_MISSION_START)
     loop.run(2)
-    auto = loop.core.nav
+    auto = loop.core.flight
     loop.param_set("GUID_ACC_MAX", 0.03)
     loop.run(0.5)
     assert loop.param_values("GUID_ACC_MAX") == [pytest.approx(0.2)]
     assert loop.core.settings.guidance.accel_max_m_s2 == pytest.approx(0.2)
     assert any(t.startswith("refused GUID_ACC_MAX 0.03: the AUTO plan cannot be flown")
                for t in loop.texts()), loop.texts()
-    assert loop.core.mode is Mode.AUTO and loop.core.nav is auto
+    assert loop.core.mode is Mode.AUTO and loop.core.flight is auto
     # the same value is taken when nothing flies (the next plan then refuses to fly it)
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
     loop.param_set("GUID_ACC_MAX", 0.03)

@@ -46,7 +46,7 @@ def test_an_exception_in_one_message_is_reported_counted_and_the_next_is_handled
 
     def explode(msg, wall):
         raise RuntimeError("handler bug")
-    core._on_param_request_list = explode          # a handler with a bug
+    core.dispatcher.handlers["PARAM_REQUEST_LIST"] = explode    # a handler with a bug
     data = datagram(GCS.param_request_list_encode(1, 1),
                     GCS.param_request_read_encode(1, 1, b"TSMC_W1", -1))
     assert serve_datagram(core, decoder(), data, lambda: 0.0) is False
@@ -68,12 +68,12 @@ def test_an_exception_in_a_state_still_answers_it_and_hdl_err_is_streamed():
 
     def explode(*args):
         raise ValueError("step bug")
-    real = core._control
-    core._control = explode
+    real = core.control
+    core.control = explode
     assert serve_datagram(core, decoder(), state_datagram(5), lambda: 0.005) is True
     # lockstep goes on: state 5 ms is answered (with the last command)
     assert [h[0] for h in hil] == [0, 5000]
-    core._control = real
+    core.control = real
     sent.clear()
     for k in range(2, 40):
         serve_datagram(core, decoder(), state_datagram(5 * k), lambda k=k: 0.005 * k)

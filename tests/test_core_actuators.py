@@ -134,7 +134,7 @@ def test_commands_are_actuator_fractions_and_those_of_the_offline_control_path()
         before = len(h.sent)
         h.state(x, y, yaw, vx, vy, r)
         if twin is None:        # planned at the first state after the mode change
-            twin = Controller(settings.law, ACT, h.core.nav, settings.rate_hz)
+            twin = Controller(settings.law, ACT, h.core.flight, settings.rate_hz)
         c, s = math.cos(yaw), math.sin(yaw)
         cmd = path.step(twin, t, (x, y, yaw, vx * c + vy * s, -vx * s + vy * c, r))
         got = [m for m in h.sent[before:] if m.get_type() == "HIL_ACTUATOR_CONTROLS"][-1]

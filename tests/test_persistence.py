@@ -110,7 +110,7 @@ def test_a_parameter_set_and_an_upload_are_stored_and_restored(tmp_path):
     fresh, logged = make_core()
     restore(fresh, store)
     assert fresh.settings.laws["tsmc"].gains.W1 == w1
-    assert fresh.changed_params() == {"TSMC_W1": w1}
+    assert fresh.param_protocol.changed() == {"TSMC_W1": w1}
     assert same_items(fresh.missions.server.items, items())
     assert fresh.mode is Mode.STANDBY and not fresh.armed
     assert not [p for p in tmp_path.iterdir() if ".corrupt-" in p.name]

@@ -49,7 +49,7 @@ from autopilot.mission.server import (
 )
 from autopilot.model.dynamics import State
 from autopilot.model.vehicle import VehicleParams
-from autopilot.vehicle.navigation import Navigation
+from autopilot.vehicle.flight import FlightPlan
 from autopilot.vehicle.planning import PlanJob, Planner, PlanOutcome
 
 # Guidance settings exposed as MAVLink parameters (id -> GuidanceLimits field).
@@ -66,7 +66,7 @@ def _start(x: State) -> StartState:
     return StartState(x[0], x[1], x[2], max(0.0, x[3]))
 
 
-class MissionNavigation(Navigation):
+class MissionFlightPlan(FlightPlan):
     """A planned reference (absolute sim time) with mission progress for AUTO, or without
     it (``mission=None``) for LOITER and GUIDED."""
 
@@ -166,6 +166,7 @@ class MissionService:
         self.limits = limits
         self._hooks: VehicleHooks | None = None
         self._server: MissionServer | None = None
+        self._send: Callable[[object], None] = lambda msg: None
         self._mission: Mission | None = None
         self._items: tuple[MissionItem, ...] = ()
         self._current = 0               # the executor's current item
@@ -188,6 +189,7 @@ class MissionService:
         mission it accepts, and the planner that makes upload trial plans beside the loop
         (None: at once, inside :meth:`handle`). Creates the MissionServer."""
         self._hooks = hooks
+        self._send = send
         self._planner = planner
         self._server = MissionServer(send, self.validate, self._on_mission,
                                      settings=MissionServerSettings(max_items=max_items),
@@ -247,6 +249,21 @@ class MissionService:
         """The vehicle reached item ``seq``."""
         self._reached.append(seq)
 
+    def vehicle_reached(self, seq: int, flight: FlightPlan, sync: Callable[[], None]) -> None:
+        """The vehicle flying ``flight`` reached item ``seq``: MISSION_ITEM_REACHED and a
+        STATUSTEXT, the executor at the plan's next item (``sync`` tells the server where
+        the executor is), MISSION_CURRENT, and "mission complete" once the plan is
+        finished (it loiters at its end)."""
+        self.item_reached(seq)
+        self._send(self.server.mission_item_reached_msg(seq))
+        self.hooks.statustext(f"waypoint {seq} reached", mav.MAV_SEVERITY_INFO)
+        self.executor_at(flight.current_seq)
+        sync()
+        self._send(self.mission_current_msg())
+        if flight.finished:
+            self.hooks.statustext("mission complete, loitering at its end",
+                                  mav.MAV_SEVERITY_INFO)
+
     def executor_moved(self, finished: bool, active: bool) -> None:
         """Tell the server where the executor is (for MISSION_CURRENT): the current item,
         and whether the mission is finished or active (flown in AUTO)."""
@@ -271,7 +288,7 @@ class MissionService:
     def plan_job(self, kind: str, t: float, x: State, *, first_item: int | None = None,
                  target: tuple[float, float] | None = None,
                  centre: tuple[float, float] | None = None,
-                 limits: GuidanceLimits | None = None) -> Callable[[], Navigation]:
+                 limits: GuidanceLimits | None = None) -> Callable[[], FlightPlan]:
         """The inputs of a plan, taken now; returns the function that makes it, picklable
         (a worker process may run it: it reads nothing of the service afterwards).
 
@@ -296,16 +313,16 @@ class MissionService:
             return partial(_plan_goto, start, lim, t, target)
         raise ValueError(f"plan kind {kind!r}: expected 'auto', 'loiter' or 'goto'")
 
-    def plan_auto(self, t: float, x: State, first_item: int | None = None) -> Navigation:
+    def plan_auto(self, t: float, x: State, first_item: int | None = None) -> FlightPlan:
         """AUTO: the mission from ``first_item`` (None: the current item), from state ``x``
         at sim time ``t`` (s), at once. Raises GuidanceError/MissionError (ValueError)."""
         return self.plan_job("auto", t, x, first_item=first_item)()
 
-    def plan_loiter(self, t: float, x: State) -> Navigation:
+    def plan_loiter(self, t: float, x: State) -> FlightPlan:
         """LOITER: a circle through the vehicle's position, tangent to its heading."""
         return self.plan_job("loiter", t, x)()
 
-    def plan_goto(self, t: float, x: State, target: tuple[float, float]) -> Navigation:
+    def plan_goto(self, t: float, x: State, target: tuple[float, float]) -> FlightPlan:
         """GUIDED: go to ``target`` (north, east in m), then loiter about it."""
         return self.plan_job("goto", t, x, target=target)()
 
@@ -417,22 +434,22 @@ class MissionService:
 
 
 def _plan_auto(mission: Mission, start: StartState, limits: GuidanceLimits, t: float,
-               first: int) -> Navigation:
+               first: int) -> FlightPlan:
     ref = plan_mission(mission, start, limits, t0=t, first_item=first)
-    return MissionNavigation(ref, mission, first, "mission")
+    return MissionFlightPlan(ref, mission, first, "mission")
 
 
 def _plan_loiter(start: StartState, limits: GuidanceLimits, t: float,
-                 centre: tuple[float, float] | None) -> Navigation:
+                 centre: tuple[float, float] | None) -> FlightPlan:
     ref = plan_loiter(start, limits, centre=centre, t0=t)
     circle = ref.final_loiter
-    return MissionNavigation(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
+    return MissionFlightPlan(ref, None, 0, "loiter", target=(circle.cn, circle.ce))
 
 
 def _plan_goto(start: StartState, limits: GuidanceLimits, t: float,
-               target: tuple[float, float]) -> Navigation:
+               target: tuple[float, float]) -> FlightPlan:
     ref = plan_goto(target, start, limits, t0=t)
-    return MissionNavigation(ref, None, 0, "goto", target=target)
+    return MissionFlightPlan(ref, None, 0, "goto", target=target)
 
 
 def _trial_plan(mission: Mission, start: StartState, limits: GuidanceLimits) -> Mission:
@@ -460,5 +477,5 @@ def _unwrap(outcome: PlanOutcome) -> Mission:
     return outcome.value
 
 
-__all__ = ["GUIDANCE_PARAMS", "MissionNavigation", "MissionService", "VehicleHooks",
+__all__ = ["GUIDANCE_PARAMS", "MissionFlightPlan", "MissionService", "VehicleHooks",
            "warm_up_planner"]

@@ -45,7 +45,7 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from autopilot.mission.protocol import MissionItem, MissionRefused, describe_result
 
@@ -263,6 +263,14 @@ class StateStore:
             self._wake = None
 
 
+class Store(Protocol):
+    """Where the vehicle keeps parameters and the mission (:class:`StateStore` does)."""
+
+    def save_params(self, values: dict[str, float]) -> None: ...
+
+    def save_mission(self, items: tuple) -> None: ...
+
+
 def restore(core: AutopilotCore, store: StateStore) -> None:
     """At start, before the first state: set the stored parameters over the command line's
     and put the stored mission in force (the vehicle stays disarmed, in STANDBY). A file
@@ -270,9 +278,10 @@ def restore(core: AutopilotCore, store: StateStore) -> None:
     store.log(f"state: parameters and mission kept in {store.dir}")
     try:
         values = store.load_params()
-        problems = core.restore_params(values)
-        if problems:
+        settings, problems = core.param_protocol.restored(values)
+        if settings is None:
             raise StateFileError(f"{store.params_path}: refused: {'; '.join(problems)}")
+        core.apply_settings(settings)
         if values:
             store.log(f"state: {len(values)} parameters restored from {store.params_path}")
     except StateFileError as exc:

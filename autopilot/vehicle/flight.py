@@ -1,8 +1,9 @@
 """What the active mode flies: a reference in sim time plus mission bookkeeping.
 
-A :class:`Navigation` turns sim time into a :class:`RefSample` and, for missions, tells
+A :class:`FlightPlan` turns sim time into a :class:`RefSample` and, for missions, tells
 which items the vehicle has reached. The autopilot keeps exactly one while a mode that
-moves the vehicle is active.
+moves the vehicle is active. (Not to be confused with navigation in the sense of state
+estimation: that is :mod:`autopilot.navigation`.)
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from autopilot.control.reference import Reference, RefSample
 
 
 @dataclass
-class Navigation:
+class FlightPlan:
     """Base: a reference started at sim time ``t0`` (the reference's own time is t - t0).
 
     Subclasses with mission items override :meth:`progress`, ``current_seq`` and
