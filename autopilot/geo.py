@@ -20,6 +20,9 @@ from math import cos, degrees, radians
 
 EARTH_RADIUS_M = 6_371_008.8
 MAX_RANGE_M = 100_000.0
+DEFAULT_ORIGIN_DEG = (41.5265, -70.6731)
+"""The default geodetic origin (lat, lon in degrees) of the local frame, for the sim, the
+vehicle and the tools alike: off Woods Hole, where the REMUS was developed."""
 
 
 def _wrap_deg(angle: float) -> float:

@@ -26,6 +26,7 @@ import random
 import sys
 import time
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.mission import GeoOrigin, Mission, Waypoint, mission_to_items
 from autopilot.model import load_vehicle
 from autopilot.vehicle.core import AutopilotCore
@@ -63,7 +64,7 @@ def run(mission: Mission, planner_cls, switch_s: float, plan: bool,
     planner = planner_cls()
     core = AutopilotCore(AutopilotSettings(guidance=missions.limits), v, lambda m: None,
                          missions=missions, send_hil=lambda *a: None, planner=planner)
-    missions.restore(tuple(mission_to_items(mission, GeoOrigin(41.5265, -70.6731))))
+    missions.restore(tuple(mission_to_items(mission, GeoOrigin(*DEFAULT_ORIGIN_DEG))))
     # Warm up: the worker's imports and first plan are not what is measured.
     warm = PlanJob(missions.plan_job("auto", 0.0, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0)),
                    lambda outcome: None)

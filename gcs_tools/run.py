@@ -22,15 +22,13 @@ import math
 import os
 import shutil
 import signal
-import socket
-import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES
+from gcs_tools.processes import Child, free_udp_port, module_cmd, start
 
 DEFAULT_MISSION = "survey"
 
@@ -39,47 +37,11 @@ class RunError(Exception):
     """A run could not be completed; the message says which step and why."""
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@dataclass
-class Child:
-    """A started process and the file its output goes to."""
-
-    name: str
-    proc: subprocess.Popen
-    log_path: Path
-
-    def stop(self, sig: int = signal.SIGTERM, timeout: float = 10.0) -> int | None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        return self.proc.returncode
-
-    def tail(self, n: int = 15) -> str:
-        try:
-            return "\n".join(self.log_path.read_text().splitlines()[-n:])
-        except OSError:
-            return ""
-
-
 def _start(name: str, args: list[str], log_dir: Path) -> Child:
-    log_path = log_dir / f"{name}.log"
-    fh = open(log_path, "w")  # noqa: SIM115 - the child owns it; closed with the process
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    # Own process group: a Ctrl-C in the terminal reaches auv-run, which stops the
-    # children in order (the logger must finish its file before the sim goes away).
-    proc = subprocess.Popen([sys.executable, "-m", *args], stdout=fh, stderr=subprocess.STDOUT,
-                            env=env, start_new_session=True)
-    fh.close()
-    return Child(name, proc, log_path)
+    """``python -m ARGS`` as ``name``, output in ``log_dir/<name>.log``, in its own process
+    group: a Ctrl-C in the terminal reaches auv-run, which stops the children in order (the
+    logger must finish its file before the sim goes away)."""
+    return start(name, module_cmd(*args), log_dir / f"{name}.log", new_session=True)
 
 
 def _progress_line(text: str, tty: bool) -> None:
@@ -123,7 +85,7 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     from gcs_tools.vehicle.link import VehicleLink, result_name
 
     items = load_items(mission_path, vehicle)
-    port = _free_port()
+    port = free_udp_port()
     stem = f"{mission_path.stem}-{scheme}"
     mcap = out_dir / f"{stem}.mcap"
     log_dir = out_dir / "logs"

@@ -32,6 +32,7 @@ import signal
 import sys
 from pathlib import Path
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.link import ids
 from autopilot.link.signing import KeyFileError, load_key
 from autopilot.link.udp import listen_policy, parse_listen
@@ -88,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
                          f"whichever is more (default {DEFAULT_PEER_RATE_HZ:g})")
     ap.add_argument("--peer-burst", type=int, default=DEFAULT_PEER_BURST, metavar="N",
                     help=f"per-peer burst allowance, datagrams (default {DEFAULT_PEER_BURST})")
-    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+    ap.add_argument("--origin", type=float, nargs=2, default=DEFAULT_ORIGIN_DEG,
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--initial-yaw-deg", type=float, default=0.0)
     ap.add_argument("--initial-speed", type=float, default=0.0, metavar="M_S",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.validation import ParameterError, fail, require_finite, require_positive
 from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
 
@@ -76,8 +77,8 @@ class SimSettings:
     max_peers: int = DEFAULT_MAX_PEERS
     peer_rate_hz: float = DEFAULT_PEER_RATE_HZ
     peer_burst: int = DEFAULT_PEER_BURST
-    origin_lat_deg: float = 41.5265
-    origin_lon_deg: float = -70.6731
+    origin_lat_deg: float = DEFAULT_ORIGIN_DEG[0]
+    origin_lon_deg: float = DEFAULT_ORIGIN_DEG[1]
     initial_x_m: float = 0.0
     initial_y_m: float = 0.0
     initial_yaw_deg: float = 0.0

@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.link.udp import is_lockstep_traffic, set_buffers
 
 GCS_SRC = (255, 190)
@@ -169,7 +170,7 @@ class MavlinkFuzzer:
     """
 
     def __init__(self, seed: int, param_names: Sequence[str] = (), src=GCS_SRC,
-                 origin_deg: tuple[float, float] = (41.5265, -70.6731),
+                 origin_deg: tuple[float, float] = DEFAULT_ORIGIN_DEG,
                  weights: dict[str, float] | None = None) -> None:
         if src[0] in FORBIDDEN_SRC_SYSIDS:
             raise ValueError(f"source system {src[0]} is the vehicle's or the sim's: spoofing "

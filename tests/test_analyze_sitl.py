@@ -87,9 +87,9 @@ def fly_logged_mission(tmp_path: Path, scheme: str, telemetry: str,
             _wait_raw(gcs, b"\x00never\x00", 0.5)   # a few more sim seconds in the log
         finally:
             gcs.close()
-            logger.p.send_signal(signal.SIGINT)   # the logger finishes the file
-            logger.p.wait(20)
-        assert logger.p.returncode == 0, logger.output()
+            logger.proc.send_signal(signal.SIGINT)   # the logger finishes the file
+            logger.proc.wait(20)
+        assert logger.proc.returncode == 0, logger.output()
     return out
 
 

@@ -15,7 +15,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.geo import ned_to_latlon
+from autopilot.geo import DEFAULT_ORIGIN_DEG, ned_to_latlon
 from autopilot.link import ids
 from autopilot.link.hil import decode_controls
 from autopilot.mission import GeoOrigin, mission_to_items
@@ -32,7 +32,7 @@ from tests.lossy_relay import wire
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
 DT = 0.005
 V = load_vehicle("remus100-paper")
-ORIGIN = GeoOrigin(41.5265, -70.6731)
+ORIGIN = GeoOrigin(*DEFAULT_ORIGIN_DEG)
 CUSTOM = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 SQUARE = Mission((Waypoint(60, 0), Waypoint(60, 60), Waypoint(0, 60), Waypoint(0, 0)))
 

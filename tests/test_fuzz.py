@@ -183,7 +183,7 @@ def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
         finally:
             gcs.close()
         session = FuzzSession(port, MavlinkFuzzer(seed, names),
-                              {"auv-sim": procs[0].p, "auv-autopilot": procs[1].p},
+                              {"auv-sim": procs[0].proc, "auv-autopilot": procs[1].proc},
                               duration_s=seconds, rate_hz=rate)
         report = session.run()
         time.sleep(0.2)

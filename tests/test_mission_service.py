@@ -10,13 +10,14 @@ import pytest
 from lossy_relay import wire
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.link.statustext import TextIds
 from autopilot.mission import GeoOrigin, load_mission, mission_to_items
 from autopilot.model import load_vehicle
 from autopilot.vehicle.mission_service import MissionService, VehicleHooks
 
 V = load_vehicle("remus100-paper")
-ORIGIN = GeoOrigin(41.5265, -70.6731)
+ORIGIN = GeoOrigin(*DEFAULT_ORIGIN_DEG)
 GCS_IDS = (255, 190)
 GCS = mav.MAVLink(None, *GCS_IDS)
 SQUARE = Path(__file__).resolve().parents[1] / "missions" / "square.yaml"

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.mission import GeoOrigin, mission_to_items
 from autopilot.mission.model import Loiter, Mission, SpeedChange, Waypoint
 from autopilot.model import load_vehicle
@@ -23,10 +24,10 @@ from autopilot.vehicle.settings import AutopilotSettings
 from gcs_tools.mission.client import download_blocking, upload_blocking
 from gcs_tools.mission.files import load_items
 from tests.lossy_relay import wire
-from tests.sitl import Gcs, Proc, free_udp_port, module_cmd, processes
+from tests.sitl import Gcs, free_udp_port, module_cmd, processes, start
 
 V = load_vehicle("remus100-paper")
-ORIGIN = GeoOrigin(41.5265, -70.6731)
+ORIGIN = GeoOrigin(*DEFAULT_ORIGIN_DEG)
 MISSION = Mission((Waypoint(40.0, 0.0, 3.0), SpeedChange(1.2),
                    Loiter(40.0, 40.0, 15.0, False, turns=1.5), Waypoint(0.0, 40.0)))
 
@@ -201,7 +202,8 @@ def test_sigkill_mid_mission_and_restart_keeps_mission_and_parameters(tmp_path):
     survey = load_items("missions/survey.yaml")
     sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--speedup", "20", "--quiet"])
     with processes(sim, tmp_path=tmp_path) as procs:
-        ap = Proc(module_cmd("autopilot.vehicle.cli", *ap_args), tmp_path / "ap1.log")
+        ap = start("autopilot", module_cmd("autopilot.vehicle.cli", *ap_args),
+                   tmp_path / "ap1.log")
         gcs = Gcs(port)
         try:
             assert gcs.wait_vehicle(15) is not None
@@ -219,12 +221,13 @@ def test_sigkill_mid_mission_and_restart_keeps_mission_and_parameters(tmp_path):
             _wait_file(state / "params.json", lambda d: set(d["params"]) ==
                        {"TSMC_W1", "GUID_CRUISE"})
             _wait_file(state / "mission.json", lambda d: len(d["items"]) == len(survey))
-            os.kill(ap.p.pid, signal.SIGKILL)
-            ap.p.wait(5)
+            os.kill(ap.proc.pid, signal.SIGKILL)
+            ap.proc.wait(5)
             ap.stop()
-            assert ap.p.returncode == -signal.SIGKILL
+            assert ap.proc.returncode == -signal.SIGKILL
 
-            ap = Proc(module_cmd("autopilot.vehicle.cli", *ap_args), tmp_path / "ap2.log")
+            ap = start("autopilot", module_cmd("autopilot.vehicle.cli", *ap_args),
+                       tmp_path / "ap2.log")
             gcs.seen.clear()
             gcs.backlog.clear()
             hb = gcs.wait_vehicle(15)

@@ -61,9 +61,9 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
                 s1, s2, hdl = _collect_surfaces(gcs, 7.9)
         finally:
             gcs.close()
-        assert procs[0].alive() or procs[0].p.returncode == 0, procs[0].output()
+        assert procs[0].alive() or procs[0].proc.returncode == 0, procs[0].output()
         if pace:   # the sim's own account of the run: never faster than the pace
-            procs[0].p.wait(10)
+            procs[0].proc.wait(10)
             speed = re.search(r"([\d.]+)x real time", procs[0].output())
             assert speed is not None, procs[0].output()
             assert float(speed.group(1)) <= pace * 1.02

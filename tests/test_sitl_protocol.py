@@ -38,7 +38,7 @@ def sitl(tmp_path):
         yield port, procs
     # processes() stopped both; they must not have died before that
     for p in procs:
-        assert p.p.returncode in (0, -15), p.output()
+        assert p.proc.returncode in (0, -15), p.output()
 
 
 def _same(a, b) -> bool:

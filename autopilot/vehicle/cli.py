@@ -25,6 +25,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
 from autopilot.link.signing import KeyFileError, load_key, setup_signing_key
@@ -62,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-failsafe", choices=GCS_FAILSAFE_ACTIONS, default="none",
                     help="action when GCS heartbeats stop (default none)")
     ap.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S")
-    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+    ap.add_argument("--origin", type=float, nargs=2, default=DEFAULT_ORIGIN_DEG,
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
                     help="keep the parameters set and the accepted mission in DIR, restored "

@@ -45,12 +45,11 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 from autopilot.mission.protocol import MissionItem, MissionRefused, describe_result
-
-if TYPE_CHECKING:
-    from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.param_protocol import ParamProtocol
+from autopilot.vehicle.settings import AutopilotSettings
 
 VERSION = 1
 PARAMS_KIND = "auv-autopilot.params"
@@ -271,7 +270,20 @@ class Store(Protocol):
     def save_mission(self, items: tuple) -> None: ...
 
 
-def restore(core: AutopilotCore, store: StateStore) -> None:
+class Restorable(Protocol):
+    """What :func:`restore` needs of the vehicle (:class:`autopilot.vehicle.core.
+    AutopilotCore` has it)."""
+
+    @property
+    def param_protocol(self) -> ParamProtocol: ...
+
+    @property
+    def missions(self) -> Any: ...
+
+    def apply_settings(self, new: AutopilotSettings) -> None: ...
+
+
+def restore(core: Restorable, store: StateStore) -> None:
     """At start, before the first state: set the stored parameters over the command line's
     and put the stored mission in force (the vehicle stays disarmed, in STANDBY). A file
     that cannot be read, or whose contents are refused, is moved aside (see the module)."""

@@ -9,6 +9,7 @@ from typing import Any
 
 from autopilot.control.fallback import FallbackGains
 from autopilot.control.gains import SCHEMES, ControllerConfig, default_config
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.validation import fail, require_finite, require_positive
 
 GCS_FAILSAFE_ACTIONS = ("none", "loiter", "standby")
@@ -61,8 +62,8 @@ class AutopilotSettings:
     fallback: FallbackGains = field(default_factory=FallbackGains)
     recover_s: float = 1.0
     guidance: Any = None
-    origin_lat_deg: float = 41.5265
-    origin_lon_deg: float = -70.6731
+    origin_lat_deg: float = DEFAULT_ORIGIN_DEG[0]
+    origin_lon_deg: float = DEFAULT_ORIGIN_DEG[1]
     max_mission_items: int = 500
 
     def __post_init__(self) -> None:
