@@ -46,7 +46,6 @@ async def _poses(url: str, n: int) -> list[dict]:
 
 
 def test_auv_run_flies_logs_analyses_and_serves_live(tmp_path):
-    pytest.importorskip("websockets")
     out_dir = tmp_path / "run"
     p = subprocess.Popen([sys.executable, "-m", "gcs_tools.run", "square", "--scheme", "tsmc",
                           "--pace", "20", "--live", "0", "--loiter-laps", "0", "--no-plots",

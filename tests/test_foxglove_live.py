@@ -174,7 +174,6 @@ async def _session(ws_port: int) -> dict:
 
 
 def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
-    pytest.importorskip("websockets")
     port = free_udp_port()
     specs = [("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"]),
              ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--reference", "line",
@@ -220,7 +219,6 @@ WS_V1 = "foxglove.websocket.v1"
 def live_alone(tmp_path_factory):
     """`auv-gcs live` joined to a bare UDP socket (the hub's place): (ws port, hub socket,
     live's UDP address)."""
-    pytest.importorskip("websockets")
     hub = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     hub.bind(("127.0.0.1", 0))
     hub.settimeout(10)

@@ -20,7 +20,7 @@ from autopilot.link import ids
 from tests.sitl import Gcs, free_udp_port, handler_errors, processes
 
 MAVPROXY = shutil.which("mavproxy.py")
-pytestmark = [pytest.mark.sitl,
+pytestmark = [pytest.mark.sitl, pytest.mark.mavproxy,
               pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")]
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "square.waypoints"
 

@@ -21,14 +21,20 @@ from autopilot.link import ids
 from autopilot.vehicle.modes import Mode
 from tests.sitl import Gcs, free_udp_port, handler_errors, processes
 
-mavsdk = pytest.importorskip("mavsdk", minversion="4")
-from mavsdk.plugins.action import Action, ActionError, ActionResult  # noqa: E402
-from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan  # noqa: E402
-from mavsdk.plugins.mission_raw import MissionRaw  # noqa: E402
-from mavsdk.plugins.param import Param, ParamError  # noqa: E402
-from mavsdk.plugins.telemetry import Telemetry  # noqa: E402
+try:   # the test extra installs MAVSDK >= 4 where its native binding has wheels
+    import mavsdk
+    from mavsdk.plugins.action import Action, ActionError, ActionResult
+    from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
+    from mavsdk.plugins.mission_raw import MissionRaw
+    from mavsdk.plugins.param import Param, ParamError
+    from mavsdk.plugins.telemetry import Telemetry
+    MISSING = None if int(mavsdk.__version__.split(".")[0]) >= 4 else \
+        f"MAVSDK {mavsdk.__version__} < 4"
+except ImportError as exc:
+    MISSING = f"MAVSDK not importable: {exc}"
 
-pytestmark = pytest.mark.sitl
+pytestmark = [pytest.mark.sitl, pytest.mark.mavsdk, pytest.mark.wallclock,
+              pytest.mark.skipif(MISSING is not None, reason=str(MISSING))]
 
 PLAN = Path(__file__).resolve().parents[1] / "missions" / "square.plan"
 

@@ -107,14 +107,15 @@ def test_spec_budget_never_leaves_a_partial_or_mixed_mission(items, seed):
        seed=st.integers(0, 2**32 - 1))
 def test_upload_cut_off_under_loss_keeps_the_old_mission(items, cut, seed):
     """The GCS goes silent right after sending item k = cut * (n - 2) (so the last item is
-    never sent): the vehicle abandons the upload and keeps OLD."""
-    n = Net(random.Random(seed))
+    never sent): the vehicle (spec budget) abandons the upload and keeps OLD. The GCS has
+    12 retries, so it is still uploading when it is cut (giving up before needs 13 silent
+    windows in a row, about 1e-9): every example reaches the cut."""
+    n = Net(random.Random(seed), client_settings=ROBUST_CLIENT)
     k = int(cut * (len(items) - 1))
     n.client.upload(items, n.net.now)
     assert n.net.drive(lambda: n.client._max_req >= k or not n.client.busy,
                        n.net.now + 600)
-    if not n.client.busy:           # (rare) the spec budget gave up before the cut
-        return
+    assert n.client.busy, n.client.result
     n.net.muted.add("gcs")
     assert n.net.drive(lambda: n.server.state is ServerState.IDLE, n.net.now + 20)
     assert n.server.items == OLD and n.missions == []

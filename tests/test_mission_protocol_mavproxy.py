@@ -273,6 +273,7 @@ class RealMAVProxy:
         return self.clock.t - 1_000_000.0 + 0.1
 
 
+@pytest.mark.mavproxy
 def test_real_mavproxy_wp_module_uploads_to_and_downloads_from_the_server(monkeypatch):
     net = SimNet(random.Random(6), drop=0.0, duplicate=0.05)
     v = Vehicle(net)

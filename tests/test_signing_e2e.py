@@ -338,6 +338,7 @@ def test_pymavlink_setup_signing_commands_the_vehicle(tmp_path, key_file):
 MAVPROXY = shutil.which("mavproxy.py")
 
 
+@pytest.mark.mavproxy
 @pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")
 def test_mavproxy_with_signing_key_uploads_a_mission_and_arms_and_signing_setup_rekeys(
         tmp_path):

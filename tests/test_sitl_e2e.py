@@ -5,6 +5,7 @@ import re
 import socket
 import time
 
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
@@ -67,13 +68,29 @@ def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
             speed = re.search(r"([\d.]+)x real time", procs[0].output())
             assert speed is not None, procs[0].output()
             assert float(speed.group(1)) <= pace * 1.02
-    _, off = run_case(Case(scheme=scheme, duration_s=8.0))
+    result, off = run_case(Case(scheme=scheme, duration_s=8.0))
     # Every control step's S1 and S2 came over the wire at 200 Hz; no handler exception.
     assert len(s1) >= 1500 and min(s1) == 0
     assert hdl and set(hdl) == {0.0}
-    for sitl, offline in ((_reach(s1), off["s1_reach_s"]), (_reach(s2), off["s2_reach_s"])):
-        assert sitl is not None
-        assert sitl == pytest.approx(offline, rel=0.02)
+    for name, series, offline in (("s1", s1, off["s1_reach_s"]), ("s2", s2, off["s2_reach_s"])):
+        assert offline is not None
+        # The same run: at every instant received, the surface equals the offline one.
+        # The wire carries float32 and the law sees the state as float32, nothing else
+        # differs. Measured (8 s of the line, every scheme): before the surface reaches
+        # the layer |dS| <= 2.5e-7 (4 float32 steps of S ~ 1); inside the layer, where
+        # the switching term's slope W/phi amplifies the rounding, <= 2.3e-4 (TSMC,
+        # FTSMC S2). Tolerances: 4x those figures.
+        keys = np.array(sorted(series))
+        got = np.array([series[k] for k in keys])
+        want = result[name][keys // 5]
+        before = keys < round(offline * 1000)
+        np.testing.assert_allclose(got[before], want[before], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(got[~before], want[~before], rtol=0, atol=1e-3)
+        # so the surface enters the boundary layer at the same control step: the first
+        # instant received at or after the offline one (a lost datagram delays only
+        # the observation)
+        first = min(k for k in series if k >= round(offline * 1000)) / 1000.0
+        assert _reach(series) == first, (name, _reach(series), offline)
 
 
 def _garbage(rng: random.Random) -> list[bytes]:
