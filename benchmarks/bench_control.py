@@ -1,6 +1,6 @@
 """Benchmark: one controller step and one 30 s paper run at the default rate.
 
-Prints the median over repeats. Targets (issue 2, 2-core machine): <= 10 us per step,
+Prints the median over repeats. Targets (2-core machine): <= 10 us per step,
 <= 0.5 s per 30 s run (200 Hz control, RK4 with 4 substeps).
 
     python benchmarks/bench_control.py

@@ -3,10 +3,10 @@ the bounds of planning.
 
 Prints the median over repeats of the planning time (geometry, speed profile, minimum-jerk
 spline, limit checks and re-timing passes) and the median time of one
-``MissionReference.sample(t)`` call (the per-control-step cost). Targets (issue 3):
+``MissionReference.sample(t)`` call (the per-control-step cost). Targets:
 < 50 ms per plan, < 5 us per sample.
 
-Then the worst cases at the bounds of :mod:`autopilot.guidance.bounds` (issue 10): the
+Then the worst cases at the bounds of :mod:`autopilot.guidance.bounds`: the
 longest go-to in the area at the lowest cruise speed, a plan at the knot limit, the most
 navigation items, a refusal at the re-timing work limit, and refusals of inputs beyond the
 bounds; for each the planning time (best of repeats) and the peak memory (tracemalloc, a

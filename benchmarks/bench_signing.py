@@ -4,8 +4,8 @@ Prints the median over repeats of the CPU time per call, for the frames the lock
 moves (HIL_ACTUATOR_CONTROLS, 81-byte payload; LOCAL_POSITION_NED + ATTITUDE, one datagram
 of two 28-byte payloads), and pymavlink's own signed encode and decode for comparison, then
 the CPU time signing adds to one lockstep step (the two processes take turns, so their
-costs add up). Issue 12's target, lockstep speed with signing >= 0.8 of without, is
-measured by ``benchmarks/bench_sitl.py --signing``.
+costs add up). The target, lockstep speed with signing >= 0.8 of without, is measured by
+``benchmarks/bench_sitl.py --signing``.
 
     python benchmarks/bench_signing.py
 """

@@ -2,9 +2,9 @@
 
     python benchmarks/bench_sitl.py              # all placements, median of 5 runs each
     python benchmarks/bench_sitl.py --repeats 1  # quicker, noisier
-    python benchmarks/bench_sitl.py --signing    # also the lockstep signed (issue 12)
+    python benchmarks/bench_sitl.py --signing    # also the lockstep signed
     python benchmarks/bench_sitl.py --vehicles remus100-paper,remus100-prestero-2001
-                                                 # the truth model beside the paper's (issue 11)
+                                                 # the truth model beside the paper's
 
 Prints, side by side in one run, for each placement of the two processes (both on one
 CPU; one CPU each; left to the scheduler) and the way they wait for a datagram there
@@ -32,9 +32,8 @@ same name for the sim's plant and the autopilot's nominal model (a truth model o
 ``sim/vehicles`` with its gains file ``autopilot/control/gains-NAME.yaml`` where one is
 shipped), one row per placement and vehicle.
 
-Targets (issue 4): >= 50x real time, >= 0.5 of the ceiling, p99 jitter < 1 ms.
-Target (issue 11): >= 50x real time on remus100-prestero-2001 (rudder and propeller).
-Target (issue 12): signed lockstep >= 0.8 of unsigned.
+Targets: >= 50x real time, >= 0.5 of the ceiling, p99 jitter < 1 ms; >= 50x real time on
+remus100-prestero-2001 (rudder and propeller) too; signed lockstep >= 0.8 of unsigned.
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """Benchmark: one plant step (5 ms, 4 RK4 substeps) of each truth model.
 
 Prints, per plant, the median and the best of many short batches (microseconds per step):
-the best filters out preemption on a shared machine, the median shows it. Target
-(issue 11): <= 30 us per step for the actuator plants, so that the SITL keeps >= 50x real
-time at 200 Hz; the force plant (paper model) is printed for comparison.
+the best filters out preemption on a shared machine, the median shows it. Target:
+<= 30 us per step for the actuator plants, so that the SITL keeps >= 50x real time at
+200 Hz; the force plant (paper model) is printed for comparison.
 
     python benchmarks/bench_truth.py
 """

@@ -28,9 +28,9 @@ names a stream (``python tests/fuzz_mavlink.py --seed 3 --dump 40`` prints it):
   one-in-65536 event per candidate and not avoided.)
 
 Every frame is sent as a ground station: system 255, component 190. The sim's ids (250/191)
-and the vehicle's (1/1) are never used: spoofing them is a different attack (issue 12,
-authenticated links), and the vehicle is entitled to trust its own and the sim's frames
-until that issue is done. :class:`MavlinkFuzzer` refuses those source ids.
+and the vehicle's (1/1) are never used: spoofing them is a different attack, which MAVLink 2
+signing answers (docs/signing.md); on an unsigned link the vehicle trusts the frames of its
+own and the sim's ids. :class:`MavlinkFuzzer` refuses those source ids.
 
 :class:`FuzzSession` sends a fuzzer's stream to the sim's hub at a bounded rate for a
 bounded time and watches the vehicle: its heartbeat gaps (kernel receive timestamps), a
@@ -61,7 +61,7 @@ from autopilot.link.udp import is_lockstep_traffic, set_buffers
 
 GCS_SRC = (255, 190)
 VEHICLE = (1, 1)
-FORBIDDEN_SRC_SYSIDS = (1, 250)      # the vehicle and the sim (issue 12)
+FORBIDDEN_SRC_SYSIDS = (1, 250)      # the vehicle and the sim: signing's business
 MAX_UDP_PAYLOAD = 65507              # 65535 - 8 (UDP header) - 20 (IPv4 header)
 
 NAN = float("nan")
@@ -174,7 +174,7 @@ class MavlinkFuzzer:
                  weights: dict[str, float] | None = None) -> None:
         if src[0] in FORBIDDEN_SRC_SYSIDS:
             raise ValueError(f"source system {src[0]} is the vehicle's or the sim's: spoofing "
-                             "them is issue 12's business, not this fuzzer's")
+                             "them is for signing to stop, not this fuzzer's business")
         self.seed = seed
         self.rng = random.Random(seed)
         self.param_names = tuple(param_names)

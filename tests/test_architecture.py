@@ -24,7 +24,7 @@ ALLOWED = {
     "experiments": {"experiments", "sim", "autopilot"},
     "gcs_tools": {"gcs_tools", "experiments", "sim", "autopilot"},
 }
-"""Top-level package -> the project packages it may import (DESIGN.md, README)."""
+"""Top-level package -> the project packages it may import (README, "What is here")."""
 
 PURE = ("autopilot.model", "autopilot.control", "autopilot.guidance", "sim.truth")
 """Math packages: no sockets, clocks, threads or pymavlink."""

@@ -75,7 +75,7 @@ def test_a_value_just_outside_the_range_is_refused_with_the_old_value():
 @pytest.mark.parametrize("name, value", [("TSMC_W1", 1e6), ("FS_STATE_TMO", 1e30),
                                          ("GUID_ACC_MAX", 0.001), ("LOIT_RADIUS_M", 1e30),
                                          ("FS_GCS_TMO", 1e9), ("CTRL_RATE_HZ", 1e5)])
-def test_the_values_of_the_issue_are_refused(name, value):
+def test_far_out_of_range_values_are_refused(name, value):
     v = Vehicle()
     old = v.get(name)
     answer, texts = v.set(name, value)

@@ -130,7 +130,7 @@ def test_fuzz_is_seeded():
 
 def test_fuzz_refuses_the_vehicle_and_the_sim_as_source():
     for src in ((1, 1), (250, 191)):
-        with pytest.raises(ValueError, match="issue 12"):
+        with pytest.raises(ValueError, match="spoofing them is for signing to stop"):
             MavlinkFuzzer(1, src=src)
 
 

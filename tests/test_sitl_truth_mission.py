@@ -120,7 +120,7 @@ FAST = {("survey", "ftsmc"), ("square", "ntsmc"), ("loiter", "tsmc")}   # in the
 @pytest.mark.parametrize("mission, scheme", [
     (m, s) for m in SHIPPED_MISSIONS for s in ("tsmc", "ftsmc", "ntsmc") if (m, s) not in FAST])
 def test_truth_lockstep_flies_every_shipped_mission(tmp_path, mission, scheme):
-    """Issue 11's matrix: every shipped mission x terminal scheme in lockstep on the truth
+    """Every shipped mission x terminal scheme in lockstep on the truth
     model (the three of the default suite above are compared with offline too): every
     navigation item reached in order, finite states, no fallback to another law."""
     items, (reached, _, _, truth, _, texts) = fly_truth(tmp_path, mission, scheme, timeout=600)

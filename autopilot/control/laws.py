@@ -20,7 +20,7 @@ Surge channel (relative degree one in tau_u), eq. (24), eq. (35), eq. (48)::
 
     tau_u = -Xu u - a23 v r + (ud' - [surge terms] - W1 sat(S1)) / M1
 
-Sway channel (relative degree two in tau_r; see ERRATA for the derivation). ``ev''`` is
+Sway channel (relative degree two in tau_r: it first appears in ``ev''``, below). ``ev''`` is
 eq. (21) without its beta2 term, with ``vd'' = Gamma - ud r'`` of eq. (16); tau_r is
 eq. (25), eq. (36), eq. (49)::
 
@@ -235,8 +235,9 @@ def _kin(kx, ky, lx, ly, p, ref, x):
 
 
 def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2):
-    """Gamma of eq. (17) (reference jerk in its first two terms, see ERRATA), the part of
-    ``vd'' = Gamma - ud r'``, eq. (16), that does not depend on tau_r."""
+    """Gamma of eq. (17) (the reference jerk in its first two terms, corrected from the paper:
+    docs/paper.md, deviations), the part of ``vd'' = Gamma - ud r'``, eq. (16), that does not
+    depend on tau_r."""
     _, _, _, u, v, r = x
     _, _, _, _, xd2, yd2, xd3, yd3 = ref
     xdd = u1 * c - v1 * s - (u * s + v * c) * r   # x'': eq. (1) differentiated, u', v' of (2)

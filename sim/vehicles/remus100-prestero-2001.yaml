@@ -2,8 +2,8 @@
 #
 # Source of the hydrodynamic coefficients: T. Prestero, "Verification of a six-degree of
 # freedom simulation model for the REMUS autonomous underwater vehicle", MS thesis, MIT/WHOI,
-# 2001, coefficient tables of ch. 4-5 (values as in /work/shared/vehicles/REMUS100-TRUTH.md,
-# which agree across two independent transcriptions of his tables). His equations are used
+# 2001, coefficient tables of ch. 4-5 (checked against two independent transcriptions of
+# his tables, which agree). His equations are used
 # as written (sim/truth/params.py, PresteroHydro); no added-mass Coriolis matrix is added,
 # because Y_ur, N_ur, N_uv, X_vr and X_rr already contain the added-mass cross terms and the
 # fin/body lift. Sign convention as his: positive rudder gives a negative yaw moment
