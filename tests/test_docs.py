@@ -90,10 +90,17 @@ def test_quoted_repository_paths_exist(page: Path):
 
 def test_parameter_table_is_generated_from_the_code():
     gen = _gen_params()
-    text = gen.SITL_MD.read_text(encoding="utf-8")
+    text = gen.PARAMS_MD.read_text(encoding="utf-8")
     assert gen.current_block(text) == gen.markdown_table(), (
-        "docs/sitl.md: the parameter table is out of date; run python docs/gen_params.py "
+        "docs/parameters.md: the parameter table is out of date; run python docs/gen_params.py "
         "--write")
+
+
+def test_parameter_table_is_on_one_page():
+    """Only docs/parameters.md holds the generated block: a copy elsewhere would go stale."""
+    gen = _gen_params()
+    holders = [page.name for page in PAGES if gen.BEGIN in page.read_text(encoding="utf-8")]
+    assert holders == [gen.PARAMS_MD.name]
 
 
 def test_parameter_table_lists_every_parameter_of_the_vehicle():

@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
                     help="keep the parameters set and the accepted mission in DIR, restored "
-                         "at start (disarmed, STANDBY); see docs/sitl.md")
+                         "at start (disarmed, STANDBY); see docs/vehicle.md")
     ap.add_argument("--spin-us", type=float, default=200.0, metavar="US",
                     help="in lockstep (states closer than 1 ms apart) busy-poll up to US "
                          "microseconds for the next state before sleeping (default 200; 0 = off)")

@@ -30,7 +30,7 @@ Why the ranges (the paper plant: m - X_udot = 31.4 kg, Iz - N_rdot = 39 kg m^2; 
 - guidance (GUID_*, LOIT_RADIUS_M): the guidance's own ranges
   (:data:`autopilot.guidance.limits.LIMIT_RANGES`), which keep every plan within the
   planner's budget;
-- the rest: see each parameter's ``why`` (docs/sitl.md lists them).
+- the rest: see each parameter's ``why`` (docs/parameters.md lists them).
 
 Naming: ``<SCHEME>_<FIELD>`` for law gains (TSMC_W1, FTSMC_ALPHA1, NTSMC_C2, SMC_LAMBDA1,
 ...), ``KIN_*`` desired-velocity gains and ``GRD_*`` guards (shared by all laws),
