@@ -17,7 +17,7 @@ from autopilot.vehicle.core import AutopilotCore
 from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.settings import AutopilotSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from tests.lossy_relay import wire
 
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
@@ -31,7 +31,7 @@ class Loop:
         self.sent = []
         self.core = AutopilotCore(AutopilotSettings(guidance=missions.limits), v,
                                   self.sent.append, missions=missions, send_hil=self._hil)
-        self.plant = Plant(v)
+        self.plant = ForcePlant(v)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.k = 0
         self.tau = (0.0, 0.0)
@@ -129,7 +129,7 @@ def test_loiter_circles_where_it_was_entered(mode_params):
     hb = [m for m in loop.sent if m.get_type() == "HEARTBEAT"][-1]
     assert hb.custom_mode == 7      # MAVProxy shows CIRCLE
     loop.run(DT)                    # planned from the next state, as every activation
-    circle = loop.core.nav.plan.final_loiter
+    circle = loop.core.flight.plan.final_loiter
     # Through the start point, tangent to the heading: centre 20 m to the side.
     assert math.hypot(circle.cn, circle.ce) == pytest.approx(20.0, abs=1e-6)
     loop.run(60)

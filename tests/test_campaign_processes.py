@@ -1,6 +1,10 @@
 """Campaigns across processes: SIGKILL in the middle and a resume; a Dask cluster of a
 scheduler and two workers started here on 127.0.0.1 (always stopped). Both give the rows of
-an uninterrupted one-worker campaign."""
+an uninterrupted one-worker campaign.
+
+Markers: the Dask test is ``sitl`` (processes on loopback TCP); the kill test starts a
+campaign process that joins no network, and lands its kill in the middle of the campaign by
+watching real time (``wallclock``), as the refused scheduler waits for its timeout."""
 
 from __future__ import annotations
 
@@ -19,7 +23,6 @@ from experiments.campaign import cli
 from experiments.campaign.store import Store
 from tests.campaign_specs import write_spec
 
-pytestmark = pytest.mark.sitl
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -43,6 +46,7 @@ def group_alive(pgid: int) -> bool:
     return True
 
 
+@pytest.mark.wallclock
 def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     spec, rows = reference
     out = tmp_path / "out"
@@ -86,6 +90,7 @@ def free_tcp_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.sitl
 def test_dask_cluster_gives_the_same_rows(reference, tmp_path):
     from distributed import Client
 
@@ -128,6 +133,7 @@ def test_dask_cluster_gives_the_same_rows(reference, tmp_path):
             fh.close()
 
 
+@pytest.mark.wallclock
 def test_no_scheduler_is_bad_input(reference, tmp_path, capsys):
     spec, _ = reference
     address = f"tcp://127.0.0.1:{free_tcp_port()}"
