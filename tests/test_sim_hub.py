@@ -92,6 +92,8 @@ def test_hub_settings_refuse_bad_values(fields, name):
 
 # -- peer limit and eviction order (the real process) ----------------------------------
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_peer_limit_evicts_the_least_recently_heard(tmp_path):
     """With the default limit of 32: s0..s35 join in order (s0..s3 are evicted), s5 is
     heard again, s36 joins (evicting s4); s36's datagram reaches exactly s5..s35."""
@@ -285,6 +287,8 @@ def test_a_burst_from_200_peers_is_relayed_within_the_budget_of_each_step(server
 
 # -- a burst from 200 registered peers (the real process, real time) -------------------
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_burst_from_200_peers_is_bounded_and_does_not_stall_stepping(tmp_path):
     """200 peers register, then each sends 5 datagrams (1,000). A listener that is always
     registered (the vehicle: it sends commands) reads, in order, the sim's state stream and
@@ -340,6 +344,8 @@ def test_burst_from_200_peers_is_bounded_and_does_not_stall_stepping(tmp_path):
 
 # -- command timeout in sim time -------------------------------------------------------
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_command_timeout_counts_sim_time_at_speedup_4(tmp_path):
     """A vehicle commands full surge thrust for 1.5 s of sim time (answering the newest
     state each time), then goes silent. With
