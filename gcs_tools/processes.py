@@ -4,15 +4,16 @@
 - :func:`free_udp_port`: a UDP port on 127.0.0.1 that was free a moment ago (the OS picks
   it; another program may still take it before it is bound, so a caller that binds it
   later must cope with "address in use", as the sim does by failing at start);
-- :func:`start`: one ``python -m MODULE ARGS`` child with its output in a log file, in its
-  own process group if asked (so a Ctrl-C in the terminal reaches only the parent, which
-  stops the children in its own order);
+- :func:`start`: one child (``python -m MODULE ARGS`` from :func:`module_cmd`, or any
+  program) with its output in a log file, in its own process group if asked (so a Ctrl-C
+  in the terminal reaches only the parent, which stops the children in its own order), at
+  a lower (or, with privileges, higher) priority if asked;
 - :class:`Child`: that process: alive?, stop (SIGTERM, then SIGKILL after a timeout), its
-  log's tail;
+  log's text or tail (also after it has been stopped);
 - :func:`wait_port_bound`: return once a child has bound its UDP port (a loaded machine
   can take a second to start Python);
-- :func:`started`: a context that starts children in order and always stops them, in
-  reverse order, also when the body raises.
+- :func:`started`: a context that starts ``python -m`` children in order and always stops
+  them, in reverse order, also when the body raises.
 
 Every address is 127.0.0.1.
 """
@@ -74,11 +75,12 @@ class Child:
         return self.proc.returncode
 
     def output(self) -> str:
-        """Everything the process wrote so far ("" if the log cannot be read)."""
+        """Everything the process wrote so far, also after :meth:`stop` ("" if the log
+        cannot be read; bytes that are not UTF-8 read as U+FFFD)."""
         if self._log is not None:
             self._log.flush()
         try:
-            return self.log_path.read_text()
+            return self.log_path.read_text(errors="replace")
         except OSError:
             return ""
 
@@ -88,14 +90,39 @@ class Child:
 
 
 def start(name: str, argv: Sequence[str], log_path: Path, *, new_session: bool = False,
-          env: Mapping[str, str] | None = None, cwd: Path | None = None) -> Child:
+          env: Mapping[str, str] | None = None, cwd: Path | None = None,
+          nice: int = 0) -> Child:
     """Start ``argv`` (e.g. :func:`module_cmd`'s) with stdout and stderr in ``log_path``,
-    unbuffered; ``new_session``: in a process group of its own."""
+    unbuffered (``PYTHONUNBUFFERED=1`` added to ``env``, default this process's
+    environment), in ``cwd`` (default this process's).
+
+    ``new_session``: in a process group of its own. ``nice``: added to this process's
+    niceness for the child (clamped to the OS range, 19 at most on Linux), set right after
+    the child has exec'd ``argv`` (on Linux niceness is per thread: a thread the child
+    started before that would keep the old one; Python's own start-up starts none); a
+    negative ``nice`` needs the privilege to raise priority.
+
+    Raises
+    ------
+    PermissionError
+        ``nice`` < 0 without that privilege (the child is killed first).
+    """
     fh = open(log_path, "w")  # noqa: SIM115 - closed by Child.stop
     full_env = dict(os.environ if env is None else env, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(list(argv), stdout=fh, stderr=subprocess.STDOUT, env=full_env,
                             cwd=cwd, start_new_session=new_session)
-    return Child(name, proc, Path(log_path), fh)
+    child = Child(name, proc, Path(log_path), fh)
+    if nice:
+        # Not a preexec_fn: that is unsafe in a parent that runs threads.
+        try:
+            os.setpriority(os.PRIO_PROCESS, proc.pid,
+                           os.getpriority(os.PRIO_PROCESS, 0) + nice)
+        except ProcessLookupError:
+            pass                     # it has already gone: nothing to set
+        except PermissionError:
+            child.stop(signal.SIGKILL)
+            raise
+    return child
 
 
 def wait_port_bound(port: int, child: Child, timeout_s: float = 15.0) -> None:
@@ -119,10 +146,12 @@ def wait_port_bound(port: int, child: Child, timeout_s: float = 15.0) -> None:
 
 
 @contextlib.contextmanager
-def started(*specs: tuple[str, Sequence[str]], log_dir: Path, settle_s: float = 0.3
+def started(*specs: tuple[str, Sequence[str]], log_dir: Path, settle_s: float = 0.3,
+            env: Mapping[str, str] | None = None, cwd: Path | None = None
             ) -> Iterator[list[Child]]:
-    """Start each ``(module, args)`` in order (logs ``log_dir/<i>-<package>.log``); stop
-    all of them on exit, in reverse order, also on failure.
+    """Start each ``(module, args)`` in order, waiting ``settle_s`` after each (logs
+    ``log_dir/<i>-<package>.log``; ``env`` and ``cwd`` as :func:`start`'s, for all of
+    them); stop all of them on exit, in reverse order, also on failure.
 
     After starting the sim (``sim.cli --udp PORT``) wait until it has bound its port, so
     that what is sent first is not lost on a slow start."""
@@ -131,7 +160,8 @@ def started(*specs: tuple[str, Sequence[str]], log_dir: Path, settle_s: float = 
         for i, (module, args) in enumerate(specs):
             args = list(args)
             children.append(start(module, module_cmd(module, *args),
-                                  log_dir / f"{i}-{module.split('.')[0]}.log"))
+                                  log_dir / f"{i}-{module.split('.')[0]}.log", env=env,
+                                  cwd=cwd))
             if module == "sim.cli" and "--udp" in args:
                 port = int(args[args.index("--udp") + 1].rsplit(":", 1)[-1])
                 wait_port_bound(port, children[-1])
