@@ -1,7 +1,8 @@
 """Analysis time of a one-hour lockstep log (``auv-gcs analyze``, target < 30 s).
 
-The log is generated once and cached (``out/bench/analyze_1h_<telemetry>.mcap``, not in
-git): ``auv-sim --lockstep --duration 3600``, ``auv-gcs log`` and ``auv-autopilot`` on a free
+The log is generated once and cached (``out/bench/analyze_<duration>s_<telemetry>.mcap``,
+not in git; the processes' logs beside it in ``analyze_<duration>s_<telemetry>.logs/``):
+``auv-sim --lockstep --duration 3600``, ``auv-gcs log`` and ``auv-autopilot`` on a free
 loopback port, a ground station reading the parameters, uploading seven lawnmower survey
 loops (84 waypoints, 3555 s planned; the reference then loiters to the end of the hour),
 arming and starting. Then :func:`gcs_tools.analysis.analyze_file` is timed (best of
@@ -24,10 +25,7 @@ every step).
 from __future__ import annotations
 
 import argparse
-import os
 import signal
-import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -35,17 +33,14 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from gcs_tools.processes import free_udp_port, started  # noqa: E402
+
 CACHE = ROOT / "out" / "bench"
 SURVEY = [(80, 0), (80, 20), (0, 20), (0, 40), (80, 40), (80, 60), (0, 60), (0, 80),
           (80, 80), (80, 100), (0, 100)]
 LOOPS = 7
 STEP_S = 0.005
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def write_mission(path: Path, loops: int = LOOPS) -> Path:
@@ -60,7 +55,8 @@ def write_mission(path: Path, loops: int = LOOPS) -> Path:
 
 
 def generate(out: Path, telemetry: str, duration_s: float) -> None:
-    """Fly the long mission in the lockstep SITL with the logger; write ``out``."""
+    """Fly the long mission in the lockstep SITL with the logger; write ``out`` (the
+    processes' logs in ``<out>.logs/``)."""
     from pymavlink.dialects.v20 import common as mav
 
     from gcs_tools.mission.client import upload_blocking
@@ -71,25 +67,19 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
     part = out.with_suffix(".part.mcap")      # renamed to ``out`` once complete
     part.unlink(missing_ok=True)
     mission = write_mission(out.with_suffix(".mission.yaml"))
-    port = free_port()
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmds = [
-        ["sim.cli", "--udp", str(port), "--lockstep", "--duration", str(duration_s)],
-        ["gcs_tools.cli", "log", "--out", str(part), "--udp", f"127.0.0.1:{port}",
-         "--force", "--quiet"],
-        ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--scheme", "tsmc", "--quiet"],
+    port = free_udp_port()
+    log_dir = out.with_suffix(".logs")
+    log_dir.mkdir(exist_ok=True)
+    specs = [
+        ("sim.cli", ["--udp", str(port), "--lockstep", "--duration", str(duration_s)]),
+        ("gcs_tools.cli", ["log", "--out", str(part), "--udp", f"127.0.0.1:{port}",
+                           "--force", "--quiet"]),
+        ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--scheme", "tsmc",
+                                   "--quiet"]),
     ]
-    procs: list[subprocess.Popen] = []
-    logs = []
     t0 = time.monotonic()
-    try:
-        for i, cmd in enumerate(cmds):
-            log = open(out.with_suffix(f".{i}.log"), "w")  # noqa: SIM115 - closed below
-            logs.append(log)
-            procs.append(subprocess.Popen([sys.executable, "-m", *cmd], cwd=ROOT, env=env,
-                                          stdout=log, stderr=subprocess.STDOUT))
-            time.sleep(0.4)
-        sim, logger, _ = procs
+    # cwd: the children import this tree's packages, as this script does
+    with started(*specs, log_dir=log_dir, settle_s=0.4, cwd=ROOT) as (sim, logger, _):
         with VehicleLink(port) as gcs:
             if gcs.wait_vehicle(10) is None:
                 raise RuntimeError("the autopilot did not show up")
@@ -109,25 +99,13 @@ def generate(out: Path, telemetry: str, duration_s: float) -> None:
                 raise RuntimeError("arming or starting refused")
         print(f"generating {out.name}: {duration_s:g} s of sim time in lockstep ...",
               file=sys.stderr)
-        while sim.poll() is None:
+        while sim.alive():
             time.sleep(1.0)
-        logger.send_signal(signal.SIGINT)
-        if logger.wait(60) != 0:
-            raise RuntimeError(f"the logger failed (see {out.with_suffix('.1.log')})")
+        if logger.stop(signal.SIGINT, timeout=60) != 0:
+            raise RuntimeError(f"the logger failed (see {logger.log_path})")
         part.rename(out)
         print(f"generated in {time.monotonic() - t0:.0f} s wall", file=sys.stderr)
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-                try:
-                    p.wait(10)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait()
-        for log in logs:
-            log.close()
-    print(open(out.with_suffix(".1.log")).read().strip(), file=sys.stderr)
+    print(logger.output().strip(), file=sys.stderr)
 
 
 def file_messages(path: Path) -> int:

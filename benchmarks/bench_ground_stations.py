@@ -23,56 +23,35 @@ import os
 import queue
 import re
 import shutil
-import socket
 import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from gcs_tools.processes import free_udp_port, started  # noqa: E402
+
 WAYPOINTS = ROOT / "missions" / "square.waypoints"
 
 
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@contextmanager
-def started(*cmds: list[str], logdir: Path):
-    """Start ``python -m <cmd>`` for each, 0.3 s apart; always stop them."""
-    procs: list[tuple[subprocess.Popen, Path]] = []
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    try:
-        for i, cmd in enumerate(cmds):
-            log = logdir / f"{i}.log"
-            with open(log, "w") as fh:
-                procs.append((subprocess.Popen([sys.executable, "-m", *cmd], cwd=ROOT, env=env,
-                                               stdout=fh, stderr=subprocess.STDOUT), log))
-            time.sleep(0.3)
-        yield procs
-    finally:
-        for p, _ in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-                try:
-                    p.wait(5)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+def _started(*specs: tuple[str, list[str]], logdir: Path):
+    """The project's launcher; the children import this tree's packages (cwd)."""
+    return started(*specs, log_dir=logdir, cwd=ROOT)
 
 
 def mavproxy_upload(clock: list[str], timeout_s: float, logdir: Path) -> float | None:
     """Seconds from `wp load` to MAVProxy's accepted MISSION_ACK; None if none came."""
     mavproxy = shutil.which("mavproxy.py")
     port = free_udp_port()
-    with started(["sim.cli", "--udp", str(port), *clock, "--quiet"],
-                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--quiet"],
-                 logdir=logdir):
+    with _started(("sim.cli", ["--udp", str(port), *clock, "--quiet"]),
+                  ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--quiet"]),
+                  logdir=logdir):
+        # Not the launcher's start(): this MAVProxy is driven through its console, so it
+        # needs a stdin pipe (and its stdout read live, line by line), not a log file.
         p = subprocess.Popen([sys.executable, mavproxy, f"--master=udpout:127.0.0.1:{port}",
                               "--nowait", "--default-modules=wp,mode,arm,cmdlong,link"],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -140,16 +119,15 @@ async def _client(ws_port: int, seconds: float) -> dict:
 
 def live_rates(clock: list[str], seconds: float, logdir: Path) -> dict:
     port = free_udp_port()
-    with started(["sim.cli", "--udp", str(port), *clock, "--quiet"],
-                 ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--reference", "line",
-                  "--autostart", "--quiet"],
-                 ["gcs_tools.cli", "live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
-                  "--quiet"], logdir=logdir) as procs:
-        log = procs[2][1]
+    with _started(("sim.cli", ["--udp", str(port), *clock, "--quiet"]),
+                  ("autopilot.vehicle.cli", ["--connect", f"127.0.0.1:{port}", "--reference",
+                                             "line", "--autostart", "--quiet"]),
+                  ("gcs_tools.cli", ["live", "--udp", f"127.0.0.1:{port}", "--ws-port", "0",
+                                     "--quiet"]), logdir=logdir) as (_, _, live):
         deadline = time.monotonic() + 10
-        while (m := re.search(r"ws://127\.0\.0\.1:(\d+)", log.read_text())) is None:
-            if time.monotonic() > deadline:
-                raise RuntimeError("auv-gcs live did not start: " + log.read_text())
+        while (m := re.search(r"ws://127\.0\.0\.1:(\d+)", live.output())) is None:
+            if time.monotonic() > deadline or not live.alive():
+                raise RuntimeError("auv-gcs live did not start: " + live.output())
             time.sleep(0.1)
         return asyncio.run(_client(int(m.group(1)), seconds))
 
