@@ -30,27 +30,23 @@ import argparse
 import json
 import os
 import re
-import signal
 import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from autopilot.link import fastcodec, hil, ids  # noqa: E402
 from autopilot.link.udp import set_buffers  # noqa: E402
+from gcs_tools.processes import Child, free_udp_port, module_cmd, start  # noqa: E402
 
 PEERS = 200
 BURST = 1000
 DEFAULT_MAX_PEERS = 32
-
-
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _socket() -> socket.socket:
@@ -118,36 +114,37 @@ def reader(port: int, seconds: float) -> None:
                       "burst": burst}), flush=True)
 
 
-def _sim(sim_root: str, port: int, *args: str, nice: int = 0) -> subprocess.Popen:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([sim_root, ROOT]), PYTHONUNBUFFERED="1")
-    return subprocess.Popen([sys.executable, "-m", "sim.cli", "--udp", str(port), *args],
-                            cwd=sim_root, env=env, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=(lambda: os.nice(nice)) if nice else None)
+def _sim(sim_root: str, port: int, *args: str, log_dir: Path, nice: int = 0) -> Child:
+    """``auv-sim --udp PORT ARGS`` from ``sim_root``'s sim/ package, output in
+    ``log_dir/sim.log`` (read after it stops: its timing and hub lines)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([sim_root, ROOT]))
+    return start("sim", module_cmd("sim.cli", "--udp", str(port), *args),
+                 log_dir / "sim.log", env=env, cwd=Path(sim_root), nice=nice)
 
 
-def _stop(proc: subprocess.Popen) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-    try:
-        _, err = proc.communicate(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        _, err = proc.communicate()
-    return err
+def _stop(child: Child | None) -> str:
+    """Stop ``child`` (SIGTERM, then SIGKILL after 10 s) and return all it printed."""
+    if child is None:
+        return ""
+    child.stop(timeout=10.0)
+    return child.output()
 
 
-def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> dict:
+def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int,
+                  log_dir: Path) -> dict:
     """One real-time run with 200 idle peers and a burst from ``senders`` ('one' or 'all'),
     or ('none') the reader alone: the baseline of the machine's own scheduling noise."""
-    port = _free_port()
-    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), nice=nice)
+    port = free_udp_port()
+    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), log_dir=log_dir,
+               nice=nice)
     peers = [_socket() for _ in range(PEERS if senders != "none" else 1)]
     burster = _socket()
+    rd = None
     try:
         dst = ("127.0.0.1", port)
         _join(peers[0], dst)
-        rd = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--reader",
-                               str(port), "4.0"], stdout=subprocess.PIPE, text=True)
+        rd = start("reader", [sys.executable, os.path.abspath(__file__), "--reader",
+                              str(port), "4.0"], log_dir / "reader.log")
         time.sleep(1.0)
         for s in peers[1:]:
             s.sendto(b"join", dst)
@@ -164,8 +161,11 @@ def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> d
             for k in range(BURST // PEERS):
                 for i, s in enumerate(peers):
                     s.sendto(b"burst %d %d" % (i, k), dst)
-        out, _ = rd.communicate(timeout=30)
-        view = json.loads(out.strip().splitlines()[-1])
+        rd.proc.wait(timeout=30)
+        lines = [ln for ln in rd.output().splitlines() if ln.startswith("{")]
+        if rd.proc.returncode != 0 or not lines:
+            raise RuntimeError(f"the reader failed ({rd.proc.returncode}):\n{rd.tail()}")
+        view = json.loads(lines[-1])
         time.sleep(0.5)
         copies = view["burst"]
         for s in [*peers, burster]:
@@ -173,6 +173,7 @@ def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> d
     finally:
         for s in [*peers, burster]:
             s.close()
+        _stop(rd)
         err = _stop(sim)
     timing = re.search(r"timing: .*", err)
     hub = re.search(r"hub: .*", err)
@@ -184,19 +185,21 @@ def realtime_case(sim_root: str, senders: str, has_timing: bool, nice: int) -> d
             "hub": hub.group(0) if hub else "hub: (no counters in this sim)"}
 
 
-def autopilot_case(sim_root: str, has_timing: bool, nice: int) -> dict:
+def autopilot_case(sim_root: str, has_timing: bool, nice: int, log_dir: Path) -> dict:
     """Real time with auv-autopilot flying the paper's line: 200 idle peers, then 5 datagrams
     from each. Counts the autopilot's state failsafes (no state for 0.5 s wall)."""
-    port = _free_port()
-    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), nice=nice)
+    port = free_udp_port()
+    sim = _sim(sim_root, port, *(["--timing"] if has_timing else []), log_dir=log_dir,
+               nice=nice)
     peers = [_socket() for _ in range(PEERS)]
     ap = None
     try:
         dst = ("127.0.0.1", port)
         _join(peers[0], dst)
-        ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
-                               f"127.0.0.1:{port}", "--reference", "line", "--autostart"],
-                              cwd=ROOT, stderr=subprocess.PIPE, text=True)
+        ap = start("autopilot", module_cmd("autopilot.vehicle.cli", "--connect",
+                                           f"127.0.0.1:{port}", "--reference", "line",
+                                           "--autostart"),
+                   log_dir / "autopilot.log", cwd=Path(ROOT))
         time.sleep(3.0)
         for s in peers[1:]:
             s.sendto(b"join", dst)
@@ -206,10 +209,7 @@ def autopilot_case(sim_root: str, has_timing: bool, nice: int) -> dict:
                 s.sendto(b"burst %d %d" % (i, k), dst)
         time.sleep(3.0)
     finally:
-        ap_err = ""
-        if ap is not None:
-            ap.terminate()
-            _, ap_err = ap.communicate(timeout=10)
+        ap_err = _stop(ap)
         for s in peers:
             s.close()
         err = _stop(sim)
@@ -218,11 +218,12 @@ def autopilot_case(sim_root: str, has_timing: bool, nice: int) -> dict:
             "timing": timing.group(0) if timing else "timing: (not reported by this sim)"}
 
 
-def lockstep_speed(sim_root: str, idle_peers: int, duration_s: float = 60.0) -> float:
+def lockstep_speed(sim_root: str, idle_peers: int, log_dir: Path,
+                   duration_s: float = 60.0) -> float:
     """Times real time of a lockstep run of the paper's line with ``idle_peers`` peers
     registered (one datagram each) before the autopilot starts."""
-    port = _free_port()
-    sim = _sim(sim_root, port, "--lockstep", "--duration", str(duration_s))
+    port = free_udp_port()
+    sim = _sim(sim_root, port, "--lockstep", "--duration", str(duration_s), log_dir=log_dir)
     peers = [_socket() for _ in range(idle_peers)]
     ap = None
     try:
@@ -232,14 +233,13 @@ def lockstep_speed(sim_root: str, idle_peers: int, duration_s: float = 60.0) -> 
         for s in peers:
             s.sendto(b"join", ("127.0.0.1", port))
         time.sleep(0.2)
-        ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
-                               f"127.0.0.1:{port}", "--reference", "line", "--autostart",
-                               "--quiet"], cwd=ROOT, stderr=subprocess.DEVNULL)
-        sim.wait(timeout=300)
+        ap = start("autopilot", module_cmd("autopilot.vehicle.cli", "--connect",
+                                           f"127.0.0.1:{port}", "--reference", "line",
+                                           "--autostart", "--quiet"),
+                   log_dir / "autopilot.log", cwd=Path(ROOT))
+        sim.proc.wait(timeout=300)
     finally:
-        if ap is not None:
-            ap.terminate()
-            ap.wait(10)
+        _stop(ap)
         for s in peers:
             s.close()
         err = _stop(sim)
@@ -270,10 +270,16 @@ def main() -> None:
     print(f"sim from {root}; {PEERS} idle peers, a {BURST}-datagram burst; "
           f"bound on burst copies out = {BURST} x max_peers ({DEFAULT_MAX_PEERS}) "
           f"= {BURST * DEFAULT_MAX_PEERS}")
+    with tempfile.TemporaryDirectory(prefix="bench-hub-") as tmp:
+        run(root, has_timing, args, Path(tmp))
+
+
+def run(root: str, has_timing: bool, args: argparse.Namespace, log_dir: Path) -> None:
+    """Every case, in turn; the processes' logs in ``log_dir`` (each run overwrites them)."""
     p99s = []
     for senders in ("none", "one", "all"):
         for _ in range(args.repeats):
-            r = realtime_case(root, senders, has_timing, args.nice)
+            r = realtime_case(root, senders, has_timing, args.nice, log_dir)
             v = r["view"]
             who = {"none": "baseline: reader only, no burst",
                    "one": f"{PEERS} idle peers, burst from 1 sender",
@@ -289,12 +295,12 @@ def main() -> None:
     if p99s:
         print(f"acceptance: worst p99 step lateness {max(p99s):.3f} ms [target < 5 ms]")
     for _ in range(args.repeats):
-        r = autopilot_case(root, has_timing, args.nice)
+        r = autopilot_case(root, has_timing, args.nice, log_dir)
         print(f"real time with auv-autopilot, burst from all {PEERS}: autopilot state "
               f"failsafes {r['failsafes']}; sim {r['timing']}", flush=True)
     if not args.no_lockstep:
         for n in (0, PEERS):
-            runs = sorted(lockstep_speed(root, n) for _ in range(args.repeats))
+            runs = sorted(lockstep_speed(root, n, log_dir) for _ in range(args.repeats))
             print(f"lockstep, {n:3} idle peers: {statistics.median(runs):5.1f}x real time "
                   f"(median; runs {', '.join(f'{x:.1f}' for x in runs)})", flush=True)
 
