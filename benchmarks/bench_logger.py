@@ -23,30 +23,26 @@ import json
 import os
 import signal
 import socket
-import subprocess
 import sys
 import tempfile
 import time
 import warnings
 from pathlib import Path
 
-from mcap.reader import make_reader
-from pymavlink.dialects.v20 import common as mavlink2
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
 
-from gcs_tools.mavjson.codec import FrameDecoder
-from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
-from gcs_tools.mcaplog.recover import recover
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from mcap.reader import make_reader  # noqa: E402
 from mcap_doubles import SentMessage, send_session, synthetic_session  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from gcs_tools.mavjson.codec import FrameDecoder  # noqa: E402
+from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger  # noqa: E402
+from gcs_tools.mcaplog.recover import recover  # noqa: E402
+from gcs_tools.processes import Child, free_udp_port, module_cmd, start  # noqa: E402
 
 warnings.simplefilter("ignore")  # pymavlink's deprecation chatter
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def session_of(n_messages: int) -> list[SentMessage]:
@@ -114,20 +110,22 @@ def run(args) -> int:
     msgs = session_of(n_total)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench.mcap"
-        relay = None
-        cmd = [sys.executable, "-m", "gcs_tools.cli", "log", "--out", str(out), "--quiet"]
+        relay: Child | None = None
+        log_args = ["log", "--out", str(out), "--quiet"]
         if args.relay:
-            relay_port = free_port()
-            doubles = Path(__file__).resolve().parents[1] / "tests" / "mcap_doubles.py"
-            relay = subprocess.Popen([sys.executable, str(doubles),
-                                      "relay", "--port", str(relay_port)])
-            cmd += ["--udp", f"127.0.0.1:{relay_port}"]
+            relay_port = free_udp_port()
+            relay = start("relay", [sys.executable, str(ROOT / "tests" / "mcap_doubles.py"),
+                                    "relay", "--port", str(relay_port)],
+                          Path(tmp) / "relay.log")
+            log_args += ["--udp", f"127.0.0.1:{relay_port}"]
             target = ("127.0.0.1", relay_port)
         else:
-            port = free_port()
-            cmd += ["--bind-port", str(port), "--udp", f"127.0.0.1:{free_port()}"]
+            port = free_udp_port()
+            log_args += ["--bind-port", str(port), "--udp", f"127.0.0.1:{free_udp_port()}"]
             target = ("127.0.0.1", port)
-        logger = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+        # cwd: the logger imports this tree's packages, as this script does
+        logger = start("logger", module_cmd("gcs_tools.cli", *log_args),
+                       Path(tmp) / "logger.log", cwd=ROOT)
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind(("127.0.0.1", 0))
         sock.setblocking(False)
@@ -145,19 +143,19 @@ def run(args) -> int:
                                 on_sent=on_sent if args.kill else None)
             if args.kill:
                 t_kill = time.monotonic()
-                logger.send_signal(signal.SIGKILL)
+                logger.proc.send_signal(signal.SIGKILL)
             else:
                 time.sleep(1.0)  # let the logger drain its socket buffer
-                logger.send_signal(signal.SIGINT)
-            _pid, _status, usage = os.wait4(logger.pid, 0)
-            logger.returncode = 0
-            err = logger.stderr.read()
+                logger.proc.send_signal(signal.SIGINT)
+            # wait4, not Child.stop: its resource usage is the logger's CPU time
+            _pid, status, usage = os.wait4(logger.proc.pid, 0)
+            logger.proc.returncode = os.waitstatus_to_exitcode(status)
         finally:
             sock.close()
-            for p in (logger, relay):
-                if p is not None and p.poll() is None:
-                    p.kill()
-                    p.wait()
+            for child in (logger, relay):
+                if child is not None:
+                    child.stop()
+        err = logger.output()
         sent = len(msgs) + (1 if args.relay else 0)
         cpu = usage.ru_utime + usage.ru_stime
         print(f"sent     : {sent} messages in {wall:.2f} s = {sent / wall:,.0f} msg/s "
