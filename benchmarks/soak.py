@@ -23,8 +23,6 @@ import json
 import math
 import os
 import signal
-import socket
-import subprocess
 import sys
 import tempfile
 import threading
@@ -39,15 +37,16 @@ sys.path.insert(0, str(ROOT))
 from autopilot.link import ids  # noqa: E402
 from gcs_tools.mission.client import upload_blocking  # noqa: E402
 from gcs_tools.mission.files import load_items  # noqa: E402
+from gcs_tools.processes import (  # noqa: E402
+    Child,
+    free_udp_port,
+    module_cmd,
+    start,
+    wait_port_bound,
+)
 from gcs_tools.vehicle.link import VehicleLink, result_name  # noqa: E402
 
 SCHEME_CYCLE = (0.0, 1.0, 2.0)          # CTRL_SCHEME: tsmc, ftsmc, ntsmc
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def rss_mb(pid: int) -> float | None:
@@ -62,34 +61,12 @@ def rss_mb(pid: int) -> float | None:
     return None
 
 
-class Child:
-    def __init__(self, name: str, args: list[str], log_dir: Path) -> None:
-        self.name = name
-        self.log_path = log_dir / f"{name}.log"
-        fh = open(self.log_path, "w")  # noqa: SIM115 - the child owns it
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.p = subprocess.Popen([sys.executable, "-m", *args], stdout=fh,
-                                  stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        fh.close()
-
-    def alive(self) -> bool:
-        return self.p.poll() is None
-
-    def stop(self, sig: int = signal.SIGTERM, timeout: float = 20.0) -> int | None:
-        if self.p.poll() is None:
-            self.p.send_signal(sig)
-            try:
-                self.p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.p.kill()
-                self.p.wait()
-        return self.p.returncode
-
-    def text(self) -> str:
-        try:
-            return self.log_path.read_text(errors="replace")
-        except OSError:
-            return ""
+def start_child(name: str, args: list[str], log_dir: Path) -> Child:
+    """``python -m ARGS`` as ``name``, output in ``log_dir/<name>.log``, from this tree
+    (cwd), in a process group of its own: a Ctrl-C reaches only the soak, which stops the
+    children in its own order (the logger first)."""
+    return start(name, module_cmd(*args), log_dir / f"{name}.log", new_session=True,
+                 cwd=ROOT)
 
 
 class WsClient:
@@ -155,8 +132,9 @@ def wait_for(pred, timeout: float, step: float = 0.1) -> bool:
 def run(args) -> int:
     missions = sorted((ROOT / "missions").glob("*.yaml"))
     items_of = {m.name: load_items(m, args.vehicle) for m in missions}
-    port = free_port()
-    out_dir = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="soak-"))
+    port = free_udp_port()
+    # absolute: the children run from this tree, not from the caller's directory
+    out_dir = Path(args.out).resolve() if args.out else Path(tempfile.mkdtemp(prefix="soak-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     cpu = ["--cpu", "0"] if args.pin and (os.cpu_count() or 1) >= 2 else []
     paced = ["--speedup", f"{args.pace:g}"] if args.pace else []
@@ -167,27 +145,29 @@ def run(args) -> int:
     t_wall0 = time.monotonic()
     status = 1
     try:
-        children.append(Child("sim", ["sim.cli", "--udp", str(port), "--lockstep", "--quiet",
-                                      *paced, "--vehicle", args.vehicle, *cpu], out_dir))
-        time.sleep(0.3)
-        children.append(Child("logger", ["gcs_tools.cli", "log", "--out", str(mcap), "--udp",
-                                         f"127.0.0.1:{port}", "--force", "--quiet"], out_dir))
-        live = Child("live", ["gcs_tools.cli", "live", "--udp", f"127.0.0.1:{port}",
-                              "--ws-port", "0", "--quiet"], out_dir)
+        children.append(start_child("sim", ["sim.cli", "--udp", str(port), "--lockstep",
+                                            "--quiet", *paced, "--vehicle", args.vehicle,
+                                            *cpu], out_dir))
+        wait_port_bound(port, children[-1])
+        children.append(start_child("logger", ["gcs_tools.cli", "log", "--out", str(mcap),
+                                               "--udp", f"127.0.0.1:{port}", "--force",
+                                               "--quiet"], out_dir))
+        live = start_child("live", ["gcs_tools.cli", "live", "--udp", f"127.0.0.1:{port}",
+                                    "--ws-port", "0", "--quiet"], out_dir)
         children.append(live)
-        if not wait_for(lambda: "ws://" in live.text() or not live.alive(), 15):
-            raise RuntimeError("auv-gcs live did not start:\n" + live.text())
-        text = live.text()
+        if not wait_for(lambda: "ws://" in live.output() or not live.alive(), 15):
+            raise RuntimeError("auv-gcs live did not start:\n" + live.output())
+        text = live.output()
         url = text[text.index("ws://"):].split()[0]
         ws = WsClient(url)
         link = VehicleLink(port)
-        children.append(Child("autopilot", ["autopilot.vehicle.cli", "--connect",
-                                            f"127.0.0.1:{port}", "--scheme", args.scheme,
-                                            "--vehicle", args.vehicle, *cpu], out_dir))
+        children.append(start_child("autopilot", ["autopilot.vehicle.cli", "--connect",
+                                                  f"127.0.0.1:{port}", "--scheme", args.scheme,
+                                                  "--vehicle", args.vehicle, *cpu], out_dir))
         if link.wait_vehicle(20) is None:
-            raise RuntimeError("the autopilot did not come up:\n" + children[-1].text())
+            raise RuntimeError("the autopilot did not come up:\n" + children[-1].output())
         procs = {c.name: c for c in children}
-        pids = {c.name: c.p.pid for c in children}
+        pids = {c.name: c.proc.pid for c in children}
         pids["soak(gcs+ws)"] = os.getpid()
         rss_start = {n: rss_mb(p) for n, p in pids.items()}
         rss_warm: dict[str, float | None] | None = None
@@ -269,7 +249,7 @@ def run(args) -> int:
                 dead = [c.name for c in children if not c.alive()]
                 if dead:
                     raise RuntimeError(f"{', '.join(dead)} exited:\n"
-                                       + "\n".join(procs[n].text()[-3000:] for n in dead))
+                                       + "\n".join(procs[n].output()[-3000:] for n in dead))
                 if time.monotonic() - last_sim_wall > args.stall_s:
                     stalls.append(t_sim)
                     raise RuntimeError(f"sim time stuck at {t_sim:.1f} s for {args.stall_s:g} s "
@@ -310,10 +290,10 @@ def run(args) -> int:
             ws.close()
         # The logger first, with SIGINT, so that it finishes the MCAP file.
         for c in sorted(children, key=lambda c: 0 if c.name == "logger" else 1):
-            c.stop(signal.SIGINT if c.name == "logger" else signal.SIGTERM)
+            c.stop(signal.SIGINT if c.name == "logger" else signal.SIGTERM, timeout=20.0)
         for c in children:
-            if "Traceback" in c.text():
-                print(f"soak: {c.name} printed a traceback:\n{c.text()[-2000:]}",
+            if "Traceback" in c.output():
+                print(f"soak: {c.name} printed a traceback:\n{c.output()[-2000:]}",
                       file=sys.stderr)
                 status = status or 1
         if not args.keep and not args.out:
