@@ -40,7 +40,8 @@ from autopilot.control.controller import Controller
 from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.limits import GuidanceLimits, load_limits
-from autopilot.guidance.planner import MissionReference, StartState, plan_mission
+from autopilot.guidance.mission_reference import MissionReference, StartState
+from autopilot.guidance.planner import plan_mission
 from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
 from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError

@@ -211,8 +211,8 @@ def test_straight_leg_cross_track_is_the_offset_beside_the_reference():
     straight legs (the reference within 1 cm of them) the cross-track is 0.5 m exactly."""
     import numpy as np
 
+    from autopilot.guidance import plan_mission
     from autopilot.guidance.limits import load_limits
-    from autopilot.guidance.planner import plan_mission
     from autopilot.mission import load_mission
     from experiments.mission_run import mission_metrics, resolve_mission_path, start_state
     from experiments.runner import RunResult

@@ -10,8 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.guidance import GuidanceLimits, plan_mission
-from autopilot.guidance.planner import GuidanceError, StartState
+from autopilot.guidance import GuidanceError, GuidanceLimits, StartState, plan_mission
 from autopilot.mission import Loiter, Mission, Waypoint, load_mission
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError

@@ -6,7 +6,10 @@ paths     lines, arcs and Dubins connections between poses
 profile   the speed profile along a path and the knots that time it
 limits    GuidanceLimits: speed, acceleration, jerk and end-loiter settings, LIMIT_RANGES
 bounds    the range limit of targets (check_target) and the planning budget
-planner   plan_mission / plan_loiter / plan_goto -> MissionReference
+mission_reference  StartState, MissionReference, LoiterCircle, ItemPlan, Leg, Schedule
+planner_geometry   the route and the turn geometry of a plan (step 1 of the planner)
+retiming  the feasible speed profile, the limit check, re-timing (steps 2 and 4)
+planner   plan_mission (AUTO) / plan_loiter (LOITER) / plan_goto (GUIDED) -> MissionReference
 """
 
 from autopilot.guidance.analytic import (
@@ -16,7 +19,7 @@ from autopilot.guidance.analytic import (
     Reference,
     paper_reference,
 )
-from autopilot.guidance.bounds import MAX_RANGE_M, check_target
+from autopilot.guidance.bounds import MAX_RANGE_M, GuidanceError, check_target
 from autopilot.guidance.limits import (
     LIMIT_RANGES,
     GuidanceLimits,
@@ -24,17 +27,14 @@ from autopilot.guidance.limits import (
     load_limits,
 )
 from autopilot.guidance.minjerk import PiecewiseQuintic, flash_hogan, min_jerk_spline
-from autopilot.guidance.planner import (
-    GuidanceError,
+from autopilot.guidance.mission_reference import (
     ItemPlan,
     Leg,
     LoiterCircle,
     MissionReference,
     StartState,
-    plan_goto,
-    plan_loiter,
-    plan_mission,
 )
+from autopilot.guidance.planner import plan_goto, plan_loiter, plan_mission
 
 __all__ = [
     "LIMIT_RANGES",

@@ -26,16 +26,10 @@ from math import atan2, degrees
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.guidance.bounds import check_target
+from autopilot.guidance.bounds import GuidanceError, check_target
 from autopilot.guidance.limits import GuidanceLimits
-from autopilot.guidance.planner import (
-    GuidanceError,
-    MissionReference,
-    StartState,
-    plan_goto,
-    plan_loiter,
-    plan_mission,
-)
+from autopilot.guidance.mission_reference import MissionReference, StartState
+from autopilot.guidance.planner import plan_goto, plan_loiter, plan_mission
 from autopilot.link.statustext import TextIds
 from autopilot.mission import GeoOrigin, Mission, MissionError, mission_from_items
 from autopilot.mission.model import Loiter, Waypoint

@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.guidance.planner import Leg
+from autopilot.guidance.mission_reference import Leg
 from autopilot.link import ids
 from autopilot.mission import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
