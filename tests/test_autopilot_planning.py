@@ -56,6 +56,7 @@ class Loop:
         self.k = 0
         self.tau = (0.0, 0.0)
         self.trace = []
+        self.flown = []                     # every navigation installed, in order
         if slow_s is not None:          # every plan takes a random extra time
             rng = random.Random(seed)
             plan_job = missions.plan_job
@@ -92,6 +93,9 @@ class Loop:
                 self.core.tick(self.wall())
         if t_us in self.answers:
             self.tau = self.answers[t_us]
+        nav = self.core.nav
+        if nav is not None and (not self.flown or self.flown[-1] is not nav):
+            self.flown.append(nav)
         self.trace.append((self.k, self.x, self.tau))
         self.x = self.plant.step(self.k * DT, self.x, *self.tau, DT, 4)
         self.k += 1
@@ -165,8 +169,20 @@ def test_lockstep_run_is_the_same_whatever_planning_takes(inline_run, where):
     assert inline.trace == threaded.trace
     assert inline.texts() == threaded.texts()
     assert threaded.param_values("GUID_CRUISE")[-1] == pytest.approx(1.2)
-    # every kind of plan flew: AUTO, LOITER, GUIDED, the re-plan, AUTO from item 2
-    assert threaded.core.mode is Mode.AUTO and threaded.core.nav.current_seq >= 2
+    # every kind of plan flew: AUTO, LOITER, GUIDED, the re-plan, AUTO, AUTO from item 2
+    for run in (inline, threaded):
+        flown = run.flown
+        assert [nav.label for nav in flown] == ["mission", "loiter", "goto", "goto",
+                                                "mission", "mission"]
+        assert [nav.plan.t0 for nav in flown] == sorted(nav.plan.t0 for nav in flown)
+        # the GUIDED re-plan is the GUID_CRUISE check: its end loiter at the new cruise
+        assert flown[2].plan.final_loiter.speed_m_s == pytest.approx(1.5)
+        assert flown[3].plan.final_loiter.speed_m_s == pytest.approx(1.2)
+        assert flown[3].fixed_target == (30.0, 20.0)
+        # the last AUTO plan starts at item 2 (SET_MISSION_CURRENT)
+        assert [p.arrival_s is None for p in flown[5].plan.items] == [True, True, False,
+                                                                      False]
+    assert threaded.core.mode is Mode.AUTO and threaded.core.nav is threaded.flown[-1]
     assert not any("cannot plan" in t or "internal error" in t for t in threaded.texts())
 
 

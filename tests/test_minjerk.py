@@ -27,13 +27,13 @@ def test_single_segment_is_the_flash_hogan_quintic(D, T):
     a = s.evaluate(t, 2)[:, 0]
     # peak speed 1.875 D/T at the middle; peak acceleration 10/sqrt(3) D/T^2 at
     # s = 1/2 - sqrt(3)/6 (relative 1e-9: the coefficients are exact to rounding)
+    a_peak = 10 / math.sqrt(3)
     assert s.evaluate(T / 2, 1)[0] == pytest.approx(1.875 * D / T, rel=1e-9)
     t_a = (0.5 - math.sqrt(3) / 6) * T
-    assert s.evaluate(t_a, 2)[0] == pytest.approx(5.773502691896258 * D / T**2, rel=1e-9)
-    assert 10 / math.sqrt(3) == pytest.approx(5.7735, abs=1e-4)
+    assert s.evaluate(t_a, 2)[0] == pytest.approx(a_peak * D / T**2, rel=1e-9)
     # and they are the maxima
     assert np.max(np.abs(v)) <= 1.875 * abs(D) / T * (1 + 1e-12)
-    assert np.max(np.abs(a)) <= 5.773502691896258 * abs(D) / T**2 * (1 + 1e-12)
+    assert np.max(np.abs(a)) <= a_peak * abs(D) / T**2 * (1 + 1e-12)
     fh = flash_hogan(D, T)
     np.testing.assert_allclose(fh.coeffs, s.coeffs, rtol=0, atol=1e-15 * max(1, abs(D)))
 

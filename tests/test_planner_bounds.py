@@ -11,6 +11,7 @@ LOIT_RADIUS_M 1e30 were accepted and the next plan failed in numpy's words.
 from __future__ import annotations
 
 import math
+import random
 import re
 
 import numpy as np
@@ -461,6 +462,7 @@ start_time = mostly(st.one_of(st.just(0.0), st.floats(-1e9, 1e9)),
 
 
 def check_budget(ref) -> None:
+    """The budget of :mod:`autopilot.guidance.bounds` holds for an accepted plan."""
     assert np.all(np.isfinite(ref.spline.coeffs)) and np.all(np.isfinite(ref.spline.times))
     assert ref.spline.n_segments + 1 <= bounds.MAX_PLAN_KNOTS
     assert ref.junction_s - ref.t0 <= bounds.MAX_PLAN_DURATION_S + 1e-6
@@ -468,35 +470,315 @@ def check_budget(ref) -> None:
         assert all(math.isfinite(v) for v in ref.sample(t))
 
 
+GRID = np.linspace(0.0, 1.0, 41)        # 41 points per spline segment
+
+
+def check_limits(ref, limits) -> None:
+    """Speed within [speed_min, speed_max], |acceleration| <= accel_max (and |jerk| <=
+    jerk_max when set) on a grid 4x denser than the planner's own check, and on the final
+    circle. No margin: the planner checks against the limits less 0.1 % (speed) and 0.5 %
+    (acceleration, jerk), which covers the gaps between its grid points (held on 1 500
+    seeded extreme cases of the strategies below when this test was written)."""
+    sp = ref.spline
+    v = np.linalg.norm(sp.evaluate_segments(GRID, 1), axis=2)
+    a = np.linalg.norm(sp.evaluate_segments(GRID, 2), axis=2)
+    assert limits.speed_min_m_s <= v.min() and v.max() <= limits.speed_max_m_s
+    assert a.max() <= limits.accel_max_m_s2
+    if limits.jerk_max_m_s3 is not None:
+        assert np.linalg.norm(sp.evaluate_segments(GRID, 3), axis=2).max() <= \
+            limits.jerk_max_m_s3
+    L = ref.final_loiter
+    assert limits.speed_min_m_s <= L.speed_m_s <= limits.speed_max_m_s
+    assert L.speed_m_s ** 2 / L.radius_m <= limits.accel_max_m_s2
+
+
+# Why the planner may refuse inputs that are within every input bound: the planning budget
+# (duration, knots, work) and infeasibility (a loiter too tight for the lowest speed or the
+# vehicle's smallest turn, limits still exceeded after the re-timing passes).
+BUDGET_REFUSALS = (r"the mission takes at least \S+ h from here .* a plan lasts at most 12 h",
+                   r"the plan lasts \S+ h: at most 12 h",
+                   r"the plan needs \d+ knots: at most 25000",
+                   r"re-timing needs more than 75000 knots of work in all",
+                   r"the path was rebuilt too often")
+FEASIBILITY_REFUSALS = (r"\(loiter\): radius \S+ m is too tight: at the lowest planned speed",
+                        r"end loiter: radius \S+ m is too tight",
+                        r"radius \S+ m is tighter than the vehicle's smallest turn",
+                        r"^no feasible reference after \d+ re-timing passes .* worst "
+                        r"remaining: (speed|\|acceleration\||\|jerk\||speed below) ",
+                        r"^cannot brake from the start speed")
+PLAN_REFUSALS = BUDGET_REFUSALS + FEASIBILITY_REFUSALS
+
+
+def assert_plan_refusal(exc: GuidanceError) -> None:
+    """A refusal of inputs within the input bounds says one of the reasons above (not, e.g.,
+    "planning failed numerically")."""
+    assert any(re.search(words, str(exc)) for words in PLAN_REFUSALS), str(exc)
+
+
+def _finite_within(north, east, range_m: float) -> bool:
+    return math.isfinite(north) and math.isfinite(east) and math.hypot(north, east) <= range_m
+
+
+def start_refusal(start: StartState) -> str | None:
+    """The refusal of a start beyond 20 km (checked first by every mode), else None."""
+    if math.hypot(start.north_m, start.east_m) > bounds.MAX_START_RANGE_M:
+        return r"^vehicle position \S+ km from the origin: plans start within 20 km"
+    return None
+
+
+def mission_input_refusal(mission, start, t0, first_item) -> str | None:
+    """The words (a regex) ``plan_mission`` must refuse these inputs with, from the input
+    bound it checks first, or None when every input bound holds. (Mission items are within
+    the range limit and 2..500 m by the mission model.)"""
+    if (words := start_refusal(start)) is not None:
+        return words
+    if not math.isfinite(t0):
+        return r"^t0: expected a finite number"
+    if abs(t0) > bounds.MAX_T0_S:
+        return r"^t0 \S+ s: expected \|t0\| <= 1e\+09 s"
+    if not 0 <= first_item < max(1, len(mission.items)):
+        return rf"^first_item: expected 0\.\.{len(mission.items) - 1}, got {first_item}"
+    if all(isinstance(item, SpeedChange) for item in mission.items[first_item:]):
+        return rf"^mission has no waypoint or loiter from item {first_item} on"
+    return None
+
+
+def mode_input_refusal(mode, north, east, start, r) -> str | None:
+    """The words GUIDED (``plan_goto`` to (north, east)) or LOITER (``plan_loiter`` about
+    it, radius ``r``) must refuse these inputs with, or None when every input bound holds."""
+    what = "target" if mode == "goto" else "loiter centre"
+    target = None
+    for name, value in (("north_m", north), ("east_m", east)):
+        if target is None and not math.isfinite(value):
+            target = rf"^{what} {name}: expected a finite number"
+    if target is None and not _finite_within(north, east, MAX_RANGE_M):
+        target = rf"^{what} \S+ km away: the range limit is 10 km"
+    start_words = start_refusal(start)
+    if mode == "goto":              # the target first, then the start
+        return target or start_words
+    if start_words is not None:     # the start, the radius, then the centre
+        return start_words
+    if r is not None and not math.isfinite(r):
+        return r"^loiter radius: expected a finite number"
+    if r is not None and not 2.0 <= r <= 500.0:
+        return r"^loiter radius \S+ m: expected 2\.\.500 m"
+    return target
+
+
 @settings(max_examples=100)
 @given(extreme_missions(), start_state, extreme_limits(),
        start_time, mostly(st.just(0), st.integers(0, 5), 2))
-def test_any_mission_is_planned_within_the_budget_or_refused(mission, start, limits, t0,
-                                                             first_item):
+def test_any_mission_is_planned_within_the_budget_or_refused_saying_why(
+        mission, start, limits, t0, first_item):
     if mission is None:
         return
+    words = mission_input_refusal(mission, start, t0, first_item)
     try:
         ref = plan_mission(mission, start, limits, t0=t0, first_item=first_item)
     except GuidanceError as exc:
-        assert str(exc)
+        if words is not None:
+            assert re.search(words, str(exc)), (words, str(exc))
+        else:
+            assert_plan_refusal(exc)
         return
+    assert words is None, f"planned, but expected a refusal: {words}"
     check_budget(ref)
+    check_limits(ref, limits)
 
 
 @settings(max_examples=100)
 @given(coordinate, coordinate, start_state, extreme_limits(), st.sampled_from(["goto",
                                                                                "loiter"]),
        st.one_of(st.none(), radius))
-def test_any_goto_or_loiter_is_planned_within_the_budget_or_refused(north, east, start,
-                                                                    limits, mode, r):
+def test_any_goto_or_loiter_is_planned_within_the_budget_or_refused_saying_why(
+        north, east, start, limits, mode, r):
+    words = mode_input_refusal(mode, north, east, start, r)
     try:
         if mode == "goto":
             ref = plan_goto((north, east), start, limits)
         else:
             ref = plan_loiter(start, limits, centre=(north, east), radius_m=r)
     except GuidanceError as exc:
-        assert str(exc)
+        if words is not None:
+            assert re.search(words, str(exc)), (words, str(exc))
+        else:
+            assert_plan_refusal(exc)
         return
+    assert words is None, f"planned, but expected a refusal: {words}"
     check_budget(ref)
+    check_limits(ref, limits)
     if mode == "goto":
         assert math.hypot(north, east) <= MAX_RANGE_M
+        r_end = ref.sample(ref.items[0].arrival_s)
+        assert math.hypot(r_end.xd - north, r_end.yd - east) <= 1e-6
+    else:
+        L = ref.final_loiter
+        assert (L.cn, L.ce) == (north, east)
+        assert L.radius_m == (limits.end_loiter_radius_m if r is None else r)
+
+
+# --------------------------------------------------------------------------- ordinary cases
+
+def ordinary_mission(rng: random.Random, jerk_limited: bool):
+    """A mission well inside every bound: 1-8 items, each waypoint or loiter 5-1000 m
+    from the previous one (hairpins, loops behind the vehicle and long legs), loiters of
+    10-200 m for 0.25-3 turns, 10-300 s or unlimited, speed items within the range; the
+    vehicle within 1 km of the origin at 0-2.5 m/s; limits with the vehicle's speed range,
+    a cruise of 0.5-2.5 m/s, accel_max 0.1-0.5 m/s^2, and (``jerk_limited``) jerk_max
+    0.01-0.1 m/s^3, which needs re-timing passes."""
+    items = []
+    n, e = rng.uniform(-1000, 1000), rng.uniform(-1000, 1000)
+    for _ in range(rng.randint(1, 8)):
+        kind = rng.choice(["waypoint", "waypoint", "waypoint", "loiter", "speed"])
+        step, heading = rng.uniform(5.0, 1000.0), rng.uniform(-math.pi, math.pi)
+        n, e = n + step * math.cos(heading), e + step * math.sin(heading)
+        if kind == "speed":
+            items.append(SpeedChange(rng.choice([None, rng.uniform(0.5, 2.5)])))
+        elif kind == "waypoint":
+            items.append(Waypoint(n, e, rng.uniform(0.5, 10.0)))
+        else:
+            how = rng.choice(["turns", "time", "unlimited"])
+            items.append(Loiter(n, e, rng.uniform(10.0, 200.0), rng.random() < 0.5,
+                                rng.uniform(0.25, 3.0) if how == "turns" else None,
+                                rng.uniform(10.0, 300.0) if how == "time" else None))
+            if how == "unlimited":
+                break                   # nothing may follow an unlimited loiter
+    if all(isinstance(item, SpeedChange) for item in items):
+        items.append(Waypoint(n, e))
+    start = StartState(rng.uniform(-1000, 1000), rng.uniform(-1000, 1000),
+                       rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 2.5))
+    fields = {"cruise_speed_m_s": rng.uniform(0.5, 2.5),
+              "accel_max_m_s2": rng.uniform(0.1, 0.5)}
+    if jerk_limited:
+        fields["jerk_max_m_s3"] = rng.uniform(0.01, 0.1)
+    return Mission(tuple(items)), start, LIMITS.replace(**fields), rng.uniform(0.0, 1e6)
+
+
+def check_waypoints(ref, mission, start) -> None:
+    """Every waypoint is passed within 1e-6 m at its planned time (leading ones within
+    their acceptance radius of the start: reached at t0)."""
+    leading = True
+    for seq, item in enumerate(mission.items):
+        if not isinstance(item, Waypoint):
+            leading = leading and isinstance(item, SpeedChange)
+            continue
+        plan = ref.items[seq]
+        if leading and math.hypot(item.north_m - start.north_m,
+                                  item.east_m - start.east_m) <= item.acceptance_radius_m:
+            assert plan.arrival_s == ref.t0
+            continue
+        leading = False
+        r = ref.sample(plan.arrival_s)
+        assert math.hypot(r.xd - item.north_m, r.yd - item.east_m) <= 1e-6
+
+
+@pytest.mark.parametrize(("jerk_limited", "n_cases", "at_least"), [
+    # Measured when written: 1 400 cases on four seeds, every one planned in one pass.
+    (False, 120, 120),
+    # With a jerk limit the re-timing passes (2-8 here) do not always get there within
+    # max_iterations = 12: 130 of 150 planned on another seed (87 %), 35 of 40 on this one
+    # (31 of them in more than one pass).
+    (True, 40, 30),
+])
+def test_ordinary_missions_are_planned_within_the_limits(jerk_limited, n_cases, at_least):
+    """The property tests above pass whatever share the planner refuses; this one fails if
+    it refuses missions it should plan: seeded cases well inside every bound."""
+    rng = random.Random(20_26 + jerk_limited)
+    planned, retimed = 0, 0
+    for _ in range(n_cases):
+        mission, start, limits, t0 = ordinary_mission(rng, jerk_limited)
+        try:
+            ref = plan_mission(mission, start, limits, t0=t0)
+        except GuidanceError as exc:
+            assert_plan_refusal(exc)
+            assert jerk_limited and str(exc).startswith("no feasible reference after 12 ")
+            continue
+        planned += 1
+        retimed += ref.iterations > 1
+        check_budget(ref)
+        check_limits(ref, limits)
+        check_waypoints(ref, mission, start)
+        r0 = ref.sample(t0)
+        assert (r0.xd, r0.yd) == pytest.approx((start.north_m, start.east_m), abs=1e-6)
+    assert planned >= at_least, f"{planned} of {n_cases} planned"
+    if jerk_limited:
+        assert retimed >= planned // 2      # the jerk limit did need re-timing passes
+
+
+def test_ordinary_gotos_and_loiters_are_planned():
+    """GUIDED to any point up to 8 km from the origin and LOITER (through the vehicle or
+    about a centre within 500 m, radius default or 10-200 m): every one planned (200 of
+    200 on another seed when written), on the target and within the limits."""
+    rng = random.Random(7)
+    for _ in range(60):
+        start = StartState(rng.uniform(-1000, 1000), rng.uniform(-1000, 1000),
+                           rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 2.5))
+        limits = LIMITS.replace(cruise_speed_m_s=rng.uniform(0.5, 2.5),
+                                accel_max_m_s2=rng.uniform(0.1, 0.5))
+        if rng.random() < 0.5:
+            d, bearing = rng.uniform(0.0, 8000.0), rng.uniform(-math.pi, math.pi)
+            target = (d * math.cos(bearing), d * math.sin(bearing))
+            ref = plan_goto(target, start, limits, t0=rng.uniform(0.0, 1e6))
+            r = ref.sample(ref.items[0].arrival_s)
+            assert math.hypot(r.xd - target[0], r.yd - target[1]) <= 1e-6
+        else:
+            centre = None if rng.random() < 0.5 else (start.north_m + rng.uniform(-500, 500),
+                                                      start.east_m + rng.uniform(-500, 500))
+            radius_m = rng.choice([None, rng.uniform(10.0, 200.0)])
+            ref = plan_loiter(start, limits, centre=centre, radius_m=radius_m)
+            L = ref.final_loiter
+            assert L.radius_m == (limits.end_loiter_radius_m if radius_m is None else radius_m)
+            if centre is None:          # through the vehicle
+                assert math.hypot(start.north_m - L.cn, start.east_m - L.ce) == \
+                    pytest.approx(L.radius_m, rel=1e-12)
+            else:
+                assert (L.cn, L.ce) == centre
+        check_budget(ref)
+        check_limits(ref, limits)
+
+
+def beyond(bound: str, rng: random.Random, case):
+    """The call of an ordinary ``case`` with the input ``bound`` exceeded (by 0.1 % to
+    100x), and the words its refusal must say: (function, args, kwargs, words)."""
+    mission, start, limits, _ = case
+    far = rng.uniform(1.001, 100.0)
+    bearing = rng.uniform(-math.pi, math.pi)
+    away = (math.cos(bearing) * far * MAX_RANGE_M, math.sin(bearing) * far * MAX_RANGE_M)
+    if bound == "far start":
+        s = StartState(2.0 * away[0], 2.0 * away[1], 0.0)
+        return plan_mission, (mission, s, limits), {}, "^vehicle position .* within 20 km"
+    if bound == "t0":
+        t0 = rng.choice([NAN, INF, -INF, far * 1e9, -far * 1e9])
+        return plan_mission, (mission, start, limits), {"t0": t0}, "^t0"
+    if bound == "first item":
+        k = len(mission.items) + rng.randint(0, 3)
+        return plan_mission, (mission, start, limits), {"first_item": k}, \
+            re.escape(f"first_item: expected 0..{len(mission.items) - 1}, got {k}")
+    if bound == "far goto":
+        return plan_goto, (away, start, limits), {}, "^target .* km away: the range limit"
+    if bound == "far loiter centre":
+        return plan_loiter, (start, limits), {"centre": away}, \
+            "^loiter centre .* km away: the range limit"
+    if bound == "loiter radius":
+        r = rng.choice([rng.uniform(0.0, 1.99), rng.uniform(500.01, 1e6)])
+        return plan_loiter, (start, limits), {"radius_m": r}, \
+            r"^loiter radius \S+ m: expected 2\.\.500 m"
+    assert bound == "duration"
+    long = Mission((Loiter(0.0, 0.0, 20.0, time_s=far * bounds.MAX_PLAN_DURATION_S),
+                    *mission.items))
+    return plan_mission, (long, start, limits), {}, "^the mission takes at least .* 12 h"
+
+
+@pytest.mark.parametrize("bound", ["far start", "t0", "first item", "far goto",
+                                   "far loiter centre", "loiter radius", "duration"])
+def test_each_input_bound_refuses_ordinary_cases_in_its_words(bound):
+    """An ordinary (plannable) case with one input beyond its bound is refused, saying
+    which bound."""
+    rng = random.Random(bound)
+    for _ in range(5):
+        case = ordinary_mission(rng, jerk_limited=False)
+        mission, start, limits, t0 = case
+        assert plan_mission(mission, start, limits, t0=t0).iterations == 1
+        function, args, kwargs, words = beyond(bound, rng, case)
+        with pytest.raises(GuidanceError, match=words):
+            function(*args, **kwargs)
