@@ -153,3 +153,34 @@ def test_control_does_not_import_guidance():
 def test_math_is_free_of_io(name):
     bad = {m for m in GRAPH[name] if m.split(".")[0] in IMPURE}
     assert not bad, f"{name} imports {sorted(bad)}"
+
+
+PLANNER_MODULES = ("autopilot.guidance.planner", "autopilot.guidance.planner_geometry",
+                   "autopilot.guidance.retiming", "autopilot.guidance.mission_reference")
+"""The mission planner's modules, held to the size and signature rules of the guide."""
+
+
+def _arguments(node: ast.FunctionDef | ast.AsyncFunctionDef) -> list[str]:
+    """The parameter names of a function, without a method's self / cls."""
+    a = node.args
+    names = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+    names += [x.arg for x in (a.vararg, a.kwarg) if x is not None]
+    return names[1:] if names[:1] in (["self"], ["cls"]) else names
+
+
+def test_the_signature_count_sees_arguments():
+    tree = ast.parse("def f(a, b, /, c, *d, e, **f): pass\nclass K:\n    def m(self, x): pass")
+    f, k = tree.body
+    assert sorted(_arguments(f)) == ["a", "b", "c", "d", "e", "f"]
+    assert _arguments(k.body[0]) == ["x"]
+
+
+@pytest.mark.parametrize("name", PLANNER_MODULES)
+def test_planner_modules_are_small_and_take_few_arguments(name):
+    path = MODULES[name]
+    text = path.read_text()
+    assert len(text.splitlines()) <= 600, f"{path.name}: {len(text.splitlines())} lines"
+    wide = [f"{node.name} ({len(_arguments(node))})" for node in ast.walk(ast.parse(text))
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+            and len(_arguments(node)) > 6]
+    assert not wide, f"{path.name}: functions of more than 6 arguments: {wide}"

@@ -78,7 +78,9 @@ def test_cli_mission_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.yaml: item 0 (waypoint): field 'acceptance_radius_m'" in err
     assert main(["--mission", str(tmp_path / "none.yaml")]) == 2
+    assert "none.yaml: no such mission file" in capsys.readouterr().err
     assert main(["--mission", str(MISSIONS / "line.yaml"), "--reproduce", str(tmp_path)]) == 2
+    assert "--mission and --reproduce exclude each other" in capsys.readouterr().err
     # the paper's cases keep their 30 s default
     assert main(["--scheme", "tsmc", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["duration_s"] == 30.0

@@ -47,7 +47,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from operator import itemgetter
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
@@ -310,6 +310,14 @@ def _reference_passages(mission: Mission, first_item: int, tr_t, xd, yd
     return out
 
 
+class _Place(NamedTuple):
+    """Where the next leg starts (m, local NED) and when it is left (s)."""
+
+    north_m: float
+    east_m: float
+    t_s: float
+
+
 def _legs(mission: Mission, first_item: int, passages: Mapping[int, float],
           completed: Mapping[int, float], t, xd, yd) -> list[Leg]:
     """Straight legs between consecutive places with their flying windows (s)."""
@@ -317,18 +325,19 @@ def _legs(mission: Mission, first_item: int, passages: Mapping[int, float],
     finite = np.flatnonzero(np.isfinite(xd))
     if finite.size == 0:
         return legs
-    prev: tuple[float, float, float] | None = (float(xd[finite[0]]), float(yd[finite[0]]),
-                                               float(t[finite[0]]))
+    prev: _Place | None = _Place(float(xd[finite[0]]), float(yd[finite[0]]),
+                                 float(t[finite[0]]))
     for seq in range(first_item, len(mission.items)):
         item = mission.items[seq]
         if isinstance(item, Waypoint):
             if seq not in passages or prev is None:
                 break
-            legs.append(Leg(seq, prev[0], prev[1], item.north_m, item.east_m, prev[2],
-                            passages[seq]))
+            legs.append(Leg(seq=seq, from_n=prev.north_m, from_e=prev.east_m,
+                            to_n=item.north_m, to_e=item.east_m, t_start_s=prev.t_s,
+                            t_end_s=passages[seq]))
             if not math.isfinite(passages[seq]):
                 break
-            prev = (item.north_m, item.east_m, passages[seq])
+            prev = _Place(item.north_m, item.east_m, passages[seq])
         elif isinstance(item, Loiter):
             done = completed.get(seq)
             if done is None:
@@ -337,7 +346,7 @@ def _legs(mission: Mission, first_item: int, passages: Mapping[int, float],
             k = min(k, len(t) - 1)
             if not math.isfinite(xd[k]):
                 break
-            prev = (float(xd[k]), float(yd[k]), done)
+            prev = _Place(float(xd[k]), float(yd[k]), done)
     return legs
 
 
