@@ -440,6 +440,7 @@ class _Draft:
                                   math.inf, max(l_first, 1e-3), self.limits)
 
     def _event(self, boundary: int, *events: ItemEvent) -> None:
+        """Items reached or completed at piece boundary ``boundary``."""
         self.events.setdefault(boundary, []).extend(events)
 
     def waypoint(self, idx: int) -> None:

@@ -60,8 +60,9 @@ class TimedPath(NamedTuple):
     """A geometry with a feasible speed profile: ``extension`` (the run-in and transition
     it needed), ``arrays`` (its pieces as arrays), per piece the speed cap ``caps`` (m/s)
     and speed-change rate ``rates`` (m/s^2), and ``boundary_speeds`` (m/s, E + 1) of the
-    profile. True: the first boundary speed is the start speed and the settle arc is
-    reached at the loiter speed (to 1e-9 m/s)."""
+    profile (the first fixed at the start speed, the last at the loiter speed). True (to
+    1e-9 m/s): from the start speed every cap can still be met by braking, and the loiter
+    speed is reachable at the start of the settle arc."""
 
     geometry: Geometry
     extension: Extension
