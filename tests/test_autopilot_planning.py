@@ -15,7 +15,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.geo import ned_to_latlon
+from autopilot.geo import DEFAULT_ORIGIN_DEG, ned_to_latlon
 from autopilot.link import ids
 from autopilot.link.hil import decode_controls
 from autopilot.mission import GeoOrigin, mission_to_items
@@ -26,13 +26,13 @@ from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.planning import InlinePlanner, ProcessPlanner, ThreadPlanner
 from autopilot.vehicle.settings import AutopilotSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from tests.lossy_relay import wire
 
 GCS = mav.MAVLink(None, ids.GCS_SYSID, ids.GCS_COMPID)
 DT = 0.005
 V = load_vehicle("remus100-paper")
-ORIGIN = GeoOrigin(41.5265, -70.6731)
+ORIGIN = GeoOrigin(*DEFAULT_ORIGIN_DEG)
 CUSTOM = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 SQUARE = Mission((Waypoint(60, 0), Waypoint(60, 60), Waypoint(0, 60), Waypoint(0, 0)))
 
@@ -51,12 +51,12 @@ class Loop:
                                   log=self.logged.append, **extra)
         self.planner = planner
         self.lockstep = lockstep
-        self.plant = Plant(V)
+        self.plant = ForcePlant(V)
         self.x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.k = 0
         self.tau = (0.0, 0.0)
         self.trace = []
-        self.flown = []                     # every navigation installed, in order
+        self.flown = []                     # every flight plan installed, in order
         if slow_s is not None:          # every plan takes a random extra time
             rng = random.Random(seed)
             plan_job = missions.plan_job
@@ -93,9 +93,9 @@ class Loop:
                 self.core.tick(self.wall())
         if t_us in self.answers:
             self.tau = self.answers[t_us]
-        nav = self.core.nav
-        if nav is not None and (not self.flown or self.flown[-1] is not nav):
-            self.flown.append(nav)
+        flight = self.core.flight
+        if flight is not None and (not self.flown or self.flown[-1] is not flight):
+            self.flown.append(flight)
         self.trace.append((self.k, self.x, self.tau))
         self.x = self.plant.step(self.k * DT, self.x, *self.tau, DT, 4)
         self.k += 1
@@ -172,9 +172,9 @@ def test_lockstep_run_is_the_same_whatever_planning_takes(inline_run, where):
     # every kind of plan flew: AUTO, LOITER, GUIDED, the re-plan, AUTO, AUTO from item 2
     for run in (inline, threaded):
         flown = run.flown
-        assert [nav.label for nav in flown] == ["mission", "loiter", "goto", "goto",
-                                                "mission", "mission"]
-        assert [nav.plan.t0 for nav in flown] == sorted(nav.plan.t0 for nav in flown)
+        assert [flight.label for flight in flown] == ["mission", "loiter", "goto", "goto",
+                                                      "mission", "mission"]
+        assert [f.plan.t0 for f in flown] == sorted(f.plan.t0 for f in flown)
         # the GUIDED re-plan is the GUID_CRUISE check: its end loiter at the new cruise
         assert flown[2].plan.final_loiter.speed_m_s == pytest.approx(1.5)
         assert flown[3].plan.final_loiter.speed_m_s == pytest.approx(1.2)
@@ -182,7 +182,7 @@ def test_lockstep_run_is_the_same_whatever_planning_takes(inline_run, where):
         # the last AUTO plan starts at item 2 (SET_MISSION_CURRENT)
         assert [p.arrival_s is None for p in flown[5].plan.items] == [True, True, False,
                                                                       False]
-    assert threaded.core.mode is Mode.AUTO and threaded.core.nav is threaded.flown[-1]
+    assert threaded.core.mode is Mode.AUTO and threaded.core.flight is threaded.flown[-1]
     assert not any("cannot plan" in t or "internal error" in t for t in threaded.texts())
 
 
@@ -209,7 +209,7 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
         loop.run(DT)                              # the LOITER plan is asked for ...
         assert planner.wait_idle(10.0)            # ... and made (no gate yet)
         loop.run(3)
-        loiter = loop.core.nav
+        loiter = loop.core.flight
         assert loiter is not None and loop.core.mode is Mode.LOITER
         loop.core.missions.plan_job = gated
         loop.gcs(GCS.set_position_target_local_ned_encode(
@@ -217,7 +217,7 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
             0, 0))
         k_asked = loop.k
         loop.run(2.0)                             # 400 states while the plan waits
-        assert loop.core.mode is Mode.GUIDED and loop.core.nav is loiter
+        assert loop.core.mode is Mode.GUIDED and loop.core.flight is loiter
         unanswered = [k for k in range(k_asked, loop.k)
                       if round(k * DT * 1e6) not in loop.answers]
         assert unanswered == [k_asked]            # only the step the plan was asked for
@@ -226,10 +226,10 @@ def test_real_time_loop_keeps_answering_while_a_plan_is_made():
         gate.set()
         assert planner.wait_idle(10.0)
         loop.run(DT)
-        assert loop.core.nav is not loiter and loop.core.nav.label == "goto"
+        assert loop.core.flight is not loiter and loop.core.flight.label == "goto"
         # planned from the state it was asked at, in sim time from then
-        assert loop.core.nav.plan.t0 == pytest.approx(k_asked * DT)
-        assert loop.core.nav.fixed_target == (30.0, 20.0)
+        assert loop.core.flight.plan.t0 == pytest.approx(k_asked * DT)
+        assert loop.core.flight.fixed_target == (30.0, 20.0)
     finally:
         gate.set()
         planner.close()
@@ -243,7 +243,7 @@ def test_a_failed_plan_leaves_the_one_that_flies_and_its_mode():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(2)
-    loiter = loop.core.nav
+    loiter = loop.core.flight
     plan_job = loop.core.missions.plan_job
 
     def failing(kind, *args, **kwargs):
@@ -255,7 +255,7 @@ def test_a_failed_plan_leaves_the_one_that_flies_and_its_mode():
     loop.core.missions.plan_job = failing
     assert loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.GUIDED) == mav.MAV_RESULT_ACCEPTED
     loop.run(1)
-    assert loop.core.mode is Mode.LOITER and loop.core.nav is loiter and loop.core.armed
+    assert loop.core.mode is Mode.LOITER and loop.core.flight is loiter and loop.core.armed
     assert "GUIDED: cannot plan: the goto planner is broken today" in loop.texts()
     assert "mode LOITER goes on" in loop.texts()
     hb = [m for m in loop.sent if m.get_type() == "HEARTBEAT"][-1]
@@ -271,14 +271,14 @@ def test_a_planner_exception_is_counted_and_the_flying_plan_kept():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_MISSION_START)
     loop.run(2)
-    auto = loop.core.nav
+    auto = loop.core.flight
 
     def broken(*args, **kwargs):
         return lambda: 1 / 0
     loop.core.missions.plan_job = broken
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(1)
-    assert loop.core.mode is Mode.AUTO and loop.core.nav is auto
+    assert loop.core.mode is Mode.AUTO and loop.core.flight is auto
     assert loop.core.handler_errors == 1
     assert any(t.startswith("internal error in LOITER plan: ZeroDivisionError")
                for t in loop.texts())
@@ -293,7 +293,7 @@ def test_a_target_beyond_the_range_limit_is_refused(how):
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_DO_SET_MODE, CUSTOM, Mode.LOITER)
     loop.run(1)
-    loiter = loop.core.nav
+    loiter = loop.core.flight
     before = len(loop.logged)
     if how == "set_position_target":
         loop.gcs(GCS.set_position_target_local_ned_encode(
@@ -308,7 +308,7 @@ def test_a_target_beyond_the_range_limit_is_refused(how):
     assert len(texts) == 1 and texts[0].startswith("GUIDED refused: ")
     assert "km away: the range limit is 10 km" in texts[0]
     loop.run(0.5)
-    assert loop.core.mode is Mode.LOITER and loop.core.nav is loiter
+    assert loop.core.mode is Mode.LOITER and loop.core.flight is loiter
 
 
 def test_upload_trial_plan_runs_beside_the_loop():
@@ -359,14 +359,14 @@ def test_a_guidance_parameter_the_flying_plan_cannot_take_is_refused():
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     loop.cmd(mav.MAV_CMD_MISSION_START)
     loop.run(2)
-    auto = loop.core.nav
+    auto = loop.core.flight
     loop.param_set("GUID_ACC_MAX", 0.03)
     loop.run(0.5)
     assert loop.param_values("GUID_ACC_MAX") == [pytest.approx(0.2)]
     assert loop.core.settings.guidance.accel_max_m_s2 == pytest.approx(0.2)
     assert any(t.startswith("refused GUID_ACC_MAX 0.03: the AUTO plan cannot be flown")
                for t in loop.texts()), loop.texts()
-    assert loop.core.mode is Mode.AUTO and loop.core.nav is auto
+    assert loop.core.mode is Mode.AUTO and loop.core.flight is auto
     # the same value is taken when nothing flies (the next plan then refuses to fly it)
     loop.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
     loop.param_set("GUID_ACC_MAX", 0.03)

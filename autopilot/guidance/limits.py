@@ -13,7 +13,7 @@ Defaults and why (REMUS 100; the vehicle files give the speed range):
   of ``accel_max`` (v^2/R <= 0.14 m/s^2) and speed changes at most 50 % (0.1 m/s^2), so that
   both at once stay below sqrt(0.7^2 + 0.5^2) = 86 % and the spline's smoothing of the
   curvature steps (a few per cent) cannot push the total over the limit. What remains is
-  enforced by re-timing (see ``autopilot.guidance.planner``).
+  enforced by re-timing (see ``autopilot.guidance.retiming``).
 - ``speed_margin_m_s = 0.05``: planned speeds stay in [speed_min + margin,
   speed_max - margin] so that spline ripple never leaves the hard range; a commanded speed
   closer to an end than that is flown at the margin.

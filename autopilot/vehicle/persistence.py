@@ -45,12 +45,11 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from autopilot.mission.protocol import MissionItem, MissionRefused, describe_result
-
-if TYPE_CHECKING:
-    from autopilot.vehicle.core import AutopilotCore
+from autopilot.vehicle.param_protocol import ParamProtocol
+from autopilot.vehicle.settings import AutopilotSettings
 
 VERSION = 1
 PARAMS_KIND = "auv-autopilot.params"
@@ -263,16 +262,38 @@ class StateStore:
             self._wake = None
 
 
-def restore(core: AutopilotCore, store: StateStore) -> None:
+class Store(Protocol):
+    """Where the vehicle keeps parameters and the mission (:class:`StateStore` does)."""
+
+    def save_params(self, values: dict[str, float]) -> None: ...
+
+    def save_mission(self, items: tuple) -> None: ...
+
+
+class Restorable(Protocol):
+    """What :func:`restore` needs of the vehicle (:class:`autopilot.vehicle.core.
+    AutopilotCore` has it)."""
+
+    @property
+    def param_protocol(self) -> ParamProtocol: ...
+
+    @property
+    def missions(self) -> Any: ...
+
+    def apply_settings(self, new: AutopilotSettings) -> None: ...
+
+
+def restore(core: Restorable, store: StateStore) -> None:
     """At start, before the first state: set the stored parameters over the command line's
     and put the stored mission in force (the vehicle stays disarmed, in STANDBY). A file
     that cannot be read, or whose contents are refused, is moved aside (see the module)."""
     store.log(f"state: parameters and mission kept in {store.dir}")
     try:
         values = store.load_params()
-        problems = core.restore_params(values)
-        if problems:
+        settings, problems = core.param_protocol.restored(values)
+        if settings is None:
             raise StateFileError(f"{store.params_path}: refused: {'; '.join(problems)}")
+        core.apply_settings(settings)
         if values:
             store.log(f"state: {len(values)} parameters restored from {store.params_path}")
     except StateFileError as exc:
