@@ -449,8 +449,7 @@ class _Draft:
         the last; an exact reversal passes sideways, turning clockwise)."""
         limits, navs = self.limits, self.route.navs
         nav, pose = navs[idx], self.pose
-        inn = _unit(nav.north_m - pose.north_m, nav.east_m - pose.east_m)
-        ui_n, ui_e, l_in = inn
+        ui_n, ui_e, l_in = _unit(nav.north_m - pose.north_m, nav.east_m - pose.east_m)
         if l_in == 0.0:
             ui_n, ui_e = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
         nxt = navs[idx + 1] if idx + 1 < len(navs) else None
