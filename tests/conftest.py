@@ -44,22 +44,43 @@ _PROJECT = ("sim.cli", "autopilot.vehicle.cli", "gcs_tools.cli", "gcs_tools.run"
 _REAL_POPEN = subprocess.Popen
 
 
-def _networked(argv) -> bool:
-    """Whether a started command joins the loopback network: a project process with a
-    network option, or a ground station (MAVProxy)."""
-    words = [str(a) for a in (argv if isinstance(argv, Sequence) and not isinstance(argv, str)
-                              else [argv])]
+def _words(proc) -> list[str]:
+    argv = proc.args
+    return [str(a) for a in (argv if isinstance(argv, Sequence) and not isinstance(argv, str)
+                             else [argv])]
+
+
+def _refused(proc) -> bool:
+    """A project process that refused its input: exit status 2 (the project's convention for
+    bad input), before it joined any network."""
+    return proc.poll() == 2
+
+
+def _networked(proc) -> bool:
+    """Whether a started process joined the loopback network: a project process with a
+    network option (or auv-run, which starts the sim, vehicle and logger), a ground station
+    (MAVProxy), or a Dask cluster; a process that refused its input did not."""
+    words = _words(proc)
+    if _refused(proc):
+        return False
     if any("mavproxy" in w.lower() for w in words):
         return True
     if "dask" in words and ("scheduler" in words or "worker" in words):
         return True      # a Dask cluster on loopback TCP (the campaign tests)
+    if "gcs_tools.run" in words:
+        return True
     return any(w in _PROJECT for w in words) and any(
         w in _NETWORK_ARGS or w.startswith(_NETWORK_ARGS) for w in words)
 
 
-def _realtime_sim(argv) -> bool:
-    words = [str(a) for a in argv] if isinstance(argv, Sequence) and \
-        not isinstance(argv, str) else [str(argv)]
+def _realtime_sim(proc) -> bool:
+    """Whether a started process ran a sim against the wall clock: in real time, at a
+    speed-up or paced (``--speedup``, auv-run's ``--pace``); a refusal did not."""
+    words = _words(proc)
+    if _refused(proc):
+        return False
+    if "gcs_tools.run" in words:
+        return "--pace" in words
     return "sim.cli" in words and "--udp" in words and (
         "--lockstep" not in words or "--speedup" in words)
 
@@ -78,8 +99,8 @@ _AUDIT = _Audit()
 
 class _RecordingPopen(_REAL_POPEN):   # type: ignore[misc, valid-type]
     def __init__(self, args, *a, **k) -> None:
-        _AUDIT.started.append(args)
         super().__init__(args, *a, **k)
+        _AUDIT.started.append(self)
 
 
 def pytest_addoption(parser):

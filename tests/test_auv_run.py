@@ -45,6 +45,7 @@ async def _poses(url: str, n: int) -> list[dict]:
         return out
 
 
+@pytest.mark.wallclock
 def test_auv_run_flies_logs_analyses_and_serves_live(tmp_path):
     out_dir = tmp_path / "run"
     p = subprocess.Popen([sys.executable, "-m", "gcs_tools.run", "square", "--scheme", "tsmc",

@@ -32,8 +32,6 @@ from gcs_tools.foxglove.live import (
 )
 from tests.sitl import free_udp_port, processes
 
-pytestmark = pytest.mark.sitl
-
 
 def _route(rate_hz: float, wall_per_sim: float):
     """Feed a 5 s synthetic session (200 Hz sim state, 10 Hz telemetry) as if it arrived
@@ -173,6 +171,8 @@ async def _session(ws_port: int) -> dict:
         return {"pose": pose, "frames": frames, "after": after}
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_live_server_speaks_the_foxglove_websocket_protocol(tmp_path):
     port = free_udp_port()
     specs = [("sim.cli", ["--udp", str(port), "--speedup", "4", "--quiet"]),
@@ -251,6 +251,7 @@ async def _handshake(ws_port: int, offered: list[str]) -> tuple[str | None, dict
     ([WS_V1, SDK_V1], WS_V1),
     ([WS_V1], WS_V1),
 ])
+@pytest.mark.sitl
 def test_live_accepts_the_sdk_name_of_the_protocol(live_alone, offered, chosen):
     ws_port, _hub, _addr = live_alone
     subprotocol, first = asyncio.run(_handshake(ws_port, offered))
@@ -259,6 +260,7 @@ def test_live_accepts_the_sdk_name_of_the_protocol(live_alone, offered, chosen):
     assert first["capabilities"] == [] and isinstance(first["sessionId"], str)
 
 
+@pytest.mark.sitl
 def test_live_refuses_a_client_offering_neither_name(live_alone):
     import websockets
 
@@ -295,6 +297,7 @@ async def _sdk_session(ws_port: int, send_heartbeat) -> tuple[dict, list[bytes]]
         return channel, frames
 
 
+@pytest.mark.sitl
 def test_sdk_subprotocol_client_subscribes_and_gets_message_data(live_alone):
     from pymavlink.dialects.v20 import common as mav
 

@@ -156,6 +156,7 @@ def test_fuzz_answers_the_vehicle_item_requests_without_changing_its_stream():
     assert [fz.next().data for _ in range(200)] == [ref.next().data for _ in range(200)]
 
 
+@pytest.mark.wallclock
 @pytest.mark.sitl
 def test_fuzz_stream_leaves_sim_and_vehicle_flying(tmp_path, request):
     from gcs_tools.mission.client import upload_blocking

@@ -10,8 +10,6 @@ import pytest
 from gcs_tools.mission.files import MissionFileError, load_items
 from tests.sitl import free_udp_port, processes
 
-pytestmark = pytest.mark.sitl
-
 
 def gcs(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *args],
@@ -57,6 +55,8 @@ def test_malformed_file_is_refused_and_nothing_sent(tmp_path, name):
         sink.close()
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_refused_mission_reported_and_old_mission_stays(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "5", "--quiet"])

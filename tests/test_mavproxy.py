@@ -73,6 +73,7 @@ class Console:
 # is the same deterministic run at a rate MAVProxy keeps up with.
 @pytest.mark.parametrize("clock", [["--speedup", "4"], ["--lockstep", "--speedup", "4"]],
                          ids=["speedup4", "lockstep-paced4"])
+@pytest.mark.wallclock
 def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path, clock):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), *clock, "--quiet"])

@@ -24,8 +24,6 @@ from mcap_doubles import (
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 from gcs_tools.mcaplog.recover import RecoveryError, default_output, recover
 
-pytestmark = pytest.mark.sitl
-
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
 MAX_LOSS_S = 1.0  # the requirement: a SIGKILL loses at most the last second
@@ -41,6 +39,7 @@ def mavlink_records(path):
     return summary, recs
 
 
+@pytest.mark.sitl
 def test_sigkill_then_recover_loses_at_most_the_last_second(tmp_path):
     msgs = synthetic_session(duration_s=8.0)
     out = tmp_path / "run.mcap"

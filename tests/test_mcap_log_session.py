@@ -26,8 +26,6 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from gcs_tools.mcaplog.logger import LoggerSettings, McapLogger
 
-pytestmark = pytest.mark.sitl
-
 warnings.filterwarnings("ignore", message=".*deprecated.*")
 
 FOXGLOVE_TOPICS = {"/tf": "foxglove.FrameTransform", "/vehicle/pose": "foxglove.PoseInFrame",
@@ -73,6 +71,7 @@ def read_all(path):
     return summary, msgs
 
 
+@pytest.mark.sitl
 def test_logged_session_reads_back_complete_with_sim_time(tmp_path, relay, sender):
     msgs = synthetic_session(duration_s=3.0)
     out = tmp_path / "run.mcap"
@@ -127,6 +126,7 @@ def test_logged_session_reads_back_complete_with_sim_time(tmp_path, relay, sende
     assert meta["auv-gcs.log.stats"]["seq_gaps"] == "0"
 
 
+@pytest.mark.sitl
 @pytest.mark.parametrize("how", ["SIGTERM", "duration"])
 def test_sigterm_and_duration_finish_the_file(tmp_path, relay, sender, how):
     msgs = synthetic_session(duration_s=0.5, mission=False)
@@ -143,6 +143,7 @@ def test_sigterm_and_duration_finish_the_file(tmp_path, relay, sender, how):
     assert sum(c.topic.startswith("/mavlink/") for _, c, _ in records) == len(msgs)
 
 
+@pytest.mark.sitl
 def test_logger_joins_with_a_log_heartbeat_not_a_gcs_one(tmp_path, relay, sender):
     """A GCS-type heartbeat would keep the autopilot's GCS-loss failsafe from firing."""
     with LoggerProcess(tmp_path / "hb.mcap", ["--udp", f"127.0.0.1:{relay.port}",

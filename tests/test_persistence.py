@@ -191,6 +191,7 @@ def _wait_file(path: Path, pred, timeout_s: float = 10.0):
     raise AssertionError(f"{path}: not written as expected")
 
 
+@pytest.mark.wallclock
 @pytest.mark.sitl
 def test_sigkill_mid_mission_and_restart_keeps_mission_and_parameters(tmp_path):
     """Upload, two PARAM_SETs, arm and start; SIGKILL the autopilot after the second

@@ -44,7 +44,7 @@ def _reach(series: dict, phi: float = 0.01):
 # pace 10: lockstep held to at most 10x real time. Lockstep makes the run the same.
 @pytest.mark.parametrize("scheme, spin_us, pace", [
     ("tsmc", "200", None), ("ftsmc", "200", None), ("ntsmc", "200", None),
-    ("tsmc", "0", None), ("tsmc", "200", 10.0)])
+    ("tsmc", "0", None), pytest.param("tsmc", "200", 10.0, marks=pytest.mark.wallclock)])
 def test_lockstep_line_matches_offline(tmp_path, scheme, spin_us, pace):
     port = free_udp_port()
     paced = ["--speedup", f"{pace:g}"] if pace else ["--quiet"]
@@ -107,6 +107,7 @@ def _garbage(rng: random.Random) -> list[bytes]:
     return out
 
 
+@pytest.mark.wallclock
 def test_bad_input_leaves_sim_and_autopilot_running(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--speedup", "5"])
@@ -141,6 +142,7 @@ def test_bad_input_leaves_sim_and_autopilot_running(tmp_path):
         assert all(p.alive() for p in procs), [p.output() for p in procs]
 
 
+@pytest.mark.wallclock
 def test_sim_zeroes_actuators_without_commands(tmp_path):
     port = free_udp_port()
     sim = ("sim.cli", ["--udp", str(port), "--command-timeout", "0.3"])

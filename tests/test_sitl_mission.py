@@ -116,4 +116,9 @@ def test_survey_lockstep_reaches_every_item_and_matches_offline(tmp_path):
     idx = idx[idx < len(xd)]
     off = np.hypot(r["x_m"][idx] - xd[idx], r["y_m"][idx] - yd[idx])
     offline_rms = float(np.sqrt(np.mean(off ** 2)))
-    assert sitl_rms == pytest.approx(offline_rms, rel=0.10)
+    # The same run: lockstep makes the SITL the offline run but for float32 on the wire
+    # (the state the vehicle reads, and the truth and reference this ground station
+    # reads). That offline, emulated (the controller fed float32-rounded
+    # LOCAL_POSITION_NED + ATTITUDE, the error taken between float32 truth and reference):
+    # the RMS moves by 6.4e-7 relative on this survey. Tolerance: 4x that.
+    assert sitl_rms == pytest.approx(offline_rms, rel=2.5e-6)

@@ -47,6 +47,7 @@ def _same(a, b) -> bool:
                                         (i.replace(current=0) for i in b), strict=True))
 
 
+@pytest.mark.wallclock
 def test_upload_through_lossy_link_and_cut_off_upload(sitl):
     port, _ = sitl
     survey = load_items("missions/survey.yaml")
@@ -89,6 +90,7 @@ def _ack(gcs):
     return gcs.wait_type("MISSION_ACK", 3)
 
 
+@pytest.mark.wallclock
 def test_out_of_sequence_item_is_re_requested_and_nan_refused(sitl):
     port, _ = sitl
     gcs = Gcs(port)

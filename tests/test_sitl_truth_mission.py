@@ -97,7 +97,11 @@ def test_truth_lockstep_mission_matches_offline(tmp_path, mission, scheme):
     offline_rms = float(np.sqrt(np.mean(off ** 2)))
     err = np.array([math.hypot(truth[k][0] - ref[k][0], truth[k][1] - ref[k][1]) for k in keys])
     sitl_rms = float(np.sqrt(np.mean(err ** 2)))
-    assert sitl_rms == pytest.approx(offline_rms, rel=0.01), (sitl_rms, offline_rms)
+    # The same run but for float32 on the wire: emulated offline (the controller fed
+    # float32-rounded state, the error between float32 truth and reference) the RMS moves
+    # by 4.6e-9 (survey FTSMC), 1.2e-6 (square NTSMC), 1.3e-7 (loiter TSMC) relative.
+    # Tolerance: 4x the largest.
+    assert sitl_rms == pytest.approx(offline_rms, rel=5e-6), (sitl_rms, offline_rms)
     # The same arrivals: the offline run reaches the same items; at each arrival time the
     # SITL's truth is within the item's acceptance radius (seen in the positions received).
     offline = [it["seq"] for it in run.summary["items"] if it["reached"]]
