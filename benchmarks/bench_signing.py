@@ -18,7 +18,10 @@ import time
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec
-from autopilot.link.signing import Signer, SigningClock, Verifier, new_key, strip_signature
+from autopilot.link.signing.clock import SigningClock
+from autopilot.link.signing.signer import Signer, strip_signature
+from autopilot.link.signing.verifier import Verifier
+from gcs_tools.signing.keys import new_key
 
 
 def per_call_us(fn, n: int = 50000, repeats: int = 7) -> float:
@@ -44,14 +47,14 @@ def main() -> None:
     def verify_hil():
         # a fresh verifier per batch would hide the dict lookup; instead reset the stream
         # so the same frame keeps being new (the cost measured is that of an accepted frame)
-        verifier._streams.clear()
+        verifier.forget_streams()
         verifier.filter(signed_hil)
 
     verifier = Verifier(key, SigningClock(time.time))
     signed_state = signer.sign_datagram(state)
 
     def filter_state():
-        verifier._streams.clear()
+        verifier.forget_streams()
         verifier.filter(signed_state)
 
     tx = mav.MAVLink(None, 1, 1)

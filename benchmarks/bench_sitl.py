@@ -52,8 +52,8 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from autopilot.link import fastcodec, hil  # noqa: E402
-from autopilot.link.signing import new_key, write_key  # noqa: E402
 from autopilot.link.udp import wait_readable  # noqa: E402
+from gcs_tools.signing.keys import new_key, write_key  # noqa: E402
 
 ROUNDS = 30000
 SPIN_S = 200e-6          # the sim's and autopilot's default --spin-us

@@ -28,7 +28,7 @@ def add_signing_option(p: argparse.ArgumentParser) -> None:
 def load_signing_key(args: argparse.Namespace) -> bytes | None:
     """The key of ``--signing-key`` (None if not given); CommandError if the file cannot be
     used (missing, readable by group or others, malformed)."""
-    from autopilot.link.signing import KeyFileError, load_key
+    from autopilot.link.signing.keys import KeyFileError, load_key
     path = getattr(args, "signing_key", None)
     if path is None:
         return None

@@ -117,9 +117,10 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
-    from autopilot.link.signing import load_key, new_key, write_key
+    from autopilot.link.signing.keys import load_key
     from gcs_tools.mission.client import upload_blocking
     from gcs_tools.mission.files import load_items
+    from gcs_tools.signing.keys import new_key, write_key
     from gcs_tools.vehicle.link import VehicleLink, result_name
 
     items = load_items(mission_path, vehicle)
@@ -276,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-run: error: --scheme: expected a comma-separated list of {list(SCHEMES)}, "
               f"got {args.scheme!r}", file=sys.stderr)
         return 2
-    from autopilot.link.signing import KeyFileError, load_key
+    from autopilot.link.signing.keys import KeyFileError, load_key
     from autopilot.validation import ParameterError
     from experiments.mission_run import resolve_mission_path
     try:

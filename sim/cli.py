@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 
 from autopilot.link import ids
-from autopilot.link.signing import KeyFileError, load_key
+from autopilot.link.signing.keys import KeyFileError, load_key
 from autopilot.link.udp import listen_policy, parse_listen
 from autopilot.validation import ParameterError
 from sim.config import SimSettings

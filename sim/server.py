@@ -59,8 +59,11 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.geo import ned_to_latlon
 from autopilot.link import fastcodec, hil, ids, statustext
+from autopilot.link.frame import msgid as frame_msgid
 from autopilot.link.hil import decode_actuator_controls, decode_controls, sim_time_usec
-from autopilot.link.signing import Signer, SigningClock, Verifier
+from autopilot.link.signing.clock import SigningClock
+from autopilot.link.signing.signer import Signer
+from autopilot.link.signing.verifier import Verifier
 from autopilot.link.udp import (
     is_loopback,
     listen_policy,
@@ -94,15 +97,6 @@ class SimStats(HubStats):
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _peek_msgid(data: bytes) -> int:
-    """Message id of the first frame of a datagram (-1 if it is not a MAVLink frame)."""
-    if len(data) >= 10 and data[0] == 0xFD:
-        return data[7] | (data[8] << 8) | (data[9] << 16)
-    if len(data) >= 6 and data[0] == 0xFE:
-        return data[5]
-    return -1
 
 
 class SimServer:
@@ -210,7 +204,7 @@ class SimServer:
     def _on_datagram(self, data: bytes, addr) -> None:
         """An accepted datagram: apply it if it is the vehicle's actuator command (with a
         key: only its frames that verify)."""
-        if _peek_msgid(data) == MSG_HIL_ACTUATOR_CONTROLS:
+        if frame_msgid(data) == MSG_HIL_ACTUATOR_CONTROLS:    # the first frame's
             if self.verifier is not None:
                 data = self.verifier.filter(data)
                 if not data:

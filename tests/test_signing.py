@@ -7,7 +7,6 @@ dialect with seeded random field values (so payload lengths, truncated by MAVLin
 trailing-zero rule, vary from 1 to 255 bytes).
 """
 
-import hashlib
 import os
 import random
 import stat
@@ -16,31 +15,30 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec
-from autopilot.link.signing import (
+from autopilot.link.frame import SIGNATURE_LEN, frame_length, split_frames
+from autopilot.link.signing.clock import (
     EPOCH_UNIX_S,
-    KEY_LEN,
-    REPORT_INTERVAL_S,
-    SIGNATURE_LEN,
     WINDOW_TICKS,
-    KeyFileError,
-    PassphraseError,
-    SetupSigningRefused,
-    Signer,
     SigningClock,
-    Verdict,
-    Verifier,
-    frame_length,
-    key_from_passphrase,
+    timestamp_from_unix,
+)
+from autopilot.link.signing.keys import (
+    KEY_LEN,
+    KeyFileError,
+    SetupSigningRefused,
     load_key,
+    setup_signing_key,
+)
+from autopilot.link.signing.signer import Signer, strip_signature
+from autopilot.link.signing.verifier import REPORT_INTERVAL_S, Verdict, Verifier
+from gcs_tools.cli import main as gcs_main
+from gcs_tools.signing.keys import (
+    PassphraseError,
+    key_from_passphrase,
     mavproxy_command,
     new_key,
-    setup_signing_key,
-    split_frames,
-    strip_signature,
-    timestamp_from_unix,
     write_key,
 )
-from gcs_tools.cli import main as gcs_main
 
 KEY = bytes(range(1, 33))
 KEY2 = bytes(range(101, 133))
@@ -493,25 +491,24 @@ def test_pymavlink_initial_timestamp_agrees():
 
 # --- keys -------------------------------------------------------------------------------
 
+def mavproxy_passphrase_to_key(passphrase: str) -> bytes:
+    """MAVProxy's own derivation (MAVProxy/modules/mavproxy_signing.py,
+    ``SigningModule.passphrase_to_key``, which does not use ``self``)."""
+    from MAVProxy.modules.mavproxy_signing import SigningModule    # the test extra has it
+    return SigningModule.passphrase_to_key(None, passphrase)
+
+
 def test_passphrase_key_equals_mavproxys():
-    """MAVProxy/modules/mavproxy_signing.py SigningModule.passphrase_to_key: SHA-256 of the
-    ASCII bytes. Checked against MAVProxy's own function when importable, and against the
-    FIPS 180-2 SHA-256 test vector for "abc" always."""
+    """Our key of a passphrase is MAVProxy's, computed by MAVProxy's own function, over
+    seeded random printable-ASCII passphrases; and for "abc" it is the FIPS 180-2 SHA-256
+    test vector (MAVProxy hashes the ASCII bytes), a fact independent of both."""
     assert key_from_passphrase("abc").hex() == \
         "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
-    try:
-        from MAVProxy.modules.mavproxy_signing import SigningModule
-    except Exception:                                   # noqa: BLE001 - optional, any failure
-        passphrase_to_key = None
-    else:
-        def passphrase_to_key(p):
-            return SigningModule.passphrase_to_key(None, p)   # does not use self
+    assert mavproxy_passphrase_to_key("abc") == key_from_passphrase("abc")
     rng = random.Random(5)
     for _ in range(50):
         p = "".join(chr(rng.randint(32, 126)) for _ in range(rng.randint(1, 64)))
-        expected = (passphrase_to_key(p) if passphrase_to_key
-                    else hashlib.sha256(p.encode("ascii")).digest())
-        assert key_from_passphrase(p) == expected
+        assert key_from_passphrase(p) == mavproxy_passphrase_to_key(p), p
     for bad in ("", "pässword"):
         with pytest.raises(PassphraseError):
             key_from_passphrase(bad)
@@ -520,10 +517,7 @@ def test_passphrase_key_equals_mavproxys():
 def test_mavproxy_command_survives_mavproxys_line_parser():
     """What we tell the user to type, split as MAVProxy splits a line, gives back the
     passphrase as the third argument (mavproxy.py: shlex_quotes, then quote stripping)."""
-    try:
-        from MAVProxy.mavproxy import shlex_quotes
-    except Exception:                                   # noqa: BLE001
-        pytest.skip("MAVProxy not importable")
+    from MAVProxy.mavproxy import shlex_quotes                     # the test extra has it
     for p in ("simple", "with two spaces", "sym!@#$%^&*()_+-=[]{};':,./<>?", " lead"):
         args = [a[1:-1] if len(a) > 1 and a[0] == a[-1] and a[0] in "'\"" else a
                 for a in shlex_quotes(mavproxy_command(p))]
@@ -609,12 +603,12 @@ def test_keygen_passphrase_refuses_overwrite_unless_forced(tmp_path, capsys):
     assert gcs_main(["keygen", str(path), "--passphrase", "correct horse"]) == 0
     out = capsys.readouterr().out
     assert 'signing key "correct horse"' in out
-    assert load_key(path) == hashlib.sha256(b"correct horse").digest()
+    assert load_key(path) == mavproxy_passphrase_to_key("correct horse")
     assert gcs_main(["keygen", str(path), "--passphrase", "other"]) == 2
     err = capsys.readouterr().err
     assert "exists" in err and "--force" in err
-    assert load_key(path) == hashlib.sha256(b"correct horse").digest()
+    assert load_key(path) == mavproxy_passphrase_to_key("correct horse")
     assert gcs_main(["keygen", str(path), "--passphrase", "other", "--force"]) == 0
-    assert load_key(path) == hashlib.sha256(b"other").digest()
+    assert load_key(path) == mavproxy_passphrase_to_key("other")
     assert gcs_main(["keygen", str(tmp_path / "x.key"), "--passphrase", "pässword"]) == 2
     assert "ASCII" in capsys.readouterr().err and not (tmp_path / "x.key").exists()

@@ -23,18 +23,13 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec, hil, ids
-from autopilot.link.signing import (
-    Signer,
-    SigningClock,
-    key_from_passphrase,
-    mavproxy_command,
-    new_key,
-    write_key,
-)
+from autopilot.link.signing.clock import SigningClock
+from autopilot.link.signing.signer import Signer
 from autopilot.link.statustext import Reassembler
 from autopilot.vehicle.modes import Mode
 from gcs_tools.mission.client import clear_blocking, download_blocking, upload_blocking
 from gcs_tools.mission.files import load_items
+from gcs_tools.signing.keys import key_from_passphrase, mavproxy_command, new_key, write_key
 from tests.sitl import Gcs, free_udp_port, module_cmd, processes
 
 pytestmark = pytest.mark.sitl

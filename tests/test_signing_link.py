@@ -16,16 +16,12 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import fastcodec, hil, ids
-from autopilot.link.signing import (
-    EPOCH_UNIX_S,
-    Signer,
-    SigningClock,
-    Verdict,
-    Verifier,
-    write_key,
-)
+from autopilot.link.signing.clock import EPOCH_UNIX_S, SigningClock
+from autopilot.link.signing.signer import Signer
+from autopilot.link.signing.verifier import Verdict, Verifier
 from autopilot.link.udp import MavUdp, is_loopback, listen_policy, parse_listen
 from autopilot.model.vehicle import load_vehicle
+from gcs_tools.signing.keys import write_key
 from sim.config import SimSettings
 from sim.hub import Hub
 from sim.plant import Plant

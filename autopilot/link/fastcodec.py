@@ -7,11 +7,11 @@ thousand steps per second. This module frames and checks those three with ``stru
 the CRC-16/MCRF4XX (``fastcrc``, which pymavlink itself uses), using pymavlink's own
 message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (payload
 zero-truncated as the spec prescribes); the encoders write unsigned frames, which the link
-signs when it has a key (:mod:`autopilot.link.signing`); the decoders also take signed
+signs when it has a key (:mod:`autopilot.link.signing.signer`); the decoders also take signed
 frames, skipping their 13-byte signature without checking it: whoever has a key verifies
 a datagram before it gets here. It also encodes the sim's actuator report
 (ACTUATOR_OUTPUT_STATUS, every few steps on a truth model). Anything else is left to
-pymavlink.
+pymavlink. Frame lengths and header fields come from :mod:`autopilot.link.frame`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,19 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.link.signing import IFLAG_SIGNED, SIGNATURE_LEN, Signer
+from autopilot.link.frame import (
+    HEADER_LEN_V2,
+    IFLAG_SIGNED,
+    STX_V2,
+    V2_COMPID,
+    V2_INCOMPAT,
+    V2_LEN,
+    V2_OVERHEAD,
+    V2_SYSID,
+    frame_length,
+)
+from autopilot.link.frame import msgid as frame_msgid
+from autopilot.link.signing.signer import Signer
 
 try:
     from fastcrc.crc16 import mcrf4xx as _mcrf4xx
@@ -41,7 +53,6 @@ except ImportError:  # pragma: no cover - pymavlink's pure-Python CRC
 
 _HEADER = struct.Struct("<BBBBBBBHB")
 _CRC = struct.Struct("<H")
-STX2 = 0xFD
 
 LPN = mav.MAVLink_local_position_ned_message
 ATT = mav.MAVLink_attitude_message
@@ -65,7 +76,7 @@ def _unsigned_or_flagged(msgid: int, payload: bytes, seq: int, sysid: int, compi
                          flags: int) -> bytes:
     """Header, truncated payload and CRC of a MAVLink 2 frame with incompat ``flags``."""
     payload = payload.rstrip(b"\0") or b"\0"
-    header = _HEADER.pack(STX2, len(payload), flags, 0, seq & 0xFF, sysid, compid,
+    header = _HEADER.pack(STX_V2, len(payload), flags, 0, seq & 0xFF, sysid, compid,
                           msgid & 0xFFFF, msgid >> 16)
     crc = _mcrf4xx(header[1:] + payload)
     crc = _mcrf4xx(_EXTRA_BYTE[msgid], crc)
@@ -115,12 +126,9 @@ def single_frame_msgid(data: bytes) -> tuple[int, int] | None:
     length fields, else None. Nothing is checked beyond the lengths: for skipping a
     datagram unread, never for trusting one."""
     n = len(data)
-    if n < 12 or data[0] != STX2:
+    if n < V2_OVERHEAD or data[0] != STX_V2 or frame_length(data) != n:
         return None
-    size = 12 + data[1] + (SIGNATURE_LEN if data[2] & IFLAG_SIGNED else 0)
-    if size != n:
-        return None
-    return data[7] | data[8] << 8 | data[9] << 16, data[5]
+    return frame_msgid(data), data[V2_SYSID]
 
 
 def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
@@ -128,38 +136,35 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
     ``data`` whose message is one of the three above and whose CRC is good (unsigned, or
     signed: the signature is skipped, not checked).
 
-    Returns early (yielding nothing more) at the first frame that is not one of them
-    or is damaged: the caller then hands the whole datagram to pymavlink.
+    Raises ValueError (having yielded the frames before it) at the first frame that is not
+    one of them or is damaged: the caller then hands the whole datagram to pymavlink.
     """
     i, n = 0, len(data)
     while i < n:
-        if data[i] != STX2 or i + 12 > n:
+        end = i + frame_length(data, i)
+        if end == i or end > n or data[i] != STX_V2:
             raise ValueError("not a fast frame")
-        plen = data[i + 1]
-        flags = data[i + 2]
-        if flags:
-            if flags != IFLAG_SIGNED:             # unknown incompat flags
-                raise ValueError("not a fast frame")
-            tail = SIGNATURE_LEN
-        else:
-            tail = 0
-        msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+        flags = data[i + V2_INCOMPAT]
+        if flags and flags != IFLAG_SIGNED:       # unknown incompat flags
+            raise ValueError("not a fast frame")
+        msgid = frame_msgid(data, i)
         extra = _CRC_EXTRA.get(msgid)
-        end = i + 10 + plen
-        if extra is None or end + 2 + tail > n:
+        if extra is None:
             raise ValueError("not a fast frame")
-        crc = _mcrf4xx(data[i + 1:end])
+        plen = data[i + V2_LEN]
+        crc_at = i + HEADER_LEN_V2 + plen
+        crc = _mcrf4xx(data[i + 1:crc_at])
         crc = _mcrf4xx(bytes((extra,)), crc)
-        if crc != data[end] | (data[end + 1] << 8):
+        if crc != data[crc_at] | (data[crc_at + 1] << 8):
             raise ValueError("bad crc")
-        payload = data[i + 10:end]
+        payload = data[i + HEADER_LEN_V2:crc_at]
         full = _FULL_LEN[msgid]
         if plen < full:
             payload = payload + b"\0" * (full - plen)
         elif plen > full:
             raise ValueError("payload too long")
-        yield msgid, data[i + 5], data[i + 6], payload
-        i = end + 2 + tail
+        yield msgid, data[i + V2_SYSID], data[i + V2_COMPID], payload
+        i = end
 
 
 def decode_state(data: bytes, sysid: int

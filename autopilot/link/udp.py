@@ -24,7 +24,10 @@ from collections.abc import Callable, Collection, Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.link.signing import Signer, SigningClock, Verifier
+from autopilot.link.frame import header
+from autopilot.link.signing.clock import SigningClock
+from autopilot.link.signing.signer import Signer
+from autopilot.link.signing.verifier import Verifier
 
 BAD_DATA = "BAD_DATA"
 
@@ -135,10 +138,9 @@ def is_lockstep_traffic(data: bytes) -> bool:
     """True for the datagrams of the lockstep loop: the sim's state (LOCAL_POSITION_NED +
     ATTITUDE from system 250) and the autopilot's HIL_ACTUATOR_CONTROLS. Checked on the
     MAVLink 2 header only (no CRC): used to skip, never to accept."""
-    if len(data) < 10 or data[0] != 0xFD:
-        return False
-    msgid = data[7] | (data[8] << 8) | (data[9] << 16)
-    return (msgid == 32 and data[5] == 250) or msgid == 93
+    h = header(data)
+    return h is not None and h.version == 2 and (
+        (h.msgid == 32 and h.sysid == 250) or h.msgid == 93)
 
 
 def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> bool:
@@ -219,11 +221,11 @@ class MavUdp:
     returns the decoded messages of the datagrams waiting (bad frames are dropped and
     counted in ``bad_frames``).
 
-    With ``key`` (32 bytes, :func:`autopilot.link.signing.load_key`) every frame sent is
+    With ``key`` (32 bytes, :func:`autopilot.link.signing.keys.load_key`) every frame sent is
     signed (link id ``link_id``, default :func:`new_link_id`; timestamps from
     ``wall_time_s``, Unix seconds). With ``verify`` as well (the default), received
     datagrams keep only the frames whose signature verifies and whose timestamp is new
-    (:class:`autopilot.link.signing.Verifier`); a datagram left with none is dropped. The
+    (:class:`autopilot.link.signing.verifier.Verifier`); a datagram left with none is dropped. The
     rejected frames are counted for :meth:`signing_report`.
     """
 
@@ -279,7 +281,7 @@ class MavUdp:
     def rekey(self, key: bytes, keep_systems: Collection[int] = ()) -> None:
         """Sign what is sent from now on with ``key`` (the same clock and link id), and
         verify frames from every system but ``keep_systems`` against it (those keep the
-        old key: :meth:`autopilot.link.signing.Verifier.rekey`). A signer taken from
+        old key: :meth:`autopilot.link.signing.verifier.Verifier.rekey`). A signer taken from
         ``self.signer`` earlier keeps the old key. ValueError without a key, or for an
         unusable one."""
         if self.signer is None or self.clock is None:
@@ -323,7 +325,7 @@ class MavUdp:
 
     def signing_report(self, now_s: float) -> str | None:
         """What the verifier rejected since its last report, at most every 10 s (see
-        :meth:`autopilot.link.signing.Verifier.report`); None without a verifier."""
+        :meth:`autopilot.link.signing.verifier.Verifier.report`); None without a verifier."""
         return self.verifier.report(now_s) if self.verifier is not None else None
 
     def decode(self, data: bytes) -> list:

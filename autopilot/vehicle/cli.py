@@ -27,7 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.control.gains import SCHEMES, load_gains
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
-from autopilot.link.signing import KeyFileError, load_key, setup_signing_key
+from autopilot.link.signing.keys import KeyFileError, load_key, setup_signing_key
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
 from autopilot.validation import ParameterError
@@ -279,7 +279,7 @@ def apply_setup_signing(core: AutopilotCore, link: MavUdp, msg,
     only it from every system but the sim's; the sim link (HIL_ACTUATOR_CONTROLS out, the
     sim's state in) keeps the start key, which the sim holds. The vehicle's timestamp is
     raised to ``initial_timestamp``. Refused, with the reason, for what
-    :func:`autopilot.link.signing.setup_signing_key` refuses (the all-zero key among
+    :func:`autopilot.link.signing.keys.setup_signing_key` refuses (the all-zero key among
     them). Either way a STATUSTEXT says what happened, signed with the key now in use."""
     source = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
     assert link.clock is not None

@@ -45,6 +45,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from autopilot.link import ids
+from autopilot.link.frame import header
 from autopilot.link.udp import MavUdp, check_loopback, is_lockstep_traffic
 from gcs_tools.foxglove.derived import (
     TOPIC_LOCATION,
@@ -206,7 +207,9 @@ class LiveRouter:
         command; tens of thousands a second in lockstep) whose channel is not due is
         dropped after a look at its header, undecoded."""
         if is_lockstep_traffic(data):
-            entry = self._by_key.get((data[5], data[6], data[7] | data[8] << 8 | data[9] << 16))
+            h = header(data)
+            assert h is not None                    # lockstep traffic has a whole header
+            entry = self._by_key.get((h.sysid, h.compid, h.msgid))
             if entry is not None and not entry[2] and entry[3] is not None \
                     and wall_s < self._next_wall.get(entry[0].id, 0.0):
                 self.skipped += 1

@@ -27,6 +27,17 @@ from typing import Any, NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.link.frame import (
+    HEADER_LEN_V1,
+    HEADER_LEN_V2,
+    STX_V1,
+    STX_V2,
+    V1_OVERHEAD,
+    V2_OVERHEAD,
+    frame_length,
+    header,
+    next_start,
+)
 from gcs_tools.mavjson.schema import (
     UNKNOWN_SCHEMA_NAME,
     FieldLayout,
@@ -41,9 +52,6 @@ try:  # pymavlink depends on fastcrc and uses it when present; so do we
 except ImportError:  # pragma: no cover - fallback is pymavlink's own implementation
     _mcrf4xx = None
 
-STX_V1 = 0xFE
-STX_V2 = 0xFD
-SIGNATURE_LEN = 13
 TIME_FIELDS = (("time_boot_ms", 1_000_000), ("time_usec", 1_000))
 """Fields that carry a message's (sim) time, in order of preference, and ns per unit."""
 
@@ -239,7 +247,8 @@ class FrameDecoder:
         return codec
 
     def decode(self, data: bytes) -> list[Frame]:
-        """All good frames of one datagram, in order."""
+        """All good frames of one datagram, in order (lengths and header fields:
+        :mod:`autopilot.link.frame`)."""
         out: list[Frame] = []
         n = len(data)
         i = 0
@@ -247,56 +256,39 @@ class FrameDecoder:
         while i < n:
             stx = data[i]
             if stx == STX_V2:
-                if n - i < 12:
-                    self.bad_frames += 1
-                    break
-                plen = data[i + 1]
-                body = i + 10
-                crc_at = body + plen
-                end = crc_at + 2 + (SIGNATURE_LEN if data[i + 2] & 1 else 0)
-                seq, sysid, compid = data[i + 4], data[i + 5], data[i + 6]
-                msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+                overhead, body = V2_OVERHEAD, i + HEADER_LEN_V2
             elif stx == STX_V1:
-                if n - i < 8:
-                    self.bad_frames += 1
-                    break
-                plen = data[i + 1]
-                body = i + 6
-                crc_at = body + plen
-                end = crc_at + 2
-                seq, sysid, compid, msgid = data[i + 2], data[i + 3], data[i + 4], data[i + 5]
+                overhead, body = V1_OVERHEAD, i + HEADER_LEN_V1
             else:
                 self.bad_frames += 1  # junk before a start byte
-                i = _next_stx(data, i + 1)
+                i = next_start(data, i + 1)
                 continue
+            if n - i < overhead:
+                self.bad_frames += 1
+                break
+            h = header(data, i)
+            assert h is not None            # a start byte and a whole header
+            end = i + frame_length(data, i)
             if end > n:
                 self.bad_frames += 1
-                i = _next_stx(data, i + 1)
+                i = next_start(data, i + 1)
                 continue
-            codec = self._codecs.get(msgid) or self.codec(msgid)
+            crc_at = body + h.length
+            codec = self._codecs.get(h.msgid) or self.codec(h.msgid)
             if isinstance(codec, MessageCodec):
                 crc = data[crc_at] | (data[crc_at + 1] << 8)
                 if _crc16(view[i + 1:crc_at], codec.crc_extra) != crc:
                     self.bad_frames += 1
-                    i = _next_stx(data, i + 1)
+                    i = next_start(data, i + 1)
                     continue
                 values = codec.unpack(view[body:crc_at])
             else:
                 if end != n and data[end] not in (STX_V1, STX_V2):
                     self.bad_frames += 1
-                    i = _next_stx(data, i + 1)
+                    i = next_start(data, i + 1)
                     continue
                 values = (bytes(view[body:crc_at]),)
-            out.append(Frame(sysid, compid, seq, codec, values))
+            out.append(Frame(h.sysid, h.compid, h.seq, codec, values))
             i = end
         self.frames += len(out)
         return out
-
-
-def _next_stx(data: bytes, start: int) -> int:
-    """Index of the next MAVLink start byte at or after ``start`` (``len(data)`` if none)."""
-    a = data.find(STX_V2, start)
-    b = data.find(STX_V1, start)
-    if a < 0:
-        return b if b >= 0 else len(data)
-    return a if b < 0 else min(a, b)

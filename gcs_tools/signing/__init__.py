@@ -1,1 +1,2 @@
-"""MAVLink 2 signing keys for the ground tools: ``auv-gcs keygen``."""
+"""MAVLink 2 signing keys for the ground tools: making keys and key files, passphrases
+(:mod:`.keys`), and ``auv-gcs keygen`` (:mod:`.cli`)."""

@@ -2,7 +2,7 @@
 
 Writes a MAVLink 2 signing key file (64 hex characters, mode 0600) for ``--signing-key``:
 random by default, or derived from a passphrase as MAVProxy's ``signing key PASSPHRASE``
-derives it (autopilot.link.signing.key_from_passphrase), so a MAVProxy user types the same
+derives it (gcs_tools.signing.keys.key_from_passphrase), so a MAVProxy user types the same
 passphrase and signs with the same key.
 """
 
@@ -15,8 +15,8 @@ from gcs_tools.command import CommandError
 
 
 def run_keygen(args) -> int:
-    from autopilot.link.signing import (
-        KeyFileError,
+    from autopilot.link.signing.keys import KeyFileError
+    from gcs_tools.signing.keys import (
         PassphraseError,
         key_from_passphrase,
         mavproxy_command,
