@@ -494,7 +494,7 @@ def test_pymavlink_initial_timestamp_agrees():
 def mavproxy_passphrase_to_key(passphrase: str) -> bytes:
     """MAVProxy's own derivation (MAVProxy/modules/mavproxy_signing.py,
     ``SigningModule.passphrase_to_key``, which does not use ``self``)."""
-    from MAVProxy.modules.mavproxy_signing import SigningModule    # the test extra has it
+    from MAVProxy.modules.mavproxy_signing import SigningModule  # the test extra has it
     return SigningModule.passphrase_to_key(None, passphrase)
 
 
@@ -517,7 +517,7 @@ def test_passphrase_key_equals_mavproxys():
 def test_mavproxy_command_survives_mavproxys_line_parser():
     """What we tell the user to type, split as MAVProxy splits a line, gives back the
     passphrase as the third argument (mavproxy.py: shlex_quotes, then quote stripping)."""
-    from MAVProxy.mavproxy import shlex_quotes                     # the test extra has it
+    from MAVProxy.mavproxy import shlex_quotes  # the test extra has it
     for p in ("simple", "with two spaces", "sym!@#$%^&*()_+-=[]{};':,./<>?", " lead"):
         args = [a[1:-1] if len(a) > 1 and a[0] == a[-1] and a[0] in "'\"" else a
                 for a in shlex_quotes(mavproxy_command(p))]

@@ -7,9 +7,9 @@ thousand steps per second. This module frames and checks those three with ``stru
 the CRC-16/MCRF4XX (``fastcrc``, which pymavlink itself uses), using pymavlink's own
 message metadata (wire format, CRC_EXTRA). Frames are standard MAVLink 2 (payload
 zero-truncated as the spec prescribes); the encoders write unsigned frames, which the link
-signs when it has a key (:mod:`autopilot.link.signing.signer`); the decoders also take signed
-frames, skipping their 13-byte signature without checking it: whoever has a key verifies
-a datagram before it gets here. It also encodes the sim's actuator report
+signs when it has a key (:mod:`autopilot.link.signing.signer`); the decoders also take
+signed frames, skipping their 13-byte signature without checking it: whoever has a key
+verifies a datagram before it gets here. It also encodes the sim's actuator report
 (ACTUATOR_OUTPUT_STATUS, every few steps on a truth model). Anything else is left to
 pymavlink. Frame lengths and header fields come from :mod:`autopilot.link.frame`.
 """

@@ -221,12 +221,12 @@ class MavUdp:
     returns the decoded messages of the datagrams waiting (bad frames are dropped and
     counted in ``bad_frames``).
 
-    With ``key`` (32 bytes, :func:`autopilot.link.signing.keys.load_key`) every frame sent is
-    signed (link id ``link_id``, default :func:`new_link_id`; timestamps from
+    With ``key`` (32 bytes, :func:`autopilot.link.signing.keys.load_key`) every frame
+    sent is signed (link id ``link_id``, default :func:`new_link_id`; timestamps from
     ``wall_time_s``, Unix seconds). With ``verify`` as well (the default), received
     datagrams keep only the frames whose signature verifies and whose timestamp is new
-    (:class:`autopilot.link.signing.verifier.Verifier`); a datagram left with none is dropped. The
-    rejected frames are counted for :meth:`signing_report`.
+    (:class:`autopilot.link.signing.verifier.Verifier`); a datagram left with none is
+    dropped. The rejected frames are counted for :meth:`signing_report`.
     """
 
     def __init__(self, remote: tuple[str, int], sysid: int, compid: int,
