@@ -24,7 +24,7 @@ from collections.abc import Callable, Collection, Iterator
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.link.frame import header
+from autopilot.link.frame import Header, header
 from autopilot.link.signing.clock import SigningClock
 from autopilot.link.signing.signer import Signer
 from autopilot.link.signing.verifier import Verifier
@@ -139,8 +139,12 @@ def is_lockstep_traffic(data: bytes) -> bool:
     ATTITUDE from system 250) and the autopilot's HIL_ACTUATOR_CONTROLS. Checked on the
     MAVLink 2 header only (no CRC): used to skip, never to accept."""
     h = header(data)
-    return h is not None and h.version == 2 and (
-        (h.msgid == 32 and h.sysid == 250) or h.msgid == 93)
+    return h is not None and is_lockstep_header(h)
+
+
+def is_lockstep_header(h: Header) -> bool:
+    """:func:`is_lockstep_traffic` of a datagram whose first header is ``h``."""
+    return h.version == 2 and ((h.msgid == 32 and h.sysid == 250) or h.msgid == 93)
 
 
 def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> bool:

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 
 from autopilot.link import ids
 from autopilot.link.frame import header
-from autopilot.link.udp import MavUdp, check_loopback, is_lockstep_traffic
+from autopilot.link.udp import MavUdp, check_loopback, is_lockstep_header
 from gcs_tools.foxglove.derived import (
     TOPIC_LOCATION,
     TOPIC_POSE,
@@ -206,9 +206,8 @@ class LiveRouter:
         A datagram of the lockstep loop (the sim's per-step state, the per-step actuator
         command; tens of thousands a second in lockstep) whose channel is not due is
         dropped after a look at its header, undecoded."""
-        if is_lockstep_traffic(data):
-            h = header(data)
-            assert h is not None                    # lockstep traffic has a whole header
+        h = header(data)
+        if h is not None and is_lockstep_header(h):
             entry = self._by_key.get((h.sysid, h.compid, h.msgid))
             if entry is not None and not entry[2] and entry[3] is not None \
                     and wall_s < self._next_wall.get(entry[0].id, 0.0):

@@ -263,11 +263,10 @@ class FrameDecoder:
                 self.bad_frames += 1  # junk before a start byte
                 i = next_start(data, i + 1)
                 continue
-            if n - i < overhead:
+            h = header(data, i) if n - i >= overhead else None
+            if h is None:                   # too short for a frame
                 self.bad_frames += 1
                 break
-            h = header(data, i)
-            assert h is not None            # a start byte and a whole header
             end = i + frame_length(data, i)
             if end > n:
                 self.bad_frames += 1
