@@ -132,11 +132,12 @@ class Signer:
     def sign_datagram(self, data: bytes) -> bytes:
         """A datagram of whole unsigned MAVLink 2 frames with every frame signed by
         :meth:`sign` (ValueError if the datagram is anything else)."""
+        n = len(data)
+        if n and frame_length(data) == n:
+            return self.sign(data)                      # one frame: the common case
         frames, rest = split_frames(data)
         if rest:
             raise ValueError("datagram does not hold whole unsigned MAVLink 2 frames")
-        if len(frames) == 1:
-            return self.sign(data)                      # one frame: the common case
         return b"".join([self.sign(f) for f in frames])
 
     def seal(self, frame: bytes) -> bytes:
