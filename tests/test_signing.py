@@ -366,7 +366,7 @@ def _filter_by_check(verifier: Verifier, data: bytes) -> bytes:
     while i < len(data):
         flen = frame_length(data, i)
         if flen == 0 or i + flen > len(data):
-            verifier._reject(data[i:], Verdict.MALFORMED)
+            assert verifier.check(data[i:]) is Verdict.MALFORMED
             break
         if verifier.check(data[i:i + flen]) is Verdict.ACCEPTED:
             kept.append(data[i:i + flen])
@@ -375,8 +375,10 @@ def _filter_by_check(verifier: Verifier, data: bytes) -> bytes:
 
 
 def test_filter_gives_the_verdicts_of_check_frame_by_frame():
-    """filter's one-loop implementation against check applied frame by frame, over seeded
-    random datagrams of 1-4 frames: good, replayed, too old, ahead of the clock (which
+    """filter of a datagram against check applied to its frames in turn (the two share
+    one loop, Verifier._scan; this holds what filter adds: the split at the length fields,
+    the clock read once per datagram, the concatenation), over seeded random datagrams of
+    1-4 frames: good, replayed, too old, ahead of the clock (which
     raises it), wrongly keyed, tampered, unsigned, MAVLink 1, and truncated or foreign
     bytes; from a few streams. Half way both are rekeyed with system 250 kept on the old
     key (Verifier.rekey), and frames signed with the key a system no longer has join the
