@@ -24,9 +24,7 @@ from autopilot.link.frame import (
     STX_V2,
     V2_INCOMPAT,
     V2_LEN,
-    V2_OVERHEAD,
     frame_length,
-    split_frames,
 )
 from autopilot.link.signing.clock import TIMESTAMP_MAX, SigningClock
 from autopilot.link.signing.keys import check_key
@@ -114,31 +112,49 @@ class Signer:
         Sets the incompat flag, recomputes the CRC for the changed header, appends link
         id, timestamp and signature. Raises ValueError for anything else (a MAVLink 1
         frame, one with incompat flags already set, a length that does not match the
-        header), and OverflowError once the timestamp would exceed 48 bits."""
+        header), and OverflowError once the timestamp would exceed 48 bits. The same code
+        as :meth:`sign_datagram` (:meth:`_sign_frames`)."""
         n = len(frame)
-        if n < V2_OVERHEAD or frame[0] != STX_V2 or frame[V2_INCOMPAT] \
-                or frame_length(frame) != n:
+        if not n or frame_length(frame) != n:
             raise ValueError("not a whole unsigned MAVLink 2 frame")
-        ts = self._clock_next()
-        if ts > TIMESTAMP_MAX:
-            raise OverflowError("signing timestamp exceeds 48 bits")
-        body = (frame[:V2_INCOMPAT] + _FLAG_BYTE + frame[V2_INCOMPAT + 1:-CHECKSUM_LEN]
-                + _CRC_LINK_TS.pack((frame[-2] | frame[-1] << 8) ^ _CRC_DELTA[frame[V2_LEN]],
-                                    self._link, ts & 0xFFFFFFFF, ts >> 32))
-        h = self._keyed.copy()
-        h.update(body)
-        return body + h.digest()[:SIG_ONLY]
+        return self._sign_frames(frame)
 
     def sign_datagram(self, data: bytes) -> bytes:
-        """A datagram of whole unsigned MAVLink 2 frames with every frame signed by
-        :meth:`sign` (ValueError if the datagram is anything else)."""
-        n = len(data)
-        if n and frame_length(data) == n:
-            return self.sign(data)                      # one frame: the common case
-        frames, rest = split_frames(data)
-        if rest:
-            raise ValueError("datagram does not hold whole unsigned MAVLink 2 frames")
-        return b"".join([self.sign(f) for f in frames])
+        """A datagram of whole unsigned MAVLink 2 frames with every frame signed as
+        :meth:`sign` signs it (ValueError if the datagram is anything else)."""
+        return self._sign_frames(data)
+
+    def _sign_frames(self, data: bytes) -> bytes:
+        """Every frame of ``data`` signed, each with the next timestamp; the frames' bounds
+        from :func:`frame_length`. ValueError at the first one that is not a whole unsigned
+        MAVLink 2 frame (those before it have taken their timestamps).
+
+        One loop without a call per frame beyond the clock and the hash: the vehicle signs
+        its batched telemetry datagrams with it."""
+        keyed_copy = self._keyed_copy
+        clock_next = self._clock_next
+        pack = _CRC_LINK_TS.pack
+        link = self._link
+        parts = []
+        i, n = 0, len(data)
+        while i < n:
+            end = i + frame_length(data, i)
+            if end == i or end > n or data[i] != STX_V2 or data[i + V2_INCOMPAT]:
+                raise ValueError("not whole unsigned MAVLink 2 frames")
+            ts = clock_next()
+            if ts > TIMESTAMP_MAX:
+                raise OverflowError("signing timestamp exceeds 48 bits")
+            body = b"".join((data[i:i + V2_INCOMPAT], _FLAG_BYTE,
+                             data[i + V2_INCOMPAT + 1:end - CHECKSUM_LEN],
+                             pack((data[end - 2] | data[end - 1] << 8)
+                                  ^ _CRC_DELTA[data[i + V2_LEN]],
+                                  link, ts & 0xFFFFFFFF, ts >> 32)))
+            h = keyed_copy()
+            h.update(body)
+            parts.append(body)
+            parts.append(h.digest()[:SIG_ONLY])
+            i = end
+        return b"".join(parts)
 
     def seal(self, frame: bytes) -> bytes:
         """Append link id, timestamp and signature to a MAVLink 2 frame that was built
