@@ -35,7 +35,7 @@ from pathlib import Path
 
 from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.link import ids
-from autopilot.link.signing import KeyFileError, load_key
+from autopilot.link.signing.keys import KeyFileError, load_key
 from autopilot.link.udp import listen_policy, parse_listen
 from autopilot.validation import ParameterError
 from sim.config import SimSettings
