@@ -12,7 +12,6 @@ bounds and header fields) is what pymavlink wrote, and each reader must see the 
 from __future__ import annotations
 
 import random
-import socket
 
 import pytest
 from pymavlink.dialects.v20 import common as mav
@@ -24,8 +23,9 @@ from autopilot.link.signing.verifier import Verdict, Verifier
 from autopilot.link.udp import is_lockstep_traffic, new_parser, parse_datagram
 from autopilot.model.vehicle import load_vehicle
 from gcs_tools.mavjson.codec import FrameDecoder
+from gcs_tools.processes import free_udp_port
 from sim.config import SimSettings
-from sim.plant import Plant
+from sim.force_plant import ForcePlant
 from sim.server import SimServer
 
 KEY = bytes(range(1, 33))
@@ -141,19 +141,13 @@ def sims():
     out = []
     try:
         for key in (None, KEY):
-            settings = SimSettings(port=_free_port(), clock="lockstep")
-            out.append(SimServer(settings, Plant(load_vehicle("remus100-paper")),
+            settings = SimSettings(port=free_udp_port(), clock="lockstep")
+            out.append(SimServer(settings, ForcePlant(load_vehicle("remus100-paper")),
                                  log=lambda t: None, key=key))
         yield out
     finally:
         for s in out:
             s.close()
-
-
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _verifier() -> Verifier:

@@ -500,6 +500,7 @@ def mavproxy_passphrase_to_key(passphrase: str) -> bytes:
     return SigningModule.passphrase_to_key(None, passphrase)
 
 
+@pytest.mark.mavproxy
 def test_passphrase_key_equals_mavproxys():
     """Our key of a passphrase is MAVProxy's, computed by MAVProxy's own function, over
     seeded random printable-ASCII passphrases; and for "abc" it is the FIPS 180-2 SHA-256
@@ -516,6 +517,7 @@ def test_passphrase_key_equals_mavproxys():
             key_from_passphrase(bad)
 
 
+@pytest.mark.mavproxy
 def test_mavproxy_command_survives_mavproxys_line_parser():
     """What we tell the user to type, split as MAVProxy splits a line, gives back the
     passphrase as the third argument (mavproxy.py: shlex_quotes, then quote stripping)."""

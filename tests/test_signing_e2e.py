@@ -1,4 +1,4 @@
-"""Signed MAVLink 2 links over real loopback processes (issue 12's acceptance).
+"""Signed MAVLink 2 links over real loopback processes.
 
 auv-sim and auv-autopilot share a key file; ground stations with the key (ours,
 pymavlink's setup_signing, MAVProxy's `signing key PASSPHRASE`) command the vehicle, and
@@ -32,7 +32,6 @@ from gcs_tools.mission.files import load_items
 from gcs_tools.signing.keys import key_from_passphrase, mavproxy_command, new_key, write_key
 from tests.sitl import Gcs, free_udp_port, module_cmd, processes
 
-pytestmark = pytest.mark.sitl
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "square.yaml"
 PARAM = "LOIT_RADIUS_M"
@@ -100,6 +99,8 @@ def _quiet(gcs: Gcs, seconds: float) -> None:
         gcs.poll(0.05)
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_unsigned_commands_change_nothing_and_the_same_signed_are_accepted(tmp_path,
                                                                            key_file):
     port = free_udp_port()
@@ -142,6 +143,8 @@ def test_unsigned_commands_change_nothing_and_the_same_signed_are_accepted(tmp_p
             unsigned.close()
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(tmp_path, key_file):
     port = free_udp_port()
     with processes(*_specs(port, key_file), tmp_path=tmp_path):
@@ -191,6 +194,8 @@ def test_replayed_wrongly_signed_and_keyless_setup_signing_packets_are_ignored(t
             unsigned.close()
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_setup_signing_with_the_current_key_moves_ground_stations_to_the_new_key(
         tmp_path, key_file):
     """A key holder sends SETUP_SIGNING with a new key and switches to it (as MAVProxy's
@@ -241,6 +246,8 @@ def _north_speed(gcs: Gcs, seconds: float) -> tuple[float, float]:
     return top, x
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_an_unsigned_actuator_command_does_not_move_the_vehicle(tmp_path, key_file):
     """No autopilot: a stranger streams full thrust to the sim, unsigned, then signed."""
     port = free_udp_port()
@@ -307,6 +314,8 @@ if len(sys.argv) > 3:                  # then a new key for ground stations, and
 """
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 def test_pymavlink_setup_signing_commands_the_vehicle(tmp_path, key_file):
     """The pymavlink recipes of docs/signing.md, as their own process: sign and arm; then
     SETUP_SIGNING, switch to the new key and disarm."""
@@ -333,6 +342,8 @@ def test_pymavlink_setup_signing_commands_the_vehicle(tmp_path, key_file):
 MAVPROXY = shutil.which("mavproxy.py")
 
 
+@pytest.mark.sitl
+@pytest.mark.wallclock
 @pytest.mark.mavproxy
 @pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy not installed")
 def test_mavproxy_with_signing_key_uploads_a_mission_and_arms_and_signing_setup_rekeys(
