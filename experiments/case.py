@@ -5,13 +5,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from autopilot.control.controller import Controller
-from autopilot.control.gains import SCHEMES, ControllerConfig, KinematicGains, load_gains
+from autopilot.control.gains import (
+    SCHEMES,
+    ControllerConfig,
+    KinematicGains,
+    load_gains,
+    resolve_gains,
+)
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.model.vehicle import VehicleParams, load_vehicle
@@ -47,6 +52,9 @@ class Case:
     ``sensors``: the environment (None: still water, exact measurements).
     ``current_compensation``: the current compensation on or off in place of the gains file's
     ``kinematics.compensation`` (None: the file's, off by default).
+    ``gains``: a gains file (name or path; ``"paper"``: the paper's section-5 gains); None:
+    the file the vehicle names (:func:`autopilot.control.gains.resolve_gains`), else the
+    paper's.
     """
 
     scheme: str = "tsmc"
@@ -96,7 +104,7 @@ class Case:
 def build(case: Case) -> tuple[Plant, Controller, tuple[float, ...], VehicleParams]:
     """Plant, controller and initial state for ``case``. Raises ParameterError."""
     vehicle = load_vehicle(case.vehicle)
-    cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
+    cfg = with_compensation(load_gains(case.scheme, resolve_gains(vehicle, case.gains)),
                             case.current_compensation)
     controller = Controller(cfg, vehicle, paper_reference(case.reference), case.rate_hz)
     plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
@@ -113,6 +121,9 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
     result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
                       SupervisorSettings(case.on_law_failure), case.sensors)
     out = summarize(case, result, vehicle)
+    gains = resolve_gains(vehicle, case.gains)
+    if gains is not None:                   # the paper's runs keep their published keys
+        out["gains"] = str(gains)
     out.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                    result, controller.cfg.kinematics))
     return result, out

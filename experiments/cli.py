@@ -64,7 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "shaft and rudder, currents) first, else a force-input vehicle, or a "
                          "YAML path; its actuator interface must be the --vehicle's")
     ap.add_argument("--gains", default=None, metavar="YAML",
-                    help="YAML file overriding the paper's gains")
+                    help="gains file (name of a shipped one or a path; 'paper': the paper's "
+                         "section-5 gains); default: the file the --vehicle names, else the "
+                         "paper's")
     ap.add_argument("--initial-yaw-deg", type=float, default=None,
                     help="initial heading in degrees from north (default: "
                          + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_INITIAL_YAW_DEG.items())
@@ -99,7 +101,8 @@ def _print_summary(s: dict) -> None:
     keys = ["s1_0", "s1_reach_s", "s2_reach_s", "eu_settle_s", "ev_settle_s", "pos_settle_s",
             "final_pos_error_m", "rms_pos_error_m", "max_abs_tau_u_N", "max_abs_tau_r_Nm"]
     print(f"{s['scheme']} on {s['reference']} with disturbance {s['disturbance']} "
-          f"({s['vehicle']}, {s['rate_hz']:g} Hz): {s['message']}")
+          f"({s['vehicle']}, gains {s.get('gains', 'paper (section 5)')}, {s['rate_hz']:g} Hz): "
+          f"{s['message']}")
     for k in keys:
         v = s.get(k)
         print(f"  {k:20s} {'-' if v is None else format(v, '.6g')}")

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.control.controller import Controller
-from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains
+from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains, resolve_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.limits import GuidanceLimits, load_limits
 from autopilot.guidance.planner import MissionReference, StartState, plan_mission
@@ -256,8 +256,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     t_plan = time.perf_counter()
     ref = plan_mission(mission, start, limits)
     planning_time = time.perf_counter() - t_plan
-    cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
-                            case.current_compensation)
+    gains = resolve_gains(vehicle, case.gains)
+    cfg = with_compensation(load_gains(case.scheme, gains), case.current_compensation)
     controller = Controller(cfg, vehicle, ref, case.rate_hz)
     plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance)
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
@@ -269,6 +269,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
+    if gains is not None:
+        summary["gains"] = str(gains)
     summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics))
     summary.update(mission_metrics(mission, ref, result))
@@ -292,7 +294,8 @@ def write_outputs(run: MissionRun, csv: Path | None, plots: Path | None) -> None
 
 
 def print_summary(s: dict[str, Any]) -> None:
-    print(f"{s['scheme']} on mission {s['mission']} ({s['vehicle']}, {s['rate_hz']:g} Hz, "
+    print(f"{s['scheme']} on mission {s['mission']} ({s['vehicle']}, gains "
+          f"{s.get('gains', 'paper (section 5)')}, {s['rate_hz']:g} Hz, "
           f"{s['duration_s']:.1f} s): {s['message']}")
     for it in s["items"]:
         arr = "-" if it["arrival_s"] is None else f"{it['arrival_s']:.2f}"

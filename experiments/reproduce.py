@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from autopilot.control.gains import TERMINAL_SCHEMES, load_gains
+from autopilot.control.gains import TERMINAL_SCHEMES, load_gains, resolve_gains
 from autopilot.control.theory import ftsm_settling_time, reaching_time, tsm_settling_time
 from autopilot.model.vehicle import load_vehicle
 from experiments.case import SUPERVISION_KEYS, Case, run_case
@@ -51,7 +51,7 @@ FIG_KINDS = ("path", "states", "velocity errors", "position errors", "controls")
 def predictions(case: Case, result: RunResult, summary: dict[str, Any]) -> dict[str, Any]:
     """Appendix-A predictions for the surge channel: |S1(0)|/W1 and the settling time
     (A.4)/(A.7) from the measured eu~ at the reaching time."""
-    cfg = load_gains(case.scheme, Path(case.gains) if case.gains else None)
+    cfg = load_gains(case.scheme, resolve_gains(load_vehicle(case.vehicle), case.gains))
     g = cfg.gains
     out: dict[str, Any] = {"s1_reach_pred_s": None, "eu_int_at_reach": None, "t_s1_pred_s": None}
     if case.scheme in ("tsmc", "ftsmc", "smc") and summary["s1_0"] is not None:

@@ -10,7 +10,12 @@ vehicle (:mod:`autopilot.vehicle.core`), so the two fly the same commands:
 
    - an actuator vehicle (``VehicleParams.actuators``): shaft speed and rudder fractions by
      :func:`autopilot.control.allocation.allocate` with the nominal actuator model at the
-     measured surge speed ``u``;
+     surge speed through the water where the laws estimate the current (current
+     compensation: ``u - uc`` with the estimate the law step used,
+     :meth:`~autopilot.control.controller.Controller.water_surge_m_s`), else at the
+     measured surge speed ``u`` (over ground): rudder moment and thrust depend on the
+     water's speed past the hull, so in a current the ground speed puts the authority off by
+     ``(u_r / u)^2``;
    - a force vehicle: the forces themselves, clipped to ``tau_u_max_N`` / ``tau_r_max_Nm``
      (None: unlimited), which is what its plant applies;
 
@@ -111,8 +116,9 @@ class ControlPath:
         """One control step at sim time ``t`` (s) on the measured state ``x``.
 
         The law (under the supervisor) demands (tau_u, tau_r); they are allocated at the
-        measured surge speed ``x[3]``; the law's integrals are limited against this
-        command's saturation (module text).
+        surge speed through the water the law assumed (the measured ``x[3]`` without current
+        compensation); the law's integrals are limited against this command's saturation
+        (module text).
         """
         step = self.supervisor.step(law, t, x)
         if step.source is Source.STOPPED:
@@ -120,7 +126,7 @@ class ControlPath:
                            step)
         act = self._act
         if act is not None:
-            a = allocate(act, step.tau_u, step.tau_r, x[3])
+            a = allocate(act, step.tau_u, step.tau_r, law.water_surge_m_s(x))
             cmd = Command(a.shaft_cmd, a.rudder_cmd, a.tau_u_demand_N, a.tau_u_N,
                           a.tau_r_demand_Nm, a.tau_r_Nm, a.surge_saturation,
                           a.yaw_saturation, step)

@@ -12,6 +12,8 @@ estimate's step (the law's eu~ restarts anyway when it resumes).
 
 from __future__ import annotations
 
+from math import cos, sin
+
 from autopilot.control.allocation import Saturation, conditional_integration
 from autopilot.control.gains import ControllerConfig
 from autopilot.control.laws import LawOutput, make_law
@@ -41,6 +43,8 @@ class Controller:
         self._current_before = self.current
         self.gate = (0.0, 1.0)                  # (surge saturation, yaw gate)
         self._law = make_law(cfg, vehicle)
+        k = cfg.kinematics
+        self._compensates = k.compensation and (k.ki > 0.0 or k.kv > 0.0)
 
     def reset(self, eu_int: float | None = None) -> None:
         """Restart the integral eu~ (at ``cfg.eu_int0`` unless given). The current estimate
@@ -58,6 +62,17 @@ class Controller:
         self.eu_int = out.eu_int_next
         self.current = (out.cx_next, out.cy_next)
         return out, ref
+
+    def water_surge_m_s(self, state: State) -> float:
+        """The surge speed through the water (m/s) the last :meth:`update` assumed:
+        ``u - uc`` with the current estimate that step used, ``uc = cos(psi) cN + sin(psi)
+        cE`` (:mod:`autopilot.control.laws`); ``u`` itself without current compensation.
+        The allocation makes rudder moment and thrust at this speed."""
+        if not self._compensates:
+            return state[3]
+        cx, cy = self._current_before
+        psi = state[2]
+        return state[3] - (cos(psi) * cx + sin(psi) * cy)
 
     def limit_integral(self, surge: Saturation, yaw: Saturation = Saturation.NONE) -> None:
         """Anti-windup after the last :meth:`update`, given the saturation of the command

@@ -8,8 +8,10 @@ positive gains), so a law never runs with gains that break its derivation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
+from autopilot.model.vehicle import VehicleParams
 from autopilot.validation import (
     ParameterError,
     fail,
@@ -19,6 +21,9 @@ from autopilot.validation import (
     require_odd_ratio,
     require_positive,
 )
+
+PAPER_GAINS = "paper"
+"""The ``--gains`` value that asks for the paper's section-5 gains whatever the vehicle names."""
 
 SCHEMES = ("tsmc", "ftsmc", "ntsmc", "smc")
 TERMINAL_SCHEMES = ("tsmc", "ftsmc", "ntsmc")
@@ -235,3 +240,56 @@ def load_gains(scheme: str, path: Path | None = None) -> ControllerConfig:
                                 eu_int0=eu_int0)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
+
+
+def shipped_gains() -> list[str]:
+    """Names of the gains files shipped in ``autopilot/control`` (``gains-*.yaml``)."""
+    base = resources.files("autopilot.control")
+    return sorted(p.name[:-5] for p in base.iterdir()
+                  if p.name.startswith("gains-") and p.name.endswith(".yaml"))
+
+
+def gains_path(name_or_path: str | Path) -> Path:
+    """The file of a gains name (shipped in ``autopilot/control``, with or without
+    ``.yaml``) or path.
+
+    Raises
+    ------
+    ParameterError
+        Neither a file nor a shipped name; the message lists the shipped ones.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    stem = str(name_or_path)[:-5] if str(name_or_path).endswith(".yaml") else str(name_or_path)
+    shipped = resources.files("autopilot.control") / f"{stem}.yaml"
+    if "/" not in stem and shipped.is_file():
+        return Path(str(shipped))
+    raise ParameterError(f"{name_or_path}: no such gains file; shipped: {shipped_gains()} "
+                         f"(or '{PAPER_GAINS}' for the paper's)")
+
+
+def resolve_gains(vehicle: VehicleParams, explicit: str | Path | None = None) -> Path | None:
+    """The gains file that flies ``vehicle``: ``explicit`` if given (a name or path, or
+    ``'paper'`` for the paper's section-5 gains: None), else the file the vehicle names
+    (``VehicleParams.gains``), else None (the paper's gains).
+
+    Raises
+    ------
+    ParameterError
+        The file does not exist (the vehicle's: its name and field are named).
+    """
+    if explicit is not None:
+        return None if str(explicit) == PAPER_GAINS else gains_path(explicit)
+    if vehicle.gains is None:
+        return None
+    try:
+        return gains_path(vehicle.gains)
+    except ParameterError as exc:
+        raise ParameterError(f"vehicle {vehicle.name}: field 'gains': {exc}") from None
+
+
+def gains_label(path: Path | None) -> str:
+    """How a start line names the gains that fly: the file's stem, or 'paper' (section 5)."""
+    return PAPER_GAINS + " (section 5)" if path is None else str(path)
+

@@ -18,7 +18,8 @@ Defaults and why (REMUS 100; the vehicle files give the speed range):
   speed_max - margin] so that spline ripple never leaves the hard range; a commanded speed
   closer to an end than that is flown at the margin.
 - ``end_loiter_radius_m = 20``: larger than the 16 m the default cruise needs at
-  0.7 * accel_max; ``end_loiter_speed_m_s = None`` keeps the cruise speed in effect
+  0.7 * accel_max (:meth:`GuidanceLimits.for_vehicle`: the vehicle's smallest turn, rounded
+  up, when that is larger); ``end_loiter_speed_m_s = None`` keeps the cruise speed in effect
   (reduced to sqrt(0.7 accel_max R) if the circle is too tight for it).
 - ``knot_interval_s = 2``, ``knot_angle_rad = 0.4``: the spacing of the inserted knots (see
   the planner); dense enough that the spline follows the turn geometry to millimetres.
@@ -81,6 +82,9 @@ LIMIT_RANGES: Mapping[str, tuple[float, float, str, str]] = MappingProxyType({
 words), both ends included; the parameter table shows them for the MAVLink parameters."""
 
 
+DEFAULT_END_LOITER_RADIUS_M = 20.0
+
+
 @dataclass(frozen=True)
 class GuidanceLimits:
     """Speed, acceleration and loiter settings of the mission planner.
@@ -124,7 +128,7 @@ class GuidanceLimits:
     normal_share: float = 0.7
     tangential_share: float = 0.5
     speed_margin_m_s: float = 0.05
-    end_loiter_radius_m: float = 20.0
+    end_loiter_radius_m: float = 20.0     # DEFAULT_END_LOITER_RADIUS_M
     end_loiter_speed_m_s: float | None = None
     end_loiter_clockwise: bool = True
     knot_interval_s: float = 2.0
@@ -202,16 +206,24 @@ class GuidanceLimits:
         """Limits with the speed range and smallest turn of ``vehicle`` (overridable) and
         the defaults.
 
-        The cruise speed defaults to 1.5 m/s clipped into the vehicle's range. A range
-        wider than the vehicle's, or a tighter smallest turn, is refused.
+        The cruise speed defaults to the vehicle's (``VehicleParams.cruise_speed_m_s``, the
+        speed its nominal was fitted about) or 1.5 m/s, clipped into the vehicle's range; the
+        end-loiter radius to 20 m, or the vehicle's smallest turn rounded up to the metre
+        when that is larger. A range wider than the vehicle's, or a tighter smallest turn,
+        is refused.
         """
         base: dict[str, Any] = {"speed_min_m_s": vehicle.speed_min_m_s,
                                 "speed_max_m_s": vehicle.speed_max_m_s,
                                 "turn_radius_min_m": vehicle.turn_radius_min_m}
         base.update(overrides)
         if "cruise_speed_m_s" not in overrides:
-            base["cruise_speed_m_s"] = min(max(1.5, base["speed_min_m_s"]),
+            cruise = 1.5 if vehicle.cruise_speed_m_s is None else vehicle.cruise_speed_m_s
+            base["cruise_speed_m_s"] = min(max(cruise, base["speed_min_m_s"]),
                                            base["speed_max_m_s"])
+        r_min = base["turn_radius_min_m"]
+        if "end_loiter_radius_m" not in overrides and r_min > DEFAULT_END_LOITER_RADIUS_M:
+            # the default end loiter is no tighter than the vehicle can turn
+            base["end_loiter_radius_m"] = float(math.ceil(r_min))
         limits = cls(**base)
         if limits.speed_min_m_s < vehicle.speed_min_m_s or \
                 limits.speed_max_m_s > vehicle.speed_max_m_s:

@@ -39,6 +39,20 @@ from autopilot.validation import fail, require_finite, require_positive
 RUDDER_MAX_DEG_LIMIT = 45.0
 
 
+def forward_thrust_N(k, kn, ku, n_rps, u_a):
+    """Forward thrust ``k n (Kn n + Ku u_a)`` (N) of the module text (n > 0), the one formula
+    :meth:`ActuatorParams.thrust_N` uses; plain arithmetic, so it also takes numpy arrays
+    (the identification's batched simulation, :mod:`experiments.identify.fit`).
+    ``k = 1 - t``, shaft speed ``n_rps`` (rev/s), advance speed ``u_a`` (m/s)."""
+    return k * n_rps * (kn * n_rps + ku * u_a)
+
+
+def rudder_moment(n_delta, u_m_s, delta_rad):
+    """Yaw moment ``N_delta u^2 delta`` (N m), the one formula of
+    :meth:`ActuatorParams.rudder_moment_Nm`; plain arithmetic (floats or numpy arrays)."""
+    return n_delta * u_m_s * u_m_s * delta_rad
+
+
 @dataclass(frozen=True)
 class ActuatorParams:
     """Rudder and propeller of a vehicle, as the allocation needs them.
@@ -117,13 +131,13 @@ class ActuatorParams:
         """Thrust (N) at shaft speed ``n_rps`` (rev/s) and surge speed ``u_m_s`` (module eq.)."""
         k = 1.0 - self.thrust_deduction
         if n_rps > 0.0:
-            u_a = self.advance_speed_m_s(u_m_s)
-            return k * n_rps * (self.thrust_Kn_N_s2 * n_rps + self.thrust_Ku_N_s2_m * u_a)
+            return forward_thrust_N(k, self.thrust_Kn_N_s2, self.thrust_Ku_N_s2_m, n_rps,
+                                    self.advance_speed_m_s(u_m_s))
         return k * self.thrust_Kn_N_s2 * n_rps * -n_rps if n_rps < 0.0 else 0.0
 
     def rudder_moment_Nm(self, delta_rad: float, u_m_s: float) -> float:
         """Yaw moment ``N_delta u^2 delta`` (N m) of rudder angle ``delta_rad`` (rad)."""
-        return self.rudder_N_delta_kg_rad * u_m_s * u_m_s * delta_rad
+        return rudder_moment(self.rudder_N_delta_kg_rad, u_m_s, delta_rad)
 
 
-__all__ = ["RUDDER_MAX_DEG_LIMIT", "ActuatorParams"]
+__all__ = ["RUDDER_MAX_DEG_LIMIT", "ActuatorParams", "forward_thrust_N", "rudder_moment"]

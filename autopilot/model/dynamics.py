@@ -7,19 +7,47 @@ is the controller's nominal model and the simulator's truth model.
 
 Plain floats and tuples are used on purpose: the functions run several hundred thousand
 times per simulated minute, and scalar ``math`` is several times faster than NumPy here.
+:func:`body_accelerations` is plain arithmetic on its arguments, so the same function also
+evaluates eq. (2) on numpy arrays of states and coefficients at once (the identification's
+batched output-error simulation, :mod:`experiments.identify.fit`): it reads only the
+:class:`Coefficients` of its parameter object.
 """
 
 from __future__ import annotations
 
 from math import cos, sin
+from typing import Protocol
 
 from autopilot.model.vehicle import VehicleParams
 
 State = tuple[float, float, float, float, float, float]
 
 
+class Coefficients(Protocol):
+    """What eq. (2) reads of a model (:class:`VehicleParams` has them all)."""
+
+    @property
+    def M1(self) -> float: ...
+    @property
+    def M2(self) -> float: ...
+    @property
+    def M3(self) -> float: ...
+    @property
+    def Xu_kg_s(self) -> float: ...
+    @property
+    def Yv_kg_s(self) -> float: ...
+    @property
+    def Nr_kg_m2_s(self) -> float: ...
+    @property
+    def a12(self) -> float: ...
+    @property
+    def a13(self) -> float: ...
+    @property
+    def a23(self) -> float: ...
+
+
 def body_accelerations(
-    u: float, v: float, r: float, tau_u: float, tau_r: float, p: VehicleParams
+    u: float, v: float, r: float, tau_u: float, tau_r: float, p: Coefficients
 ) -> tuple[float, float, float]:
     """Body accelerations ``(u', v', r')`` of paper eq. (2).
 
