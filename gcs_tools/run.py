@@ -108,12 +108,14 @@ def _announce_live(live: Child, timeout_s: float = 10.0) -> None:
 
 def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter_laps: float,
             timeout_s: float, pin: bool, pace: float | None = None,
-            live_port: int | None = None, key_file: Path | None = None) -> Path:
+            live_port: int | None = None, key_file: Path | None = None,
+            gains: str | None = None) -> Path:
     """Fly ``mission_path`` with ``scheme`` in lockstep (at most ``pace`` x real time if
     given); returns the MCAP file. With ``live_port`` an ``auv-gcs live`` serves the run on
     ws://127.0.0.1:<live_port> (0: a free port, printed). Every process signs with the key
     in ``key_file``, or without one with a fresh key written for this run (mode 0600, in
-    the logs directory) and removed at its end."""
+    the logs directory) and removed at its end. ``gains``: the autopilot's ``--gains``
+    (None: the vehicle's own gains file, else the paper's)."""
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
@@ -161,7 +163,8 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
             children.append(_start(f"{stem}-autopilot",
                                    ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}",
                                     "--scheme", scheme, "--vehicle", vehicle, "--quiet",
-                                    "--state-dir", str(state_dir), *cpu, *signing],
+                                    "--state-dir", str(state_dir), *cpu, *signing,
+                                    *(["--gains", gains] if gains is not None else [])],
                                    log_dir))
             if link.wait_vehicle(15) is None:
                 raise RunError(f"{scheme}: the autopilot did not come up:\n"
@@ -243,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scheme", default=",".join(TERMINAL_SCHEMES),
                     help="comma-separated laws (default tsmc,ftsmc,ntsmc)")
     ap.add_argument("--vehicle", default="remus100-paper", help="vehicle name or YAML path")
+    ap.add_argument("--gains", default=None, metavar="YAML",
+                    help="the autopilot's gains file (a shipped name or a path; 'paper': the "
+                         "paper's section-5 gains); default: the file the vehicle names, else "
+                         "the paper's")
     ap.add_argument("--out", type=Path, default=Path("out/run"),
                     help="directory for MCAP files, plots and logs (default out/run)")
     ap.add_argument("--loiter-laps", type=float, default=1.0,
@@ -276,16 +283,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-run: error: --scheme: expected a comma-separated list of {list(SCHEMES)}, "
               f"got {args.scheme!r}", file=sys.stderr)
         return 2
+    from autopilot.control.gains import gains_label, resolve_gains
     from autopilot.link.signing import KeyFileError, load_key
+    from autopilot.model.vehicle import load_vehicle
     from autopilot.validation import ParameterError
     from experiments.mission_run import resolve_mission_path
     try:
         mission_path = resolve_mission_path(args.mission)
         if args.signing_key is not None:
             load_key(args.signing_key)        # refused now, not in the first child
+        gains = gains_label(resolve_gains(load_vehicle(args.vehicle), args.gains))
     except (ParameterError, KeyFileError) as exc:
         print(f"auv-run: error: {exc}", file=sys.stderr)
         return 2
+    print(f"auv-run: {mission_path.name} on {args.vehicle} with {', '.join(schemes)}, gains "
+          f"{gains}", file=sys.stderr, flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
 
     def _terminate(signum, frame):
@@ -297,7 +309,8 @@ def main(argv: list[str] | None = None) -> int:
         for scheme in schemes:
             files.append(fly_one(mission_path, scheme, args.out, args.vehicle, args.loiter_laps,
                                  args.timeout, not args.no_pin, pace=args.pace,
-                                 live_port=args.live, key_file=args.signing_key))
+                                 live_port=args.live, key_file=args.signing_key,
+                                 gains=args.gains))
     except KeyboardInterrupt:
         print("\nauv-run: interrupted; every process was stopped", file=sys.stderr)
         return 130

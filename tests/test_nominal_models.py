@@ -1,5 +1,9 @@
 """The nominal vehicles for the laws: fits recomputed from the truth coefficients, actuators.
 
+The Prestero nominal remus100-prestero-2001 is derived by hand (its YAML); the Fossen nominal
+is identified by auv-identify (tests/test_identify.py checks the identification), so here
+only its inertia, limits and thrust map are checked against the primary source.
+
 The coefficient tables below are copied from the primary sources (Prestero 2001 tables;
 Fossen's PythonVehicleSimulator remus100.py and gnc.py), not from the YAML files; every
 fitted number is recomputed here by its own route (the steady turn with scipy's root finder,
@@ -206,35 +210,48 @@ def test_fossen_inertia_recomputed(fossen):
                                rtol=0.01)
 
 
-def test_fossen_fit_recomputed(fossen):
+def test_fossen_nominal_is_identified_from_the_shipped_truth(fossen):
+    # The shipped Fossen nominal is auv-identify's output (tests/test_identify.py checks the
+    # fit itself): made from today's truth file, its coupling terms its own, not the
+    # inertias' (a12 = Y_vdot - X_udot = -28.6 kg would be the Munk moment Fossen removed).
+    import hashlib
+    from pathlib import Path
+
+    truth = Path(__file__).resolve().parents[1] / "sim" / "vehicles" / "remus100-fossen-2021.yaml"
+    ident = fossen.identification
+    assert ident["plant"] == "remus100-fossen-2021"
+    assert ident["plant_sha256"] == hashlib.sha256(truth.read_bytes()).hexdigest()
+    m, iz, xud, yvd, nrd = fossen_inertia()
+    assert fossen.a12 != pytest.approx(yvd - xud, rel=0.5)
+    assert fossen.gains == "gains-remus100-fossen-2021"
+    # Its full-rudder steady turn at 1.5 m/s (the linear model at constant u) against the
+    # truth's from the primary source's coefficients (R = 19.35 m): the fit achieves 0.2 %.
     v, r = steady_turn(fossen_sway_yaw, math.radians(FOSSEN["dr_max_deg"]), [0.0, 0.05])
-    assert v < 0 < r      # Fossen: positive rudder turns to starboard
-    y, n = fossen_damping(v, r, U0)
-    np.testing.assert_allclose(
-        [fossen.Xu_kg_s, fossen.Yv_kg_s, fossen.Nr_kg_m2_s],
-        [fossen_surge_drag(U0) / U0, y / v, n / r], rtol=RTOL)
-    assert U0 / r == pytest.approx(19.348, abs=0.001)
+    act = fossen.actuators
+    p = fossen
+    a = np.array([[p.Yv_kg_s, p.a13 * U0], [p.a12 * U0, p.Nr_kg_m2_s]])
+    _, r_model = np.linalg.solve(a, [0.0, -act.rudder_moment_Nm(act.rudder_max_rad, U0)])
+    assert U0 / r_model == pytest.approx(U0 / r, rel=0.01)
 
 
 def test_fossen_actuators(fossen):
     act = fossen.actuators
     f = FOSSEN
+    # measured by auv-identify: the limits are the truth's
     assert act.rudder_max_deg == f["dr_max_deg"]
-    n_delta = 0.5 * f["rho"] * 2 * f["S_fin"] * f["CL_delta"] * (f["L"] / 2)
-    assert act.rudder_N_delta_kg_rad == pytest.approx(n_delta, rel=RTOL)
-    # N = x_r Y_rudder: the file's moment is the truth's at v = 0.
-    for u, dr in ((0.7, 0.1), (1.5, -0.2)):
-        assert act.rudder_moment_Nm(dr, u) == pytest.approx(
-            -f["L"] / 2 * fossen_rudder_y(0.0, u, dr), rel=RTOL)
-    assert (act.thrust_deduction, act.wake_fraction) == (f["t"], f["w"])
     assert act.shaft_speed_max_rpm == f["n_max_rpm"]
-    for n_rps, u in ((25.0, 2.0), (10.0, 0.5), (3.0, 1.5), (20.0, 0.0)):
-        assert act.thrust_N(n_rps, u) == pytest.approx(fossen_thrust(n_rps, u), rel=RTOL)
-    # Top speed at 1525 rpm: the REMUS 100's 2.5 m/s (Allen et al. 2000), within 3 %.
+    assert act.reverse_allowed is False
+    # Top speed at 1525 rpm: the REMUS 100's 2.5 m/s (Allen et al. 2000), within 3 %; the
+    # nominal's speed range stays below it.
     n_max = f["n_max_rpm"] / 60
     top = brentq(lambda u: fossen_thrust(n_max, u) + fossen_surge_drag(u), 0.5, 5.0)
     assert top == pytest.approx(2.5, rel=0.03)
     assert fossen.speed_max_m_s <= top
+    # its thrust map holds the truth's steady speed at 85 % of the shaft limit within 1 %
+    n = 0.85 * n_max
+    u_truth = brentq(lambda u: fossen_thrust(n, u) + fossen_surge_drag(u), 0.5, 5.0)
+    u_model = brentq(lambda u: act.thrust_N(n, u) + fossen.Xu_kg_s * u, 0.5, 5.0)
+    assert u_model == pytest.approx(u_truth, rel=0.01)
 
 
 # --- loading ----------------------------------------------------------------------------

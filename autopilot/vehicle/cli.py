@@ -24,7 +24,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.control.gains import SCHEMES, load_gains
+from autopilot.control.gains import SCHEMES, gains_label, load_gains, resolve_gains
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
 from autopilot.link.signing import KeyFileError, load_key, setup_signing_key
@@ -48,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "accept only messages signed with it (docs/signing.md)")
     ap.add_argument("--vehicle", default="remus100-paper",
                     help="nominal model: vehicle name or YAML path")
-    ap.add_argument("--gains", type=Path, default=None, metavar="YAML",
-                    help="gains overriding the paper's (same format as auv-experiment)")
+    ap.add_argument("--gains", default=None, metavar="YAML",
+                    help="gains file (a shipped name or a path; 'paper': the paper's section-5 "
+                         "gains; same format as auv-experiment); default: the file the "
+                         "--vehicle names, else the paper's")
     ap.add_argument("--rate-hz", type=float, default=200.0, help="control rate (default 200)")
     ap.add_argument("--telem-rate-hz", type=float, default=10.0,
                     help="ground-station telemetry rate (default 10)")
@@ -84,7 +86,8 @@ def build_core(args, send, log, send_hil: HilSender | None = None,
     """Settings, nominal model and mission service from the command line; raises
     ParameterError."""
     vehicle = load_vehicle(args.vehicle)
-    laws = {s: load_gains(s, args.gains) for s in SCHEMES}
+    gains = resolve_gains(vehicle, args.gains)
+    laws = {s: load_gains(s, gains) for s in SCHEMES}
     missions = MissionService.default(vehicle)
     settings = AutopilotSettings(
         scheme=args.scheme, laws=laws, rate_hz=args.rate_hz, telem_rate_hz=args.telem_rate_hz,
@@ -213,8 +216,9 @@ def main(argv: list[str] | None = None) -> int:
         running = False
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    log(f"{args.scheme} on {args.vehicle}: joining {host}:{port} from 127.0.0.1:{link.local_port}"
-        + (", signed" if key is not None else ""))
+    gains = gains_label(resolve_gains(load_vehicle(args.vehicle), args.gains))
+    log(f"{args.scheme} on {args.vehicle}, gains {gains}: joining "
+        f"{host}:{port} from 127.0.0.1:{link.local_port}" + (", signed" if key is not None else ""))
     mono = time.monotonic
     spin_s, spin = args.spin_us * 1e-6, 0.0
     last_state = -1.0

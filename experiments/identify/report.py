@@ -29,6 +29,7 @@ import numpy as np  # noqa: E402
 from experiments.identify.manoeuvres import Record  # noqa: E402
 from experiments.identify.nominal import Replay, replay  # noqa: E402
 from experiments.identify.run import Identification  # noqa: E402
+from experiments.identify.vehicle_yaml import display_path  # noqa: E402
 
 DEPART_RADIUS = 0.05
 DEPART_OVERSHOOT_DEG = 2.0
@@ -109,7 +110,8 @@ def markdown(idn: Identification, command: str) -> str:
              f"`{command}` ({idn.timing_s.get('total_s', 0.0):.1f} s: flying "
              f"{idn.timing_s.get('fly_s', 0.0):.1f} s, fit {idn.timing_s.get('fit_s', 0.0):.1f}"
              f" s, validation {idn.timing_s.get('validate_s', 0.0):.1f} s)", "",
-             f"Plant file `{info.path}`, SHA-256 `{info.sha256}`; interface {info.interface}; "
+             f"Plant file `{display_path(info.path)}`, SHA-256 `{info.sha256}`; interface "
+             f"{info.interface}; "
              f"fit speed {u0:g} m/s; speed range {lo:g} .. {hi:g} m/s; smallest turn radius "
              f"{v.turn_radius_min_m:g} m (truth's steady radius at "
              f"{idn.turn_radius['reserve_rudder_deg']:.3g} deg: "

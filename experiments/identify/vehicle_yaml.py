@@ -8,11 +8,13 @@ fitted products and the values the data could not determine with the reason for 
 
 from __future__ import annotations
 
-import math
+import textwrap
+from pathlib import Path
 from typing import Any
 
 import yaml
 
+import sim
 from experiments.identify.run import (
     SPEED_MAX_FORCE,
     SPEED_MAX_SHAFT,
@@ -21,6 +23,19 @@ from experiments.identify.run import (
     TURN_RESERVE,
     Identification,
 )
+
+ROOT = Path(sim.__file__).resolve().parents[1]
+
+
+def display_path(path: Path | None) -> str | None:
+    """``path`` relative to the project's root when it lies inside it (the shipped files),
+    else as given."""
+    if path is None:
+        return None
+    try:
+        return Path(path).resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return str(path)
 
 
 def _g(x: float) -> float:
@@ -50,7 +65,7 @@ def identification_section(idn: Identification, command: str) -> dict[str, Any]:
         "tool": "auv-identify",
         "command": command,
         "plant": info.name,
-        "plant_file": str(info.path) if info.path is not None else None,
+        "plant_file": display_path(info.path),
         "plant_sha256": info.sha256,
         "speed_m_s": _g(idn.speeds[1]),
         "method": "output-error least squares (scipy.optimize.least_squares, trust region) "
@@ -95,7 +110,8 @@ def to_yaml(idn: Identification, command: str) -> str:
     lines = [
         f"# Nominal model of {info.name} for the laws: eq. (2) identified from the plant by "
         "manoeuvres",
-        f"# ({command}; plant file {info.path}, SHA-256 {info.sha256[:16]}...).",
+        f"# ({command}; plant file {display_path(info.path)}, SHA-256 "
+        f"{info.sha256[:16]}...).",
         f"# Fitted about {idn.speeds[1]:g} m/s by output-error least squares: surge on the "
         f"speed steps within {SURGE_BAND[0]:g} .. {SURGE_BAND[1]:g} x that speed and the "
         "full-rudder turning circle,",
@@ -160,14 +176,25 @@ def to_yaml(idn: Identification, command: str) -> str:
         body, sort_keys=False, default_flow_style=False, width=100)
     if act_lines:
         text = text.replace("actuators:\n", "\n".join(act_lines) + "\nactuators:\n", 1)
-    text += "# How it was made (not used by the laws):\n" + yaml.safe_dump(
-        {"identification": identification_section(idn, command)}, sort_keys=False,
-        default_flow_style=None, width=100)
+    return text + "# How it was made (not used by the laws):\n" + _section_text(
+        identification_section(idn, command))
+
+
+def _flow(value: Any) -> str:
+    return yaml.safe_dump(value, default_flow_style=True, width=1 << 20, sort_keys=False).strip()
+
+
+def _section_text(sec: dict[str, Any]) -> str:
+    """The identification mapping: scalars and texts in block style, the fitted products,
+    the units and each manoeuvre on one line."""
+    flow_keys = ("fitted", "residual_units", "manoeuvres")
+    head = {k: v for k, v in sec.items() if k not in flow_keys}
+    text = "identification:\n" + textwrap.indent(
+        yaml.safe_dump(head, sort_keys=False, default_flow_style=False, width=96), "  ")
+    text += f"  fitted: {_flow(sec['fitted'])}\n"
+    text += f"  residual_units: {_flow(sec['residual_units'])}\n"
+    text += "  manoeuvres:\n" + "".join(f"  - {_flow(m)}\n" for m in sec["manoeuvres"])
     return text
-
-
-def finite(x: float | None) -> bool:
-    return x is not None and math.isfinite(x)
 
 
 __all__ = ["identification_section", "to_yaml"]

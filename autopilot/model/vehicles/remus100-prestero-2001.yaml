@@ -74,6 +74,9 @@ tau_r_max_Nm: null
 speed_min_m_s: 0.2
 speed_max_m_s: 1.35
 turn_radius_min_m: 8.0
+# The gains that fly this vehicle (used unless --gains is given; how they were chosen is in
+# the file). An identified nominal of the same truth: remus100-prestero-2001-identified.yaml.
+gains: gains-remus100-prestero-2001
 actuators:
   # Prestero's rudder limit and N_uudr: his positive rudder angle gives a negative yaw
   # moment. Authority |N_uudr| u^2 dr_max = 0.365 / 1.460 / 3.285 N m at 0.5 / 1.0 / 1.5 m/s.
