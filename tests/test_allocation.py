@@ -190,7 +190,8 @@ def test_reverse_disallowed_and_allowed():
     # Without reverse the propeller brakes down to the vertex of its quadratic; with it,
     # down to (1 - t) Kn n_max^2 astern.
     assert lo_fwd == pytest.approx(thrust_bounds(fwd, u)[0], rel=1e-12) and lo_fwd < 0
-    assert lo_rev == pytest.approx(-(0.9 * fwd.thrust_Kn_N_s2 * (1525 / 60) ** 2), rel=1e-12)
+    assert lo_rev == pytest.approx(-((1 - fwd.thrust_deduction) * fwd.thrust_Kn_N_s2
+                                     * (fwd.shaft_speed_max_rpm / 60) ** 2), rel=1e-12)
     out = allocate(fwd, -20.0, 0.0, u)
     assert out.shaft_cmd > 0 and out.surge_saturation == Saturation.LOW
     out = allocate(rev, -20.0, 0.0, u)

@@ -34,6 +34,7 @@ from experiments.identify.vehicle_yaml import display_path  # noqa: E402
 DEPART_RADIUS = 0.05
 DEPART_OVERSHOOT_DEG = 2.0
 DEPART_PSI_DEG = 10.0
+PLOT_POINTS = 1500
 
 
 def _slug(name: str) -> str:
@@ -48,12 +49,14 @@ def plot_record(rec: Record, rp: Replay, flown: Record | None, path: Path) -> Pa
     """Speed, sway, yaw rate and heading of truth and replayed model; the paths of truth
     and of the model flying the manoeuvre."""
     has_path = flown is not None
+    k = max(1, rec.n // PLOT_POINTS)        # long records: every k-th sample
     fig, axes = plt.subplots(2, 3 if has_path else 2, figsize=(13 if has_path else 9, 6.4))
     ax = axes.ravel()
-    t = rec.t
-    series = [("u (m/s)", rec.u, rp.states[:, 3]), ("v (m/s)", rec.v, rp.states[:, 4]),
-              ("r (deg/s)", np.degrees(rec.r), np.degrees(rp.states[:, 5])),
-              ("heading (deg)", np.degrees(rec.psi), np.degrees(rp.states[:, 2]))]
+    t = rec.t[::k]
+    st = rp.states[::k]
+    series = [("u (m/s)", rec.u[::k], st[:, 3]), ("v (m/s)", rec.v[::k], st[:, 4]),
+              ("r (deg/s)", np.degrees(rec.r[::k]), np.degrees(st[:, 5])),
+              ("heading (deg)", np.degrees(rec.psi[::k]), np.degrees(st[:, 2]))]
     slots = [0, 1, 3, 4] if has_path else [0, 1, 2, 3]
     for slot, (label, truth, model) in zip(slots, series, strict=True):
         ax[slot].plot(t, truth, "k-", lw=1.6, label="truth")
@@ -67,8 +70,9 @@ def plot_record(rec: Record, rp: Replay, flown: Record | None, path: Path) -> Pa
         for slot in (2, 5):
             ax[slot].axis("off")
         pa = fig.add_subplot(1, 3, 3)
-        pa.plot(rec.y, rec.x, "k-", lw=1.6, label="truth")
-        pa.plot(flown.y, flown.x, "C0-.", lw=1.3, label="model flying it")
+        j = max(1, flown.n // PLOT_POINTS)
+        pa.plot(rec.y[::k], rec.x[::k], "k-", lw=1.6, label="truth")
+        pa.plot(flown.y[::j], flown.x[::j], "C0-.", lw=1.3, label="model flying it")
         pa.set_aspect("equal", adjustable="datalim")
         pa.set_xlabel("east (m)")
         pa.set_ylabel("north (m)")
