@@ -40,7 +40,7 @@ from autopilot.control.controller import Controller
 from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains, resolve_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.limits import GuidanceLimits, load_limits
-from autopilot.guidance.planner import MissionReference, StartState, plan_mission
+from autopilot.guidance.planner import GuidanceError, MissionReference, StartState, plan_mission
 from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
 from autopilot.model.vehicle import VehicleParams, load_vehicle
 from autopilot.validation import ParameterError
@@ -400,7 +400,8 @@ def actuator_table(vehicle: str, plant: str | None = None, gains: str | None = N
     (the gains file's ``ki``, ``kv``). Columns: items reached, the law's failures, tracking,
     straight-leg and all-leg cross-track, share of control steps saturated per channel, rudder
     activity, mission time (definitions: :func:`mission_metrics`,
-    :func:`experiments.case.environment_summary`)."""
+    :func:`experiments.case.environment_summary`). A mission the guidance refuses for the
+    vehicle (e.g. a loiter tighter than its smallest turn) is a row saying why."""
     conditions: list[tuple[str, CurrentParams | None, bool | None]] = [
         ("still water", None, None)]
     if current is not None:
@@ -414,9 +415,14 @@ def actuator_table(vehicle: str, plant: str | None = None, gains: str | None = N
             for scheme in schemes:
                 if progress is not None:
                     progress(f"{title}: {name} {scheme}")
-                run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle, plant=plant,
-                                              gains=gains, current=cur, current_compensation=on,
-                                              guidance=guidance))
+                try:
+                    run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle,
+                                                  plant=plant, gains=gains, current=cur,
+                                                  current_compensation=on, guidance=guidance))
+                except GuidanceError as exc:      # refused before flying: say why
+                    lines.append(f"| {name} | {scheme} | refused before flying: {exc} |"
+                                 + " |" * 7)
+                    continue
                 lines.append(actuator_row(name, scheme, run.summary))
     return "\n".join(lines)
 

@@ -101,19 +101,43 @@ def test_truth_full_rudder_turn_within_5_percent_prestero(prestero):
     plant = ActuatorPlant(load_truth("remus100-prestero-2001"))
     truth = turn_radius_m(plant, u0, plant.truth.rudder.limit_deg)
     model = model_turn_radius_m(prestero.vehicle, u0)
-    # achieved 0.1 % (6.04 m both); the issue's bound 5 %
-    assert model == pytest.approx(truth, rel=0.05)
+    # achieved 0.1 % (6.04 m both) plus margin; the bound asked for is 5 %
     assert model == pytest.approx(truth, rel=0.01)
 
 
+@pytest.fixture(scope="module")
+def fossen():
+    return identify(Settings("remus100-fossen-2021", name="remus100-fossen-2021",
+                             gains="gains-remus100-fossen-2021"))
+
+
 @pytest.mark.slow
-def test_truth_full_rudder_turn_within_5_percent_fossen():
-    idn = identify(Settings("remus100-fossen-2021"))
+def test_truth_full_rudder_turn_within_5_percent_fossen(fossen):
+    idn = fossen
     u0 = idn.speeds[1]
     plant = ActuatorPlant(load_truth("remus100-fossen-2021"))
     truth = turn_radius_m(plant, u0, plant.truth.rudder.limit_deg)
     model = model_turn_radius_m(idn.vehicle, u0)
-    assert model == pytest.approx(truth, rel=0.01)     # achieved 0.1 % (19.6 m)
+    assert model == pytest.approx(truth, rel=0.01)     # achieved 0.2 % (19.6 m)
+
+
+@pytest.mark.slow
+def test_the_shipped_nominals_are_what_auv_identify_writes(fossen, prestero):
+    """remus100-fossen-2021 and remus100-prestero-2001-identified are auv-identify's output
+    for today's truth files (the YAML rounds to 6 digits)."""
+    for idn, name in ((fossen, "remus100-fossen-2021"),
+                      (prestero, "remus100-prestero-2001-identified")):
+        shipped = load_vehicle(name)
+        fresh = idn.vehicle
+        for key, value in combinations(fresh).items():
+            assert combinations(shipped)[key] == pytest.approx(value, rel=1e-5), (name, key)
+        for f in ("rudder_N_delta_kg_rad", "thrust_Kn_N_s2", "thrust_Ku_N_s2_m",
+                  "rudder_max_deg", "shaft_speed_max_rpm"):
+            assert getattr(shipped.actuators, f) == pytest.approx(
+                getattr(fresh.actuators, f), rel=1e-5), (name, f)
+        assert (shipped.speed_min_m_s, shipped.speed_max_m_s, shipped.turn_radius_min_m) == (
+            fresh.speed_min_m_s, fresh.speed_max_m_s, fresh.turn_radius_min_m)
+        assert shipped.identification["plant_sha256"] == idn.info.sha256
 
 
 def test_report_gives_every_manoeuvre_and_where_the_fit_departs(prestero, tmp_path):

@@ -100,7 +100,7 @@ class NominalPlant:
             k2 = self._f(tuple(a + 0.5 * h * b for a, b in zip(x, k1, strict=True)), dc, nc)
             k3 = self._f(tuple(a + 0.5 * h * b for a, b in zip(x, k2, strict=True)), dc, nc)
             k4 = self._f(tuple(a + h * b for a, b in zip(x, k3, strict=True)), dc, nc)
-            x = tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)    # type: ignore[assignment]
+            x = tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)
                       for a, b, c, d, e in zip(x, k1, k2, k3, k4, strict=True))
         return x
 

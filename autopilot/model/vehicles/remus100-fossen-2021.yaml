@@ -1,5 +1,5 @@
 # Nominal model of remus100-fossen-2021 for the laws: eq. (2) identified from the plant by manoeuvres
-# (auv-identify remus100-fossen-2021 --name remus100-fossen-2021 --gains gains-remus100-fossen-2021 --out autopilot/model/vehicles/remus100-fossen-2021.yaml --report /tmp/ident/rep-fossen; plant file sim/vehicles/remus100-fossen-2021.yaml, SHA-256 e5826d67dc182428...).
+# (auv-identify remus100-fossen-2021 --name remus100-fossen-2021 --gains gains-remus100-fossen-2021 --out autopilot/model/vehicles/remus100-fossen-2021.yaml; plant file sim/vehicles/remus100-fossen-2021.yaml, SHA-256 e5826d67dc182428...).
 # Fitted about 1.5 m/s by output-error least squares: surge on the speed steps within 0.6 .. 1.4 x that speed and the full-rudder turning circle,
 # sway and yaw on the full-rudder turning circle at that speed; the other manoeuvres validate (identification.manoeuvres:
 # rms and max errors of the whole model replayed with each record's inputs, and the IMO figures of truth and model).
@@ -51,7 +51,7 @@ actuators:
 identification:
   tool: auv-identify
   command: auv-identify remus100-fossen-2021 --name remus100-fossen-2021 --gains gains-remus100-fossen-2021
-    --out autopilot/model/vehicles/remus100-fossen-2021.yaml --report /tmp/ident/rep-fossen
+    --out autopilot/model/vehicles/remus100-fossen-2021.yaml
   plant: remus100-fossen-2021
   plant_file: sim/vehicles/remus100-fossen-2021.yaml
   plant_sha256: e5826d67dc1824282ce9d461f838b5a3f5d4d4065663038e89e8e0823bc360c3

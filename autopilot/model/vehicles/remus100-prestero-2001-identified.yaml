@@ -1,5 +1,5 @@
 # Nominal model of remus100-prestero-2001 for the laws: eq. (2) identified from the plant by manoeuvres
-# (auv-identify remus100-prestero-2001 --name remus100-prestero-2001-identified --gains gains-remus100-prestero-2001 --out autopilot/model/vehicles/remus100-prestero-2001-identified.yaml --report /tmp/ident/rep-prestero; plant file sim/vehicles/remus100-prestero-2001.yaml, SHA-256 7c84cf1fe66c8ad1...).
+# (auv-identify remus100-prestero-2001 --name remus100-prestero-2001-identified --gains gains-remus100-prestero-2001 --out autopilot/model/vehicles/remus100-prestero-2001-identified.yaml; plant file sim/vehicles/remus100-prestero-2001.yaml, SHA-256 7c84cf1fe66c8ad1...).
 # Fitted about 1.282 m/s by output-error least squares: surge on the speed steps within 0.6 .. 1.4 x that speed and the full-rudder turning circle,
 # sway and yaw on the full-rudder turning circle at that speed; the other manoeuvres validate (identification.manoeuvres:
 # rms and max errors of the whole model replayed with each record's inputs, and the IMO figures of truth and model).
@@ -51,7 +51,7 @@ actuators:
 identification:
   tool: auv-identify
   command: auv-identify remus100-prestero-2001 --name remus100-prestero-2001-identified --gains gains-remus100-prestero-2001
-    --out autopilot/model/vehicles/remus100-prestero-2001-identified.yaml --report /tmp/ident/rep-prestero
+    --out autopilot/model/vehicles/remus100-prestero-2001-identified.yaml
   plant: remus100-prestero-2001
   plant_file: sim/vehicles/remus100-prestero-2001.yaml
   plant_sha256: 7c84cf1fe66c8ad13d1fb51b862ee8b89249409245d48bc2f5ba29b58c051a14
