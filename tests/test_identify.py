@@ -53,7 +53,7 @@ def test_paper_recovers_every_combination_the_laws_use(paper):
     truth = combinations(PAPER)
     fitted = combinations(paper.vehicle)
     for key, value in truth.items():
-        # achieved 5e-4 (see the module text); the bound is 1 %
+        # achieved 5e-4 (see the module text) plus margin; the bound asked for is 1 %
         assert fitted[key] == pytest.approx(value, rel=2e-3), key
         assert paper.products[key] == pytest.approx(value, rel=2e-3), key
 

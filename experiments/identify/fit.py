@@ -283,6 +283,11 @@ class ChannelFit:
 
 
 def _bounds(names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the parameters: damping < 0, Kn, N_delta (wire sign), M1, M3 > 0, Ku <= 0,
+    and ``M2A13_MIN <= M2 a13 <= 0``: the yaw laws divide by ``M3 (M2 a13 u + ud)``, which
+    must stay positive near ``ud = u`` (with -0.6 it is at least 0.4 ud there). Unbounded,
+    the fit takes a13 for what eq. (2)'s sway cannot hold (the rudder's sway force, the
+    cross-flow drag): -1.26 on Prestero's truth, -0.89 on Fossen's."""
     lo = np.full(len(names), -np.inf)
     hi = np.full(len(names), np.inf)
     for j, name in enumerate(names):

@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 import sim
+from experiments.identify.fit import M2A13_MIN
 from experiments.identify.run import (
     SPEED_MAX_FORCE,
     SPEED_MAX_SHAFT,
@@ -123,7 +124,7 @@ def to_yaml(idn: Identification, command: str) -> str:
         "fitted); the inertias the data cannot",
         "# fix are the plant file's (identification.assumed). a12, a13, a23 are given: they "
         "do not follow from the inertias here.",
-        f"# The fit keeps M2 a13 >= -0.6 (the laws divide by M3 (M2 a13 u + ud)): "
+        f"# The fit keeps M2 a13 >= {M2A13_MIN:g} (the laws divide by M3 (M2 a13 u + ud)): "
         f"M2 a13 = {p['M2 a13']:.4g}.",
         f"# Full-rudder steady turn at {idn.speeds[1]:g} m/s: model {tr['model_full_rudder_m']:.4g}"
         f" m, truth {truth_full if truth_full is None else format(truth_full, '.4g')} m.",
