@@ -36,8 +36,9 @@ from typing import Any
 import numpy as np
 
 from autopilot.control.controller import Controller
-from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains
+from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES, load_gains, resolve_gains
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
+from autopilot.guidance.bounds import GuidanceError
 from autopilot.guidance.limits import GuidanceLimits, load_limits
 from autopilot.guidance.mission_reference import MissionReference, StartState
 from autopilot.guidance.planner import plan_mission
@@ -258,8 +259,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     t_plan = time.perf_counter()
     ref = plan_mission(mission, start, limits)
     planning_time = time.perf_counter() - t_plan
-    cfg = with_compensation(load_gains(case.scheme, Path(case.gains) if case.gains else None),
-                            case.current_compensation)
+    gains = resolve_gains(vehicle, case.gains)
+    cfg = with_compensation(load_gains(case.scheme, gains), case.current_compensation)
     controller = Controller(cfg, vehicle, ref, case.rate_hz)
     plant = make_plant(case.plant or case.vehicle, case.current, case.disturbance,
                        case.plant_scale)
@@ -272,6 +273,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
     summary.update({"mission": mission.name or path.stem, "mission_file": str(path),
                     "plan_iterations": ref.iterations})
+    if gains is not None:
+        summary["gains"] = str(gains)
     summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics, case.plant_scale))
     summary.update(mission_metrics(mission, ref, result))
@@ -295,7 +298,8 @@ def write_outputs(run: MissionRun, csv: Path | None, plots: Path | None) -> None
 
 
 def print_summary(s: dict[str, Any]) -> None:
-    print(f"{s['scheme']} on mission {s['mission']} ({s['vehicle']}, {s['rate_hz']:g} Hz, "
+    print(f"{s['scheme']} on mission {s['mission']} ({s['vehicle']}, gains "
+          f"{s.get('gains', 'paper (section 5)')}, {s['rate_hz']:g} Hz, "
           f"{s['duration_s']:.1f} s): {s['message']}")
     for it in s["items"]:
         arr = "-" if it["arrival_s"] is None else f"{it['arrival_s']:.2f}"
@@ -391,7 +395,8 @@ def actuator_table(vehicle: str, plant: str | None = None, gains: str | None = N
     (the gains file's ``ki``, ``kv``). Columns: items reached, the law's failures, tracking,
     straight-leg and all-leg cross-track, share of control steps saturated per channel, rudder
     activity, mission time (definitions: :func:`mission_metrics`,
-    :func:`experiments.case.environment_summary`)."""
+    :func:`experiments.case.environment_summary`). A mission the guidance refuses for the
+    vehicle (e.g. a loiter tighter than its smallest turn) is a row saying why."""
     conditions: list[tuple[str, CurrentParams | None, bool | None]] = [
         ("still water", None, None)]
     if current is not None:
@@ -405,9 +410,14 @@ def actuator_table(vehicle: str, plant: str | None = None, gains: str | None = N
             for scheme in schemes:
                 if progress is not None:
                     progress(f"{title}: {name} {scheme}")
-                run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle, plant=plant,
-                                              gains=gains, current=cur, current_compensation=on,
-                                              guidance=guidance))
+                try:
+                    run = run_mission(MissionCase(name, scheme=scheme, vehicle=vehicle,
+                                                  plant=plant, gains=gains, current=cur,
+                                                  current_compensation=on, guidance=guidance))
+                except GuidanceError as exc:      # refused before flying: say why
+                    lines.append(f"| {name} | {scheme} | refused before flying: {exc} |"
+                                 + " |" * 7)
+                    continue
                 lines.append(actuator_row(name, scheme, run.summary))
     return "\n".join(lines)
 
