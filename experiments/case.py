@@ -15,8 +15,10 @@ from autopilot.control.gains import SCHEMES, ControllerConfig, KinematicGains, l
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.navigation import NavParams
 from autopilot.validation import ParameterError
 from experiments import metrics
+from experiments.navigation import check_navigation, navigation_summary
 from experiments.runner import RunResult, event_dict, simulate
 from sim.disturbances import DISTURBANCES
 from sim.plant import Plant
@@ -47,6 +49,8 @@ class Case:
     ``sensors``: the environment (None: still water, exact measurements).
     ``current_compensation``: the current compensation on or off in place of the gains file's
     ``kinematics.compensation`` (None: the file's, off by default).
+    ``navigation``: what the laws see, "direct" (the sensors' state, the default) or "ekf"
+    (the navigation filter's estimate, with ``nav_params``; None: its defaults).
     """
 
     scheme: str = "tsmc"
@@ -63,9 +67,12 @@ class Case:
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
+    navigation: str = "direct"
+    nav_params: NavParams | None = None
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
+        check_navigation(self.navigation)
         checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES),
                   ("on_law_failure", POLICIES))
         for name, allowed in checks:
@@ -111,10 +118,13 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
     Raises ParameterError (bad input, or a vehicle and plant whose interfaces differ)."""
     plant, controller, x0, vehicle = build(case)
     result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure), case.sensors)
+                      SupervisorSettings(case.on_law_failure), case.sensors,
+                      case.navigation, case.nav_params)
     out = summarize(case, result, vehicle)
     out.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                    result, controller.cfg.kinematics))
+    out.update(navigation_summary(result.columns, result.extra, result.nav_status,
+                                  case.nav_params))
     return result, out
 
 

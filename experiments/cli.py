@@ -25,6 +25,7 @@ from pathlib import Path
 from autopilot.control.gains import SCHEMES
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES
+from autopilot.navigation.options import add_navigation_args, nav_params_from_args
 from autopilot.validation import ParameterError
 from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
 from experiments.runner import write_csv
@@ -92,6 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "the velocity relative to the water (default: the gains file's "
                          "kinematics.compensation, off)")
     add_environment_args(ap)
+    add_navigation_args(ap)
     return ap
 
 
@@ -127,13 +129,14 @@ def main(argv: list[str] | None = None) -> int:
                     gains=args.gains, on_law_failure=args.on_law_failure or "fallback",
                     plant=args.plant, current=current_from_args(args),
                     sensors=sensors_from_args(args),
-                    current_compensation=_switch(args.current_compensation))
+                    current_compensation=_switch(args.current_compensation),
+                    navigation=args.navigation, nav_params=nav_params_from_args(args))
         if args.reproduce is not None:
             if case.plant is not None or case.current is not None or case.sensors is not None \
-                    or case.current_compensation:
+                    or case.current_compensation or case.navigation != "direct":
                 raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
                                      "own plant in still water with exact sensors (no --plant, "
-                                     "--current or sensor options)")
+                                     "--current, sensor or navigation options)")
             from experiments.reproduce import reproduce
             out = reproduce(args.reproduce, case)
             print(f"wrote {out['report']}")

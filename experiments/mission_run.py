@@ -43,6 +43,8 @@ from autopilot.guidance.limits import GuidanceLimits, load_limits
 from autopilot.guidance.planner import MissionReference, StartState, plan_mission
 from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
 from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.navigation import NavParams
+from autopilot.navigation.options import nav_params_from_args
 from autopilot.validation import ParameterError
 from experiments import metrics
 from experiments.case import (
@@ -51,6 +53,7 @@ from experiments.case import (
     summarize,
     with_compensation,
 )
+from experiments.navigation import check_navigation, navigation_summary
 from experiments.runner import RunResult, simulate, write_csv
 from sim.disturbances import DISTURBANCES
 from sim.options import current_from_args, sensors_from_args
@@ -75,7 +78,8 @@ class MissionCase:
     optional YAML file of :class:`GuidanceLimits` fields. ``on_law_failure``: "fallback"
     (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
     ``plant``, ``current``, ``sensors``, ``current_compensation``: the simulated vehicle, its
-    environment and the current compensation, as in :class:`experiments.case.Case`.
+    environment and the current compensation, as in :class:`experiments.case.Case`;
+    ``navigation``, ``nav_params``: what the laws see, likewise.
     """
 
     mission: str
@@ -93,9 +97,12 @@ class MissionCase:
     current: CurrentParams | None = None
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
+    navigation: str = "direct"
+    nav_params: NavParams | None = None
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
+        check_navigation(self.navigation)
         for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES),
                               ("on_law_failure", POLICIES)):
             if getattr(self, name) not in allowed:
@@ -263,7 +270,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
     duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
     result = simulate(plant, controller, x0, duration, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure), case.sensors)
+                      SupervisorSettings(case.on_law_failure), case.sensors,
+                      case.navigation, case.nav_params)
     view = _SummaryView(case.scheme, f"mission:{mission.name or path.stem}", case.disturbance,
                         case.rate_hz, duration, math.degrees(start.yaw_rad))
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
@@ -272,6 +280,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics))
     summary.update(mission_metrics(mission, ref, result))
+    summary.update(navigation_summary(result.columns, result.extra, result.nav_status,
+                                      case.nav_params))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
 
@@ -323,7 +333,9 @@ def cli_main(args: argparse.Namespace) -> int:
                            plant=args.plant, current=current_from_args(args),
                            sensors=sensors_from_args(args),
                            current_compensation=(None if args.current_compensation is None
-                                                 else args.current_compensation == "on"))
+                                                 else args.current_compensation == "on"),
+                           navigation=args.navigation,
+                           nav_params=nav_params_from_args(args))
         run = run_mission(case)
     except ParameterError as exc:
         print(f"auv-experiment: error: {exc}", file=sys.stderr)

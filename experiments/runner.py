@@ -16,8 +16,9 @@ ControlPath`): law, supervisor, allocation to the nominal vehicle's interface, w
 law's integral held against actuator saturation. The plant is any :class:`sim.plant.Plant`
 (the force-input plant of eqs. (1)-(2), or a truth model with shaft and rudder commands in a
 current); a pairing whose interfaces differ is refused. The controller sees the
-plant's state through the sensor model (:class:`sim.truth.SensorModel`, exact by default);
-the series hold the true state.
+plant's state through the sensor model (:class:`sim.truth.SensorModel`, exact by default)
+or, with ``navigation`` "ekf", through the navigation filter fed by the sensors
+(:class:`experiments.navigation.NavigatedSensors`); the series hold the true state.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ from autopilot.control.supervisor import (
     SupervisorEvent,
     SupervisorSettings,
 )
+from autopilot.navigation import NavParams, NavStatus
+from experiments.navigation import NAV_COLUMNS, NavigatedSensors, check_navigation
 from sim.plant import Plant
 from sim.plants import check_pairing
 from sim.truth import SensorModel, SensorParams
@@ -64,7 +67,9 @@ class RunResult:
     ``fail_time_s`` are those of the first failure, ``events`` lists what the supervisor did
     (policy ``on_law_failure``). With policy stop the series end before the failing step.
     ``actuator_columns`` names the plant's actual actuators among ``columns``
-    (:attr:`sim.plant.Plant.actuator_columns`).
+    (:attr:`sim.plant.Plant.actuator_columns`). With navigation "ekf" ``extra`` adds the
+    estimate the laws flew on (:data:`experiments.navigation.NAV_COLUMNS`) and
+    ``nav_status`` is the filter's status at the end.
     """
 
     columns: dict[str, np.ndarray]
@@ -79,6 +84,7 @@ class RunResult:
     fallback_time_s: float = 0.0
     interface: str = "force"
     actuator_columns: tuple[str, ...] = ()
+    nav_status: NavStatus | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -121,7 +127,8 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
              duration_s: float, substeps: int = 4,
              progress: Callable[[float], None] | None = None,
              supervision: SupervisorSettings | None = None,
-             sensors: SensorParams | None = None) -> RunResult:
+             sensors: SensorParams | None = None, navigation: str = "direct",
+             nav_params: NavParams | None = None) -> RunResult:
     """Run the closed loop for ``duration_s`` seconds from state ``x0``.
 
     Parameters
@@ -143,6 +150,9 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
         fallback with recover_s 1 s and the default fallback gains).
     sensors : SensorParams, optional
         Errors of what the controller measures (default: exact).
+    navigation : str
+        "direct" (default): the laws see the sensors' state; "ekf": the estimate of the
+        navigation filter with ``nav_params`` (default: its defaults).
 
     Raises
     ------
@@ -152,6 +162,7 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
     if substeps < 1:
         raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
     check_pairing(controller.vehicle, plant)
+    check_navigation(navigation)
     settings = supervision if supervision is not None else SupervisorSettings()
     supervisor = LawSupervisor(settings, controller.vehicle)
     path = ControlPath(controller.vehicle, supervisor)
@@ -160,12 +171,14 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
     actuated = bool(actuator_columns)
     n_act = len(actuator_columns)
     sensor = SensorModel(sensors) if sensors is not None and not sensors.exact else None
+    nav = NavigatedSensors(sensors, nav_params, x0[0], x0[1]) if navigation == "ekf" else None
     dt = controller.dt
     n_steps = int(round(duration_s / dt))
     rows = np.empty((n_steps, len(CSV_COLUMNS)))
     # eu, ev, eu~, fallback flying, tau_u av, tau_r av, surge sat, yaw sat
     # [+ shaft_cmd, rudder_cmd, actuator columns]
     extra = np.empty((n_steps, 10 + n_act if actuated else 8))
+    nav_rows = np.empty((n_steps if nav is not None else 0, len(NAV_COLUMNS)))
     x = plant.start_state(x0)
     events: list[SupervisorEvent] = []
     every = max(1, n_steps // 50)
@@ -174,7 +187,10 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
     k = 0
     for k in range(n_steps):
         t = k * dt
-        if sensor is not None:
+        if nav is not None:
+            xm = nav.measure(t, x)
+            nav_rows[k] = (xm[0], xm[1], xm[2], nav.sigma_m())
+        elif sensor is not None:
             xm = sensor.measure(t, x)
         else:
             xm = x if not actuated else x[:6]
@@ -219,9 +235,11 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
         for i, name in enumerate(actuator_columns):
             cols[name] = extra[:k, 10 + i].copy()
     ext = {name: extra[:k, i].copy() for i, name in enumerate(names)}
+    if nav is not None:
+        ext.update({name: nav_rows[:k, i].copy() for i, name in enumerate(NAV_COLUMNS)})
     return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
                      settings.policy, tuple(events), fallback_time_s, plant.interface,
-                     actuator_columns)
+                     actuator_columns, nav.navigator.status() if nav is not None else None)
 
 
 def csv_columns(result: RunResult) -> tuple[str, ...]:

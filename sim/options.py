@@ -18,9 +18,15 @@ Sensors (on what the plant emits; white noise per axis, constant bias)::
     --heading-sigma DEG     --heading-bias DEG
     --yaw-rate-sigma DEG_S  --yaw-rate-bias DEG_S
     --latency-steps K       --sensor-seed N
+    --dvl-rate HZ           --ahrs-rate HZ          --fix-latency S
+    --dvl-dropout START_S DURATION_S (repeatable)   --dvl-dropout-rate PER_H  --dvl-dropout-s S
+    --fix-outlier-share SHARE  --fix-outlier-m M
+    --heading-bias-drift DEG   --heading-bias-tau S
 
 ``--fix-period S`` gives position fixes every S s of sim time, held in between; ``K``
-delays the whole measurement by K samples.
+delays the whole measurement by K samples; ``--fix-latency S`` delivers each fix S s after
+its time of validity. Without bottom lock (``--dvl-dropout``, ``--dvl-dropout-rate``) a DVL
+sample is invalid, never zero. Bounds are :class:`sim.truth.SensorParams`'s.
 """
 
 from __future__ import annotations
@@ -29,8 +35,10 @@ import argparse
 
 from autopilot.validation import ParameterError
 from sim.truth import CurrentParams, SensorParams
+from sim.truth.sensors import MAX_DROPOUTS, MAX_LATENCY_S, MAX_OUTLIER_M, MAX_RATE_HZ
 
 _CURRENT_DEFAULTS = CurrentParams()
+_SENSOR_DEFAULTS = SensorParams()
 
 
 def add_environment_args(ap: argparse.ArgumentParser) -> None:
@@ -74,6 +82,43 @@ def add_environment_args(ap: argparse.ArgumentParser) -> None:
                      help="deliver each measurement K samples late (default 0)")
     sen.add_argument("--sensor-seed", type=int, default=0, metavar="N",
                      help="seed of the sensor noise (default 0)")
+    _add_timing_args(sen)
+
+
+def _add_timing_args(sen: argparse._ArgumentGroup) -> None:
+    """The sensor rates, fix latency, DVL dropouts, fix outliers and heading drift."""
+    sen.add_argument("--dvl-rate", type=float, default=None, metavar="HZ",
+                     help=f"DVL samples per second, in (0, {MAX_RATE_HZ:g}] (default: every "
+                          "control step)")
+    sen.add_argument("--ahrs-rate", type=float, default=None, metavar="HZ",
+                     help=f"heading and yaw-rate samples per second, in (0, {MAX_RATE_HZ:g}] "
+                          "(default: every control step)")
+    sen.add_argument("--fix-latency", type=float, default=0.0, metavar="S",
+                     help="each position fix arrives S s after its time of validity, in "
+                          f"[0, {MAX_LATENCY_S:g}] (default 0)")
+    sen.add_argument("--dvl-dropout", type=float, nargs=2, action="append", default=None,
+                     metavar=("START_S", "DURATION_S"),
+                     help="no DVL bottom lock from START_S for DURATION_S s of sim time "
+                          f"(repeatable, at most {MAX_DROPOUTS}); the samples read invalid")
+    sen.add_argument("--dvl-dropout-rate", type=float, default=0.0, metavar="PER_H",
+                     help="random losses of bottom lock per hour of sim time, in [0, 3600] "
+                          "(Poisson; default 0)")
+    sen.add_argument("--dvl-dropout-s", type=float, default=_SENSOR_DEFAULTS.dvl_dropout_s,
+                     metavar="S", help="duration of each random loss of bottom lock (s, > 0; "
+                                       f"default {_SENSOR_DEFAULTS.dvl_dropout_s:g})")
+    sen.add_argument("--fix-outlier-share", type=float, default=0.0, metavar="SHARE",
+                     help="share of position fixes that are outliers, in [0, 1] (default 0)")
+    sen.add_argument("--fix-outlier-m", type=float, default=_SENSOR_DEFAULTS.fix_outlier_m,
+                     metavar="M", help="an outlier's extra error (m, in a random direction; in "
+                                       f"[0, {MAX_OUTLIER_M:g}], default "
+                                       f"{_SENSOR_DEFAULTS.fix_outlier_m:g})")
+    sen.add_argument("--heading-bias-drift", type=float, default=0.0, metavar="DEG",
+                     help="slow drift of the heading bias: stationary standard deviation of a "
+                          "first-order Gauss-Markov process (deg, in [0, 90]; default 0)")
+    sen.add_argument("--heading-bias-tau", type=float,
+                     default=_SENSOR_DEFAULTS.heading_bias_tau_s, metavar="S",
+                     help="correlation time of that drift (s, > 0; default "
+                          f"{_SENSOR_DEFAULTS.heading_bias_tau_s:g})")
 
 
 def current_from_args(args: argparse.Namespace) -> CurrentParams | None:
@@ -116,7 +161,13 @@ def sensors_from_args(args: argparse.Namespace) -> SensorParams | None:
             velocity_bias_sway_m_s=args.velocity_bias[1],
             heading_bias_deg=args.heading_bias, yaw_rate_bias_deg_s=args.yaw_rate_bias,
             position_fix_period_s=args.fix_period, latency_steps=args.latency_steps,
-            seed=args.sensor_seed)
+            seed=args.sensor_seed, dvl_rate_hz=args.dvl_rate, ahrs_rate_hz=args.ahrs_rate,
+            position_fix_latency_s=args.fix_latency,
+            dvl_dropouts=tuple((a, d) for a, d in args.dvl_dropout or ()),
+            dvl_dropout_rate_per_h=args.dvl_dropout_rate, dvl_dropout_s=args.dvl_dropout_s,
+            fix_outlier_share=args.fix_outlier_share, fix_outlier_m=args.fix_outlier_m,
+            heading_bias_drift_deg=args.heading_bias_drift,
+            heading_bias_tau_s=args.heading_bias_tau)
     except ParameterError as exc:
         raise ParameterError(f"sensor options: {exc}") from None
     return None if p.exact else p

@@ -6,7 +6,8 @@ per model, used by the SITL and the offline runs alike:
 - :mod:`sim.truth.params`: vehicle files (``sim/vehicles/*.yaml``), :func:`load_truth`;
 - :mod:`sim.truth.hydro`: the state derivatives (Prestero 2001, Fossen 2021);
 - :mod:`sim.truth.current`: constant or Gauss-Markov earth-fixed current;
-- :mod:`sim.truth.sensors`: noise, bias, slow position fixes and latency on the output;
+- :mod:`sim.truth.sensors`: DVL, AHRS and position fixes at their own rates (noise, bias,
+  latency, dropouts, outliers, drift) and the state emitted from them;
 - :mod:`sim.truth.plant`: :class:`ActuatorPlant`, RK4 with held rudder/shaft commands.
 """
 
@@ -29,7 +30,7 @@ from sim.truth.params import (
     truth_names,
 )
 from sim.truth.plant import RAD_S_PER_RPM, ActuatorPlant, TruthState
-from sim.truth.sensors import SensorModel, SensorParams
+from sim.truth.sensors import Readings, SensorModel, SensorParams, SensorSuite
 
 __all__ = [
     "MODELS",
@@ -42,9 +43,11 @@ __all__ = [
     "GaussMarkovCurrent",
     "PresteroHydro",
     "PropellerParams",
+    "Readings",
     "RudderParams",
     "SensorModel",
     "SensorParams",
+    "SensorSuite",
     "TruthState",
     "TruthVehicle",
     "crossflow_integrals",
