@@ -76,8 +76,9 @@ class EpochInputs(NamedTuple):
     ``T`` duration (s); ``phi`` the raw gyro angle (rad); ``dn``, ``de`` the components of D
     (m); ``cc``, ``cs`` those of C (s); ``q_pos`` the position variance the input noise
     added over the epoch (m^2, each axis); ``q_psi`` the heading variance (rad^2); ``hz``
-    the epoch's heading measurement referred to its end (rad; NaN: none) and ``hr`` its
-    variance (rad^2).
+    the mean of the epoch's heading samples referred to its end by the raw gyro angle
+    (rad; NaN: none), ``hr`` its variance (rad^2) and ``hdt`` the mean time from the
+    samples to the end (s): the measurement fused is ``hz - b_g hdt``.
     """
 
     T: float
@@ -90,6 +91,7 @@ class EpochInputs(NamedTuple):
     q_psi: float
     hz: float
     hr: float
+    hdt: float
 
 
 class NoiseModel(NamedTuple):

@@ -33,9 +33,12 @@ DVL gate. A valid sample differing from the last accepted one by more than the n
 ``dvl_accel_max_m_s2`` times the interval allow (chi-square, 2 dof) is refused and counted
 (a bogus zero at cruise speed is); ``reset_after`` refusals in a row re-seed it.
 
-What the laws see: the position and heading of the filter; the DVL velocity minus its
-estimated bias and the yaw rate minus the gyro bias, each smoothed by a first-order filter
-(``velocity_tau_s``, ``yaw_rate_tau_s``): the laws' sway channel differentiates them.
+What the laws see (:meth:`Navigator.estimate`): the position and heading of the filter,
+whose jumps at each update are spread out (the remainder decays with ``correction_tau_s``);
+the DVL velocity minus its estimated bias and the yaw rate minus the gyro bias, each
+smoothed by a first-order filter (``surge_tau_s``, ``sway_tau_s``, ``yaw_rate_tau_s``): the
+terminal laws' fractional powers amplify noise on the sway velocity most.
+:meth:`Navigator.filter_estimate` is the filter's own.
 """
 
 from __future__ import annotations
@@ -156,9 +159,10 @@ class Navigator:
         self._r = 0.0
         self._u = self._v = 0.0
         self._q_pos_rate = self._q_pfloor
-        self._q_psi_rate = self._q_hfloor
         self._t_ahrs = self._t_dvl = -math.inf
+        # sample intervals, measured from the second sample on (one epoch until then)
         self._dt_ahrs = self._dt_dvl = p.epoch_s
+        self._q_psi_rate = self._var_r * self._dt_ahrs + self._q_hfloor
         # DVL lock and gate
         self._lock = False
         self._t_valid = -math.inf
@@ -168,9 +172,8 @@ class Navigator:
         self._dvl_run = 0
         # smoothing of what the laws see (raw values; biases subtracted on output)
         self._us = self._vs = self._rs = 0.0
-        self._u1 = self._v1 = self._r1 = 0.0     # first stages
         self._alpha_dt = -1.0
-        self._alpha_v = self._alpha_r = 1.0
+        self._alpha_u = self._alpha_v = self._alpha_r = 1.0
         self._alpha_c = 0.0
         self._cn = self._ce = self._cpsi = 0.0     # corrections not yet shown to the laws
         # pending samples and fixes
@@ -184,9 +187,14 @@ class Navigator:
         self._fix_run = 0
         self._t_fix = -math.inf
         self._last_fix_refused = False
-        self._pos_ratio = self._vel_ratio = self._head_ratio = 0.0
+        self._pos_ratio = self._head_ratio = 0.0
+        self._vel_d2 = 0.0
         # the running epoch (set by _start_epoch): its start state and partial sums
         self._n0 = self._e0 = self._psi0 = 0.0
+        self._c0, self._s0 = 1.0, 0.0
+        self._epoch_end = t0_s + p.epoch_s - _EPS_S
+        self._dvl_timeout_s = p.dvl_timeout_s
+        self._smooth_corrections = p.correction_tau_s > 0.0
         self._bg = self._bu = self._bv = 0.0
         self._phi = self._dn = self._de = self._cc = self._cs = 0.0
         self._q_pos = self._q_psi = 0.0
@@ -227,13 +235,13 @@ class Navigator:
             self._take_dvl()
         if self._new_ahrs:
             self._take_ahrs()
-        if self._lock and self._t - self._t_valid > self.params.dvl_timeout_s:
+        if self._lock and self._t - self._t_valid > self._dvl_timeout_s:
             self._lose_lock()
-        if self._t - self._t0 >= self.params.epoch_s - _EPS_S:
+        if self._t >= self._epoch_end:
             before = self.filter_estimate()
             self._end_epoch()
-            after = self.filter_estimate()
-            if self.params.correction_tau_s > 0.0:
+            if self._smooth_corrections:
+                after = self.filter_estimate()
                 self._cn += before[0] - after[0]
                 self._ce += before[1] - after[1]
                 self._cpsi += before[2] - after[2]
@@ -242,8 +250,17 @@ class Navigator:
     def estimate(self) -> Estimate:
         """What the laws see at the time of the last :meth:`step`: :meth:`filter_estimate`
         with its position and heading corrections spread over ``correction_tau_s``."""
-        n, e, psi, u, v, r = self.filter_estimate()
-        return (n + self._cn, e + self._ce, psi + self._cpsi, u, v, r)
+        tau = self._t - self._t0
+        bg, bu, bv, cc, cs = self._bg, self._bu, self._bv, self._cc, self._cs
+        # ekf.displacement, inlined: this runs at every step
+        bn = self._dn - (cc * bu - cs * bv)
+        be = self._de - (cs * bu + cc * bv)
+        k = 0.5 * bg * tau
+        bn, be = bn + k * be, be - k * bn
+        c0, s0 = self._c0, self._s0
+        return (self._n0 + c0 * bn - s0 * be + self._cn, self._e0 + s0 * bn + c0 * be + self._ce,
+                self._psi0 + self._phi - bg * tau + self._cpsi,
+                self._us - bu, self._vs - bv, self._rs - bg)
 
     def filter_estimate(self) -> Estimate:
         """The filter's estimate at the time of the last :meth:`step`: its state at the last
@@ -275,26 +292,20 @@ class Navigator:
             self._q_pos += (self._q_drop * tau * tau + 2.0 * self._hold_var * tau
                             + self._q_pfloor) * dt
         self._q_psi += self._q_psi_rate * dt
-        if dt != self._alpha_dt:
+        if abs(dt - self._alpha_dt) > 1e-9:         # steps of k dt differ by rounding
             self._set_alphas(dt)
-        # two first-order stages of tau/2 each: delay tau at low frequency, like one stage
-        # of tau, with far smaller steps for the laws to differentiate
         if self._lock:
-            a = self._alpha_v
-            u1 = self._u1 + a * (u - self._u1)
-            v1 = self._v1 + a * (v - self._v1)
-            self._u1, self._v1 = u1, v1
-            self._us += a * (u1 - self._us)
-            self._vs += a * (v1 - self._vs)
-        a = self._alpha_r
-        r1 = self._r1 = self._r1 + a * (r - self._r1)
-        self._rs += a * (r1 - self._rs)
+            self._us += self._alpha_u * (u - self._us)
+            self._vs += self._alpha_v * (v - self._vs)
+        self._rs += self._alpha_r * (r - self._rs)
 
     def _set_alphas(self, dt: float) -> None:
+        """The smoothing factors of a step of ``dt`` s (first-order, exact discretisation)."""
         p = self.params
         self._alpha_dt = dt
-        self._alpha_v = 1.0 - math.exp(-2.0 * dt / p.velocity_tau_s) if p.velocity_tau_s else 1.0
-        self._alpha_r = 1.0 - math.exp(-2.0 * dt / p.yaw_rate_tau_s) if p.yaw_rate_tau_s else 1.0
+        self._alpha_u = 1.0 - math.exp(-dt / p.surge_tau_s) if p.surge_tau_s else 1.0
+        self._alpha_v = 1.0 - math.exp(-dt / p.sway_tau_s) if p.sway_tau_s else 1.0
+        self._alpha_r = 1.0 - math.exp(-dt / p.yaw_rate_tau_s) if p.yaw_rate_tau_s else 1.0
         self._alpha_c = math.exp(-dt / p.correction_tau_s) if p.correction_tau_s else 0.0
 
     # ---------------------------------------------------------------- samples
@@ -306,27 +317,26 @@ class Navigator:
             interval = s.t_s - self._t_dvl
             self._t_dvl = s.t_s
             if interval < 1.0:
-                self._dt_dvl = max(interval, 1e-3)
+                self._dt_dvl = interval if interval > 1e-3 else 1e-3
             if not s.valid:
                 if self._lock:
                     self._lose_lock()
                 continue
-            sigma = max(s.sigma_m_s, p.dvl_sigma_floor_m_s)
+            sigma = s.sigma_m_s
+            if sigma < p.dvl_sigma_floor_m_s:
+                sigma = p.dvl_sigma_floor_m_s
             var = sigma * sigma
             if self._t_valid > -math.inf:
-                gap = s.t_s - self._t_valid
-                allow = p.dvl_accel_max_m_s2 * gap
-                big_s = 2.0 * var + allow * allow
+                allow = p.dvl_accel_max_m_s2 * (s.t_s - self._t_valid)
                 du, dv = s.u_m_s - self._u_acc, s.v_m_s - self._v_acc
-                d2 = (du * du + dv * dv) / big_s
-                self._vel_ratio = math.sqrt(d2 / p.dvl_gate_chi2)
+                d2 = (du * du + dv * dv) / (2.0 * var + allow * allow)
+                self._vel_d2 = d2
                 if d2 > p.dvl_gate_chi2 and self._dvl_run + 1 < p.reset_after:
                     self._dvl_run += 1
                     self.dvl_refused += 1
                     continue
             if self._t_valid == -math.inf:              # the first: no smoothing history
-                self._us = self._u1 = s.u_m_s
-                self._vs = self._v1 = s.v_m_s
+                self._us, self._vs = s.u_m_s, s.v_m_s
             self._dvl_run = 0
             self._dvl_var = var
             self._u_acc, self._v_acc = s.u_m_s, s.v_m_s
@@ -342,19 +352,20 @@ class Navigator:
         self._lock = False
         self._u, self._v = self._us, self._vs
         p = self.params
-        tau_v = max(p.velocity_tau_s, self._dt_dvl)
+        tau_v = max(min(p.surge_tau_s, p.sway_tau_s), self._dt_dvl)
         self._hold_var = self._dvl_var * min(1.0, self._dt_dvl / (2.0 * tau_v))
 
     def _take_ahrs(self) -> None:
         for s in self._new_ahrs:
-            if s.t_s <= self._t_ahrs:
+            t_s = s.t_s
+            if t_s <= self._t_ahrs:
                 continue
-            interval = s.t_s - self._t_ahrs
-            self._t_ahrs = s.t_s
+            interval = t_s - self._t_ahrs
+            self._t_ahrs = t_s
             if interval < 1.0:
-                self._dt_ahrs = max(interval, 1e-4)
+                dt_a = self._dt_ahrs = interval if interval > 1e-4 else 1e-4
+                self._q_psi_rate = self._var_r * dt_a + self._q_hfloor
             self._r = s.yaw_rate_rad_s
-            self._q_psi_rate = self._var_r * self._dt_ahrs + self._q_hfloor
             if not self._heading_known:
                 self._init_heading(s)
                 continue
@@ -363,7 +374,8 @@ class Navigator:
                 self._h0 = ref
                 self._hsum = 0.0
             else:
-                self._hsum += ekf.wrap(ref - self._h0)
+                d = ref - self._h0
+                self._hsum += d if -math.pi <= d < math.pi else ekf.wrap(d)
             self._hn += 1
             self._htau += self._t - self._t0
         self._new_ahrs.clear()
@@ -371,7 +383,7 @@ class Navigator:
     def _init_heading(self, s: AhrsSample) -> None:
         """The first heading: psi = h at the epoch start, b_h = 0 with its prior."""
         self._heading_known = True
-        self._rs = self._r1 = s.yaw_rate_rad_s
+        self._rs = s.yaw_rate_rad_s
         var_b, var_h = self._P0_heading
         x, P = self._x, self._P
         x[IPSI] = s.heading_rad - self._phi + self._bg * (self._t - self._t0)
@@ -382,6 +394,7 @@ class Navigator:
         P[IPSI, IBH] = P[IBH, IPSI] = -var_b
         P[IBH, IBH] = var_b
         self._psi0 = float(x[IPSI])
+        self._c0, self._s0 = math.cos(self._psi0), math.sin(self._psi0)
         # no replay across the heading's start: the boundary before it is the oldest kept
         rec = self._history[-1]
         rec.x, rec.P = x.copy(), P.copy()
@@ -393,8 +406,10 @@ class Navigator:
     def _start_epoch(self) -> None:
         x = self._x
         self._n0, self._e0, self._psi0 = float(x[IN]), float(x[IE]), float(x[IPSI])
+        self._c0, self._s0 = math.cos(self._psi0), math.sin(self._psi0)
         self._bg, self._bu, self._bv = float(x[IBG]), float(x[IBU]), float(x[IBV])
         self._t0 = self._t
+        self._epoch_end = self._t + self.params.epoch_s - _EPS_S
         self._phi = self._dn = self._de = self._cc = self._cs = 0.0
         self._q_pos = self._q_psi = 0.0
         self._hn = 0
@@ -404,13 +419,14 @@ class Navigator:
         T = self._t - self._t0
         if self._hn:
             n = self._hn
-            # referred to the epoch's end by the gyro, less its bias over the rest of it
-            hz = self._h0 + self._hsum / n + self._phi - self._bg * (T - self._htau / n)
+            # referred to the epoch's end by the gyro (its bias over hdt is taken at fusion)
+            hz = self._h0 + self._hsum / n + self._phi
             hr = self._var_h / n
+            hdt = T - self._htau / n
         else:
-            hz, hr = math.nan, 0.0
+            hz, hr, hdt = math.nan, 0.0, 0.0
         inp = EpochInputs(T, self._phi, self._dn, self._de, self._cc, self._cs, self._q_pos,
-                          self._q_psi, hz, hr)
+                          self._q_psi, hz, hr, hdt)
         hist = self._history
         hist[-1].inputs = inp
         x, P = ekf.predict(self._x, self._P, inp, self._noise)
@@ -425,7 +441,8 @@ class Navigator:
         """The epoch's heading update in place; True if refused (counted if ``count``)."""
         if not (self._heading_known and inp.hz == inp.hz):
             return False
-        up = ekf.heading_update(x, P, inp.hz, inp.hr, self.params.heading_gate_chi2)
+        z = inp.hz - float(x[IBG]) * inp.hdt
+        up = ekf.heading_update(x, P, z, inp.hr, self.params.heading_gate_chi2)
         self._head_ratio = up.ratio
         if not up.accepted and count:
             self.heading_refused += 1
@@ -526,6 +543,11 @@ class Navigator:
         return fix.north_m + dn / inp.T * offset, fix.east_m + de / inp.T * offset
 
     # ---------------------------------------------------------------- status
+    def state(self) -> np.ndarray:
+        """The state at the last epoch boundary (copy, order of
+        :data:`autopilot.navigation.ekf.STATE_NAMES`)."""
+        return self._x.copy()
+
     def covariance(self) -> np.ndarray:
         """The covariance at the last epoch boundary (7x7 copy, order of
         :data:`autopilot.navigation.ekf.STATE_NAMES`)."""
@@ -560,7 +582,8 @@ class Navigator:
         if self._last_fix_refused:
             flags |= NavFlags.GPS_GLITCH
         return NavStatus(
-            self._t, flags, self._pos_ratio, self._vel_ratio, self._head_ratio, acc,
+            self._t, flags, self._pos_ratio, math.sqrt(self._vel_d2 / p.dvl_gate_chi2),
+            self._head_ratio, acc,
             (pnn, float(P[IN, IE]), pee),
             math.sqrt(max(float(P[IPSI, IPSI]) + self._q_psi, 0.0)), float(x[IBH]),
             float(x[IBG]), (float(x[IBU]), float(x[IBV])), self.fixes_accepted,

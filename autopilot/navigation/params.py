@@ -38,7 +38,8 @@ _RANGES: dict[str, tuple[float, float]] = {
     "dvl_gate_chi2": (1.0, 1e4),
     "fix_timeout_s": (0.1, 1e5),
     "max_position_sigma_m": (1e-3, 1e5),
-    "velocity_tau_s": (0.0, 60.0),
+    "surge_tau_s": (0.0, 60.0),
+    "sway_tau_s": (0.0, 60.0),
     "yaw_rate_tau_s": (0.0, 60.0),
     "correction_tau_s": (0.0, 600.0),
 }
@@ -90,11 +91,13 @@ class NavParams:
         ``max_position_sigma_m`` [10]: above this horizontal standard deviation (m,
         ``sqrt(P_NN + P_EE)``) the status reports the position as not good.
     What the laws see
-        ``velocity_tau_s`` [0.5], ``yaw_rate_tau_s`` [0.1]: time constants (s) of the
-        first-order smoothing of the DVL velocity and of the bias-corrected yaw rate handed
-        to the laws (0: none). ``correction_tau_s`` [1]: the jumps the heading and fix
-        updates make in the position and heading are shown to the laws spread out, the
-        remainder decaying with this time constant (s; 0: at once).
+        ``surge_tau_s`` [0.05], ``sway_tau_s`` [0.5], ``yaw_rate_tau_s`` [0.05]: time
+        constants (s) of the first-order smoothing of the bias-corrected DVL surge and sway
+        velocity and yaw rate handed to the laws (0: none). ``correction_tau_s`` [3]: the
+        jumps the heading and fix updates make in the position and heading are shown to
+        the laws spread out, the remainder decaying with this time constant (s; 0: at
+        once). The figures are what flew the shipped missions best on the
+        remus100-prestero-2001 plant with the typical sensors (docs/navigation.md).
     """
 
     epoch_s: float = 0.05
@@ -121,9 +124,10 @@ class NavParams:
     dvl_gate_chi2: float = 18.42
     reset_after: int = 5
     max_position_sigma_m: float = 10.0
-    velocity_tau_s: float = 0.5
-    yaw_rate_tau_s: float = 0.1
-    correction_tau_s: float = 1.0
+    surge_tau_s: float = 0.05
+    sway_tau_s: float = 0.5
+    yaw_rate_tau_s: float = 0.05
+    correction_tau_s: float = 3.0
 
     def __post_init__(self) -> None:
         names = [f.name for f in fields(self) if f.name != "reset_after"]
