@@ -181,25 +181,28 @@ def test_a_bogus_zero_velocity_is_refused():
 
 
 # ----------------------------------------------------------------------------- late fixes
-def _feed_with_fix_latency(latency: float, stop_s: float) -> Navigator:
-    sensors = SensorParams(**{**TYPICAL, "position_fix_latency_s": latency, "seed": 11})
+def _feed_with_fix_latency(latency: float, stop_s: float, dropouts=()) -> Navigator:
+    sensors = SensorParams(**{**TYPICAL, "position_fix_latency_s": latency, "seed": 11,
+                              "dvl_dropouts": dropouts})
     nav, _ = fly(sensors, duration_s=stop_s, yaw_rate=lambda t: 0.08 if t > 20 else 0.0)
     return nav
 
 
-def test_a_late_fix_gives_what_it_gives_on_time():
+@pytest.mark.parametrize("dropouts", [(), ((39.9, 0.4),), ((35.0, 20.0),)],
+                         ids=["lock", "lock lost and back within the delay", "lock lost"])
+def test_a_late_fix_gives_what_it_gives_on_time(dropouts):
     # The same fixes arriving 0.8 s late: once a fix has arrived the filter holds the
     # state and covariance it holds with it on time (the epochs since its time of validity
-    # re-run from their recorded inputs: the same operations). At 40.8 s both have the fixes
-    # up to t = 40 s.
-    on_time = _feed_with_fix_latency(0.0, 40.8)
-    late = _feed_with_fix_latency(0.8, 40.8)
+    # re-run from their recorded inputs and lock changes: the same operations). At 40.8 s
+    # both have the fixes up to t = 40 s.
+    on_time = _feed_with_fix_latency(0.0, 40.8, dropouts)
+    late = _feed_with_fix_latency(0.8, 40.8, dropouts)
     np.testing.assert_allclose(late.state(), on_time.state(), rtol=0, atol=1e-12)
     np.testing.assert_allclose(late.covariance(), on_time.covariance(), rtol=0, atol=1e-15)
     assert late.fixes_accepted == on_time.fixes_accepted == 41
     # before the fix of 40 s arrives, the late filter is without it and differs
-    late_early = _feed_with_fix_latency(0.8, 40.5)
-    on_time_early = _feed_with_fix_latency(0.0, 40.5)
+    late_early = _feed_with_fix_latency(0.8, 40.5, dropouts)
+    on_time_early = _feed_with_fix_latency(0.0, 40.5, dropouts)
     assert late_early.fixes_accepted == 40
     assert np.abs(late_early.state()[:2] - on_time_early.state()[:2]).max() > 1e-4
 
@@ -341,7 +344,8 @@ def test_no_nan_over_seeded_random_cases():
             assert all(math.isfinite(v) for v in nav.estimate())
 
         nav, _ = fly(sensors, duration_s=40.0, speed=rng.uniform(0.0, 2.0),
-                     psi0=rng.uniform(-4, 4), yaw_rate=lambda t: omega * math.sin(0.2 * t),
+                     psi0=rng.uniform(-4, 4),
+                     yaw_rate=lambda t, w=omega: w * math.sin(0.2 * t),
                      sway=rng.uniform(-0.1, 0.1), every=check)
         P = nav.covariance()
         assert np.all(np.isfinite(P)) and np.allclose(P, P.T, rtol=0, atol=1e-12)

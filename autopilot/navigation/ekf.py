@@ -39,8 +39,9 @@ Its Jacobian F (the identity but for)::
     db_h1/db_h0 = a
 
 and ``P1 = F P0 F^T + Q`` with ``Q = diag(q_pos, q_pos, q_psi, sigma_h^2 (1 - a^2),
-q_g T, q_b T, q_b T)``; ``q_pos`` and ``q_psi`` are the epoch's integrated input-noise
-terms (:class:`EpochInputs`).
+q_g T, q_b T + q_x, q_b T + q_x)``; ``q_pos``, ``q_psi`` are the epoch's integrated
+input-noise terms and ``q_x`` the held velocity's random walk while the DVL has no bottom
+lock (:class:`EpochInputs`).
 
 Updates (``y`` innovation, ``S`` its covariance, ``d2 = y^T S^-1 y`` the squared Mahalanobis
 distance; a measurement is refused when ``d2`` exceeds the gate, and the test ratio
@@ -78,7 +79,9 @@ class EpochInputs(NamedTuple):
     added over the epoch (m^2, each axis); ``q_psi`` the heading variance (rad^2); ``hz``
     the mean of the epoch's heading samples referred to its end by the raw gyro angle
     (rad; NaN: none), ``hr`` its variance (rad^2) and ``hdt`` the mean time from the
-    samples to the end (s): the measurement fused is ``hz - b_g hdt``.
+    samples to the end (s): the measurement fused is ``hz - b_g hdt``; ``q_b`` the variance
+    (m^2/s^2) added to each DVL-bias state beyond its random walk (the held velocity's
+    error while bottom lock is lost).
     """
 
     T: float
@@ -92,6 +95,7 @@ class EpochInputs(NamedTuple):
     hz: float
     hr: float
     hdt: float
+    q_b: float = 0.0
 
 
 class NoiseModel(NamedTuple):
@@ -142,8 +146,8 @@ def predict(x: np.ndarray, P: np.ndarray, inp: EpochInputs, noise: NoiseModel
     F[IE, IBU] = -B
     F[IE, IBV] = -A
     P1 = F @ P @ F.T
-    q = (inp.q_pos, inp.q_pos, inp.q_psi, noise.var_h * (1.0 - a * a), noise.q_g * T,
-         noise.q_b * T, noise.q_b * T)
+    q_b = noise.q_b * T + inp.q_b
+    q = (inp.q_pos, inp.q_pos, inp.q_psi, noise.var_h * (1.0 - a * a), noise.q_g * T, q_b, q_b)
     P1[np.diag_indices(N_STATES)] += q
     return x1, P1
 

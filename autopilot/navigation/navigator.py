@@ -25,9 +25,11 @@ is first fused; a replay re-fuses the accepted ones and re-decides the heading u
 Dead reckoning. Without fixes the position follows the DVL and the heading, its covariance
 growing with the DVL noise, the heading and bias uncertainty. Without bottom lock (a sample
 marked invalid, or no valid sample for ``dvl_timeout_s``) the last smoothed velocity is
-held; its error is taken as a random walk of density ``q`` (``dropout_velocity_walk``) plus
-the smoothed noise, whose position variance after ``tau`` s, ``q tau^3 / 3 + s_w^2 tau^2``,
-is added epoch by epoch.
+held and the DVL-bias states stand for its error: at the loss (an epoch boundary) their
+mean and covariance are saved and their variance grows by the held velocity's noise, then
+by a random walk of density ``dropout_velocity_walk`` (so the position variance grows as
+``q tau^3 / 3``, and fixes during the loss correct the held velocity); when the lock returns
+(another boundary) the saved bias is restored, uncorrelated with the rest.
 
 DVL gate. A valid sample differing from the last accepted one by more than the noise and
 ``dvl_accel_max_m_s2`` times the interval allow (chi-square, 2 dof) is refused and counted
@@ -114,8 +116,9 @@ class NavStatus:
 @dataclass(slots=True)
 class _Record:
     """One epoch boundary: the state after the heading update there, the fixes fused there
-    (north, east, variance; ``reset`` True for a position reset) and the inputs of the
-    epoch that starts there (None while it runs)."""
+    (north, east, variance; ``reset`` True for a position reset), the change of bottom lock
+    applied after them, and the inputs of the epoch that starts there (None while it
+    runs)."""
 
     t_s: float
     x: np.ndarray
@@ -123,6 +126,7 @@ class _Record:
     heading_refused: bool = False
     fixes: list[tuple[float, float, float, bool]] = field(default_factory=list)
     inputs: EpochInputs | None = None
+    transition: tuple[str, float] | None = None     # ("lost", hold variance) or ("relock", 0)
 
 
 class Navigator:
@@ -168,7 +172,8 @@ class Navigator:
         self._t_valid = -math.inf
         self._u_acc = self._v_acc = 0.0     # last accepted valid sample
         self._dvl_var = p.dvl_sigma_floor_m_s ** 2
-        self._hold_var = 0.0
+        self._dropout = False                # lock lost after it was had
+        self._b_saved: tuple[float, float, np.ndarray] | None = None
         self._dvl_run = 0
         # smoothing of what the laws see (raw values; biases subtracted on output)
         self._us = self._vs = self._rs = 0.0
@@ -197,7 +202,7 @@ class Navigator:
         self._smooth_corrections = p.correction_tau_s > 0.0
         self._bg = self._bu = self._bv = 0.0
         self._phi = self._dn = self._de = self._cc = self._cs = 0.0
-        self._q_pos = self._q_psi = 0.0
+        self._q_pos = self._q_psi = self._q_b = 0.0
         self._hn = 0
         self._h0 = self._hsum = self._htau = 0.0
         self._start_epoch()
@@ -238,14 +243,18 @@ class Navigator:
         if self._lock and self._t - self._t_valid > self._dvl_timeout_s:
             self._lose_lock()
         if self._t >= self._epoch_end:
-            before = self.filter_estimate()
-            self._end_epoch()
-            if self._smooth_corrections:
-                after = self.filter_estimate()
-                self._cn += before[0] - after[0]
-                self._ce += before[1] - after[1]
-                self._cpsi += before[2] - after[2]
+            self._end_epoch_smoothed()
         return self.estimate()
+
+    def _end_epoch_smoothed(self) -> None:
+        """:meth:`_end_epoch`, its jump in position and heading kept from the laws' view."""
+        before = self.filter_estimate()
+        self._end_epoch()
+        if self._smooth_corrections:
+            after = self.filter_estimate()
+            self._cn += before[0] - after[0]
+            self._ce += before[1] - after[1]
+            self._cpsi += before[2] - after[2]
 
     def estimate(self) -> Estimate:
         """What the laws see at the time of the last :meth:`step`: :meth:`filter_estimate`
@@ -287,10 +296,9 @@ class Navigator:
         if self._lock:
             self._q_pos += self._q_pos_rate * dt
         else:
-            tau = self._t + 0.5 * dt - self._t_valid
-            tau = tau if tau < 1e6 else 1e6
-            self._q_pos += (self._q_drop * tau * tau + 2.0 * self._hold_var * tau
-                            + self._q_pfloor) * dt
+            self._q_pos += self._q_pfloor * dt
+            if self._dropout:
+                self._q_b += self._q_drop * dt
         self._q_psi += self._q_psi_rate * dt
         if abs(dt - self._alpha_dt) > 1e-9:         # steps of k dt differ by rounding
             self._set_alphas(dt)
@@ -337,6 +345,8 @@ class Navigator:
                     continue
             if self._t_valid == -math.inf:              # the first: no smoothing history
                 self._us, self._vs = s.u_m_s, s.v_m_s
+            if self._dropout:
+                self._relock()
             self._dvl_run = 0
             self._dvl_var = var
             self._u_acc, self._v_acc = s.u_m_s, s.v_m_s
@@ -347,13 +357,48 @@ class Navigator:
         self._new_dvl.clear()
 
     def _lose_lock(self) -> None:
-        """Bottom lock lost: hold the smoothed velocity (its noise variance kept for the
-        covariance growth)."""
-        self._lock = False
-        self._u, self._v = self._us, self._vs
+        """Bottom lock lost: an epoch boundary, the DVL bias saved and widened by the
+        held (smoothed) velocity's noise variance, the smoothed velocity held."""
         p = self.params
         tau_v = max(min(p.surge_tau_s, p.sway_tau_s), self._dt_dvl)
-        self._hold_var = self._dvl_var * min(1.0, self._dt_dvl / (2.0 * tau_v))
+        hold_var = self._dvl_var * min(1.0, self._dt_dvl / (2.0 * tau_v))
+        self._boundary_with(("lost", hold_var))
+        self._lock = False
+        self._dropout = True
+        self._u, self._v = self._us, self._vs
+
+    def _relock(self) -> None:
+        """Bottom lock back: an epoch boundary, the saved DVL bias restored; the smoothed
+        velocity moved so that what the laws see does not jump."""
+        bu, bv = float(self._x[IBU]), float(self._x[IBV])
+        self._boundary_with(("relock", 0.0))
+        self._dropout = False
+        self._us += float(self._x[IBU]) - bu
+        self._vs += float(self._x[IBV]) - bv
+
+    def _boundary_with(self, transition: tuple[str, float]) -> None:
+        """End the running epoch now (unless it has just begun) and apply ``transition`` to
+        the state at the new boundary, recording it there for replays."""
+        if self._t > self._t0:
+            self._end_epoch_smoothed()
+        rec = self._history[-1]
+        rec.transition = transition
+        self._apply_transition(self._x, self._P, transition)
+        self._start_epoch()
+
+    def _apply_transition(self, x: np.ndarray, P: np.ndarray,
+                          transition: tuple[str, float]) -> None:
+        kind, hold_var = transition
+        b = slice(IBU, IBV + 1)
+        if kind == "lost":
+            self._b_saved = (float(x[IBU]), float(x[IBV]), P[b, b].copy())
+            P[IBU, IBU] += hold_var
+            P[IBV, IBV] += hold_var
+        elif self._b_saved is not None:
+            x[IBU], x[IBV], cov = self._b_saved
+            P[b, :] = 0.0
+            P[:, b] = 0.0
+            P[b, b] = cov
 
     def _take_ahrs(self) -> None:
         for s in self._new_ahrs:
@@ -411,7 +456,7 @@ class Navigator:
         self._t0 = self._t
         self._epoch_end = self._t + self.params.epoch_s - _EPS_S
         self._phi = self._dn = self._de = self._cc = self._cs = 0.0
-        self._q_pos = self._q_psi = 0.0
+        self._q_pos = self._q_psi = self._q_b = 0.0
         self._hn = 0
         self._h0 = self._hsum = self._htau = 0.0
 
@@ -426,7 +471,7 @@ class Navigator:
         else:
             hz, hr, hdt = math.nan, 0.0, 0.0
         inp = EpochInputs(T, self._phi, self._dn, self._de, self._cc, self._cs, self._q_pos,
-                          self._q_psi, hz, hr, hdt)
+                          self._q_psi, hz, hr, hdt, self._q_b)
         hist = self._history
         hist[-1].inputs = inp
         x, P = ekf.predict(self._x, self._P, inp, self._noise)
@@ -501,6 +546,8 @@ class Navigator:
                     ekf.fix_update(x, P, zn, ze, r, self.params.fix_gate_chi2, force=True)
             for fix in placed.get(j, ()):
                 self._gate_fix(x, P, rec, fix)
+            if rec.transition is not None:
+                self._apply_transition(x, P, rec.transition)
         self._x, self._P = x, P
 
     def _gate_fix(self, x: np.ndarray, P: np.ndarray, rec: _Record, fix: PositionFix) -> None:

@@ -73,8 +73,10 @@ class NavParams:
         ``dvl_accel_max_m_s2`` [1]: the largest acceleration a valid sample may imply
         against the last one accepted (the DVL gate's allowance, m/s^2).
         ``dvl_timeout_s`` [1]: no valid sample for this long counts as a lost lock (s).
-        ``dropout_velocity_walk_m_s_sqrt_s`` [0.01]: while the lock is lost the last velocity
-        is held; its error is taken as a random walk of this density (m/s per sqrt(s)).
+        ``dropout_velocity_walk_m_s_sqrt_s`` [0.1]: while the lock is lost the last velocity
+        is held and its error (the DVL-bias states) taken as a random walk of this density
+        (m/s per sqrt(s)): how fast the vehicle's speed may depart from it (the laws keep
+        flying on the estimate), 0.55 m/s after 30 s at one sigma.
     Process noise floors (model error)
         ``position_walk_m_sqrt_s`` [0.005] (m per sqrt(s)), ``heading_walk_deg_sqrt_s``
         [0.002] (deg per sqrt(s)).
@@ -91,7 +93,7 @@ class NavParams:
         ``max_position_sigma_m`` [10]: above this horizontal standard deviation (m,
         ``sqrt(P_NN + P_EE)``) the status reports the position as not good.
     What the laws see
-        ``surge_tau_s`` [0.05], ``sway_tau_s`` [0.5], ``yaw_rate_tau_s`` [0.05]: time
+        ``surge_tau_s`` [0.05], ``sway_tau_s`` [0.5], ``yaw_rate_tau_s`` [0.02]: time
         constants (s) of the first-order smoothing of the bias-corrected DVL surge and sway
         velocity and yaw rate handed to the laws (0: none). ``correction_tau_s`` [3]: the
         jumps the heading and fix updates make in the position and heading are shown to
@@ -114,7 +116,7 @@ class NavParams:
     dvl_bias_walk_m_s_sqrt_s: float = 1e-5
     dvl_accel_max_m_s2: float = 1.0
     dvl_timeout_s: float = 1.0
-    dropout_velocity_walk_m_s_sqrt_s: float = 0.01
+    dropout_velocity_walk_m_s_sqrt_s: float = 0.1
     position_walk_m_sqrt_s: float = 0.005
     heading_walk_deg_sqrt_s: float = 0.002
     fix_sigma_floor_m: float = 0.1
@@ -126,7 +128,7 @@ class NavParams:
     max_position_sigma_m: float = 10.0
     surge_tau_s: float = 0.05
     sway_tau_s: float = 0.5
-    yaw_rate_tau_s: float = 0.05
+    yaw_rate_tau_s: float = 0.02
     correction_tau_s: float = 3.0
 
     def __post_init__(self) -> None:
