@@ -123,7 +123,7 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
     out = summarize(case, result, vehicle)
     out.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                    result, controller.cfg.kinematics))
-    out.update(navigation_summary(result.columns, result.extra, result.nav_status,
+    out.update(navigation_summary(result.columns, result.extra, result.navigation,
                                   case.nav_params))
     return result, out
 

@@ -280,7 +280,7 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics))
     summary.update(mission_metrics(mission, ref, result))
-    summary.update(navigation_summary(result.columns, result.extra, result.nav_status,
+    summary.update(navigation_summary(result.columns, result.extra, result.navigation,
                                       case.nav_params))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)

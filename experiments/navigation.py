@@ -8,9 +8,10 @@ minus truth, after the first control step) and what the filter counted.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -55,21 +56,35 @@ class NavigatedSensors:
         """The filter's horizontal standard deviation now (m)."""
         return self.navigator.position_sigma_m()
 
+    def outcome(self) -> NavigationOutcome:
+        """The filter's status and the outliers made, now."""
+        return NavigationOutcome(self.navigator.status(), self.suite.outliers)
+
 
 def _num(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
+class NavigationOutcome(NamedTuple):
+    """What an ekf run's filter reported at the end, and how many fix outliers the sensors
+    made (to compare with the fixes it refused)."""
+
+    status: NavStatus
+    fix_outliers: int
+
+
 def navigation_summary(columns: dict[str, np.ndarray], extra: dict[str, np.ndarray],
-                       status: NavStatus | None, params: NavParams | None) -> dict[str, Any]:
+                       outcome: NavigationOutcome | None,
+                       params: NavParams | None) -> dict[str, Any]:
     """The navigation keys of a run's JSON: empty for ``direct``; for ``ekf``
     ``navigation`` "ekf", ``nav_params`` (the filter's fields), ``navigation_error``
     (position error ``hypot`` of estimate minus truth: RMS and max (m); heading error
     wrapped: RMS and max (deg); the share of steps with the truth inside the 3-sigma
-    circle of ``nav_sigma_m``) and ``navigation_status`` (the filter's counters and its
-    final horizontal uncertainty)."""
-    if status is None:
+    circle of ``nav_sigma_m``) and ``navigation_status`` (the filter's counters, the fix
+    outliers the sensors made, its final and largest horizontal uncertainty)."""
+    if outcome is None:
         return {}
+    status = outcome.status
     e = np.hypot(extra["nav_x_m"] - columns["x_m"], extra["nav_y_m"] - columns["y_m"])
     dpsi = (extra["nav_psi_rad"] - columns["psi_rad"] + math.pi) % (2 * math.pi) - math.pi
     deg = np.degrees(np.abs(dpsi))
@@ -88,6 +103,7 @@ def navigation_summary(columns: dict[str, np.ndarray], extra: dict[str, np.ndarr
         "navigation_status": {
             "fixes_accepted": status.fixes_accepted,
             "fixes_refused": status.fixes_refused,
+            "fix_outliers_made": outcome.fix_outliers,
             "fixes_out_of_window": status.fixes_out_of_window,
             "fixes_dropped": status.fixes_dropped,
             "position_resets": status.position_resets,
@@ -101,7 +117,8 @@ def navigation_summary(columns: dict[str, np.ndarray], extra: dict[str, np.ndarr
     }
 
 
-__all__ = ["NAV_COLUMNS", "NavigatedSensors", "check_navigation", "navigation_summary"]
+__all__ = ["NAV_COLUMNS", "NavigatedSensors", "NavigationOutcome", "check_navigation",
+           "dead_reckoning", "navigation_summary", "table"]
 
 
 # ----------------------------------------------------------------------------- the table
@@ -177,6 +194,34 @@ def table(missions=("square", "survey"), schemes=("tsmc", "ftsmc", "ntsmc", "smc
     return "\n".join(lines)
 
 
+def dead_reckoning(seeds: range = range(40), duration_s: float = 120.0, speed_m_s: float = 1.5,
+                   dt_s: float = 0.005) -> dict[str, float]:
+    """Dead reckoning without fixes (but the one at the start) on a straight cruise at
+    ``speed_m_s`` heading 40 deg, heading bias 1 deg, DVL noise 0.01 m/s, AHRS noise 0.5 deg
+    and 0.1 deg/s, over ``seeds``: the largest and mean position error as a share of the
+    distance run, and the share of runs with the truth inside the 3-sigma ellipse
+    (squared Mahalanobis distance <= 9) of the filter's covariance at the end."""
+    worst, total, inside = 0.0, 0.0, 0
+    psi = math.radians(40.0)
+    n = int(round(duration_s / dt_s))
+    for seed in seeds:
+        nav = NavigatedSensors(SensorParams(
+            velocity_sigma_m_s=0.01, heading_sigma_deg=0.5, heading_bias_deg=1.0,
+            yaw_rate_sigma_deg_s=0.1, position_fix_period_s=1e6, seed=seed), None, 0.0, 0.0)
+        for k in range(n + 1):
+            d = speed_m_s * k * dt_s
+            truth = (d * math.cos(psi), d * math.sin(psi), psi, speed_m_s, 0.0, 0.0)
+            nav.measure(k * dt_s, truth)
+        est = nav.navigator.filter_estimate()
+        err = np.array([est[0] - truth[0], est[1] - truth[1]])
+        share = float(np.hypot(*err)) / (speed_m_s * duration_s)
+        worst, total = max(worst, share), total + share
+        P = nav.navigator.covariance()[:2, :2]
+        inside += float(err @ np.linalg.solve(P, err)) <= 9.0
+    return {"runs": len(seeds), "worst_error_share": worst,
+            "mean_error_share": total / len(seeds), "inside_3sigma_share": inside / len(seeds)}
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
     import sys
@@ -184,9 +229,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.navigation",
                                  description="The navigation table of docs/navigation.md.")
     ap.add_argument("--table", action="store_true", help="fly every condition")
+    ap.add_argument("--dead-reckoning", action="store_true",
+                    help="the dead-reckoning figures (120 s without fixes, 40 seeds)")
     ap.add_argument("--missions", default="square,survey", metavar="A,B")
     ap.add_argument("--schemes", default="tsmc,ftsmc,ntsmc,smc", metavar="A,B")
     args = ap.parse_args(argv)
+    if args.dead_reckoning:
+        print(json.dumps(dead_reckoning()))
+        return 0
     if not args.table:
         ap.print_help()
         return 0

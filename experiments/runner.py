@@ -40,8 +40,13 @@ from autopilot.control.supervisor import (
     SupervisorEvent,
     SupervisorSettings,
 )
-from autopilot.navigation import NavParams, NavStatus
-from experiments.navigation import NAV_COLUMNS, NavigatedSensors, check_navigation
+from autopilot.navigation import NavParams
+from experiments.navigation import (
+    NAV_COLUMNS,
+    NavigatedSensors,
+    NavigationOutcome,
+    check_navigation,
+)
 from sim.plant import Plant
 from sim.plants import check_pairing
 from sim.truth import SensorModel, SensorParams
@@ -69,7 +74,7 @@ class RunResult:
     ``actuator_columns`` names the plant's actual actuators among ``columns``
     (:attr:`sim.plant.Plant.actuator_columns`). With navigation "ekf" ``extra`` adds the
     estimate the laws flew on (:data:`experiments.navigation.NAV_COLUMNS`) and
-    ``nav_status`` is the filter's status at the end.
+    ``navigation`` holds the filter's status at the end.
     """
 
     columns: dict[str, np.ndarray]
@@ -84,7 +89,7 @@ class RunResult:
     fallback_time_s: float = 0.0
     interface: str = "force"
     actuator_columns: tuple[str, ...] = ()
-    nav_status: NavStatus | None = None
+    navigation: NavigationOutcome | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -239,7 +244,7 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
         ext.update({name: nav_rows[:k, i].copy() for i, name in enumerate(NAV_COLUMNS)})
     return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
                      settings.policy, tuple(events), fallback_time_s, plant.interface,
-                     actuator_columns, nav.navigator.status() if nav is not None else None)
+                     actuator_columns, nav.outcome() if nav is not None else None)
 
 
 def csv_columns(result: RunResult) -> tuple[str, ...]:

@@ -26,7 +26,8 @@ ALLOWED = {
 }
 """Top-level package -> the project packages it may import (DESIGN.md, README)."""
 
-PURE = ("autopilot.model", "autopilot.control", "autopilot.guidance", "sim.truth")
+PURE = ("autopilot.model", "autopilot.control", "autopilot.guidance", "autopilot.navigation",
+        "sim.truth")
 """Math packages: no sockets, clocks, threads or pymavlink."""
 IMPURE = ("pymavlink", "socket", "time", "select", "threading", "asyncio", "selectors")
 

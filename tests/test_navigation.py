@@ -122,6 +122,7 @@ def test_dead_reckoning_covariance_across_track_is_the_heading_prior():
     assert nav.covariance()[IE, IE] == pytest.approx(expected, rel=0.05)
 
 
+@pytest.mark.slow
 def test_dead_reckoning_error_and_its_covariance_over_seeded_runs():
     # 120 s at cruise with no fix after the start, heading bias 1 deg, DVL noise 0.01 m/s:
     # the position error is at most 3 % of the distance run (1 deg of bias alone gives
@@ -319,6 +320,7 @@ def test_status_reports_the_uncertainty_bound():
 
 
 # ----------------------------------------------------------------------------- robustness
+@pytest.mark.slow
 def test_no_nan_over_seeded_random_cases():
     # Random noise levels, rates, latencies, dropouts, outliers, drift and tracks: every
     # estimate and status finite, the covariance symmetric positive definite.

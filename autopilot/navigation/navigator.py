@@ -320,39 +320,41 @@ class Navigator:
     def _take_dvl(self) -> None:
         p = self.params
         for s in self._new_dvl:
-            if s.t_s <= self._t_dvl:
+            t_s = s.t_s
+            if t_s <= self._t_dvl:
                 continue                                  # stale or repeated
-            interval = s.t_s - self._t_dvl
-            self._t_dvl = s.t_s
+            interval = t_s - self._t_dvl
+            self._t_dvl = t_s
             if interval < 1.0:
                 self._dt_dvl = interval if interval > 1e-3 else 1e-3
             if not s.valid:
                 if self._lock:
                     self._lose_lock()
                 continue
+            u, v = s.u_m_s, s.v_m_s
             sigma = s.sigma_m_s
             if sigma < p.dvl_sigma_floor_m_s:
                 sigma = p.dvl_sigma_floor_m_s
             var = sigma * sigma
-            if self._t_valid > -math.inf:
-                allow = p.dvl_accel_max_m_s2 * (s.t_s - self._t_valid)
-                du, dv = s.u_m_s - self._u_acc, s.v_m_s - self._v_acc
-                d2 = (du * du + dv * dv) / (2.0 * var + allow * allow)
-                self._vel_d2 = d2
+            t_valid = self._t_valid
+            if t_valid > -math.inf:
+                allow = p.dvl_accel_max_m_s2 * (t_s - t_valid)
+                du, dv = u - self._u_acc, v - self._v_acc
+                d2 = self._vel_d2 = (du * du + dv * dv) / (2.0 * var + allow * allow)
                 if d2 > p.dvl_gate_chi2 and self._dvl_run + 1 < p.reset_after:
                     self._dvl_run += 1
                     self.dvl_refused += 1
                     continue
-            if self._t_valid == -math.inf:              # the first: no smoothing history
-                self._us, self._vs = s.u_m_s, s.v_m_s
+            else:                                         # the first: no smoothing history
+                self._us, self._vs = u, v
             if self._dropout:
                 self._relock()
             self._dvl_run = 0
             self._dvl_var = var
-            self._u_acc, self._v_acc = s.u_m_s, s.v_m_s
-            self._t_valid = s.t_s
+            self._u_acc = self._u = u
+            self._v_acc = self._v = v
+            self._t_valid = t_s
             self._lock = True
-            self._u, self._v = s.u_m_s, s.v_m_s
             self._q_pos_rate = var * self._dt_dvl + self._q_pfloor
         self._new_dvl.clear()
 

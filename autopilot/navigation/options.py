@@ -12,6 +12,7 @@ import argparse
 
 from autopilot.navigation import NAVIGATION_MODES
 from autopilot.navigation.params import NavParams, load_nav_params
+from autopilot.validation import ParameterError
 
 
 def add_navigation_args(ap: argparse.ArgumentParser) -> None:
@@ -32,10 +33,13 @@ def nav_params_from_args(args: argparse.Namespace) -> NavParams | None:
     Raises
     ------
     ParameterError
-        An unreadable or invalid file (file and field named).
+        An unreadable or invalid file (file and field named), or a file without
+        ``--navigation ekf``.
     """
     if args.nav_params is None:
         return None
+    if args.navigation != "ekf":
+        raise ParameterError("--nav-params: the filter's parameters need --navigation ekf")
     return load_nav_params(args.nav_params)
 
 

@@ -70,7 +70,7 @@ class NavParams:
         ``dvl_sigma_floor_m_s`` [0.002]: least noise assumed on a DVL sample (m/s; the sample's
         own ``sigma_m_s`` is used when larger). ``dvl_bias_sigma_m_s`` [0.005]: prior of the
         body-frame velocity bias (m/s); ``dvl_bias_walk_m_s_sqrt_s`` [1e-5]: its random walk.
-        ``dvl_accel_max_m_s2`` [1]: the largest acceleration a valid sample may imply
+        ``dvl_accel_max_m_s2`` [3]: the largest acceleration a valid sample may imply
         against the last one accepted (the DVL gate's allowance, m/s^2).
         ``dvl_timeout_s`` [1]: no valid sample for this long counts as a lost lock (s).
         ``dropout_velocity_walk_m_s_sqrt_s`` [0.1]: while the lock is lost the last velocity
@@ -114,7 +114,7 @@ class NavParams:
     dvl_sigma_floor_m_s: float = 0.002
     dvl_bias_sigma_m_s: float = 0.005
     dvl_bias_walk_m_s_sqrt_s: float = 1e-5
-    dvl_accel_max_m_s2: float = 1.0
+    dvl_accel_max_m_s2: float = 3.0
     dvl_timeout_s: float = 1.0
     dropout_velocity_walk_m_s_sqrt_s: float = 0.1
     position_walk_m_sqrt_s: float = 0.005

@@ -233,6 +233,8 @@ class SensorSuite:
         self._next_onset = (self._exponential_onset(0.0) if p.dvl_dropout_rate_per_h > 0
                             else math.inf)
         self._delay: deque[Readings] = deque()
+        self.outliers = 0
+        """Fixes made outliers so far."""
 
     def _noise(self, sigma: float) -> float:
         return sigma * self._gauss(0.0, 1.0) if sigma > 0.0 else 0.0
@@ -261,6 +263,7 @@ class SensorSuite:
             if p.fix_outlier_share > 0 and self._outliers.random() < p.fix_outlier_share:
                 a = self._outliers.uniform(0.0, 2.0 * math.pi)
                 fn, fe = fn + p.fix_outlier_m * math.cos(a), fe + p.fix_outlier_m * math.sin(a)
+                self.outliers += 1
             self._in_flight.append((t, fn, fe))
         ahrs_due = self._ahrs_at.due(t)
         heading = 0.0
