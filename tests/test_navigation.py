@@ -422,5 +422,5 @@ def test_parameters_load_from_yaml_naming_file_and_field(tmp_path):
 def test_history_is_bounded():
     p = NavParams(history_s=2.0, epoch_s=0.05)
     nav, _ = fly(SensorParams(position_fix_period_s=1.0), p, duration_s=30.0)
-    assert len(nav._history) == p.history_epochs == 41
+    assert nav.history_length == p.history_epochs == 41
     assert IPSI == 2 and IBU == 5        # the order the docs and the status use

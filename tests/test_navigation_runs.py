@@ -14,7 +14,12 @@ from autopilot.validation import ParameterError
 from experiments.case import Case, run_case
 from experiments.cli import main as experiment_main
 from experiments.mission_run import MissionCase, run_mission
-from experiments.navigation import STRAIGHT_LEG_S, TABLE_GAINS, TABLE_VEHICLE, TYPICAL_SENSORS
+from experiments.navigation_table import (
+    STRAIGHT_LEG_S,
+    TABLE_GAINS,
+    TABLE_VEHICLE,
+    TYPICAL_SENSORS,
+)
 from sim.truth import SensorParams
 
 

@@ -5,12 +5,14 @@ measurements  DvlSample, AhrsSample, PositionFix: the validated records it consu
 params        NavParams: noise figures, gates, history, the uncertainty bound; load_nav_params
 ekf           the extended Kalman filter's epoch maps (prediction, heading and fix updates)
 navigator     Navigator: the filter with its bookkeeping (epochs, late fixes, DVL lock,
-              what the laws see) and NavStatus (ESTIMATOR_STATUS's flags and ratios)
+              what the laws see)
+status        NavFlags, NavStatus: what it reports (ESTIMATOR_STATUS's flags and ratios)
 """
 
 from autopilot.navigation.measurements import AhrsSample, DvlSample, PositionFix
-from autopilot.navigation.navigator import Estimate, NavFlags, Navigator, NavStatus
+from autopilot.navigation.navigator import Estimate, Navigator
 from autopilot.navigation.params import NavParams, load_nav_params
+from autopilot.navigation.status import NavFlags, NavStatus
 
 NAVIGATION_MODES = ("direct", "ekf")
 """What the laws fly on: ``direct`` the measured state as it comes (each channel held between

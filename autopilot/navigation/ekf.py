@@ -161,15 +161,14 @@ class Update(NamedTuple):
     ratio: float
 
 
-def heading_update(x: np.ndarray, P: np.ndarray, z: float, r: float, gate: float,
-                   force: bool = False) -> Update:
+def heading_update(x: np.ndarray, P: np.ndarray, z: float, r: float, gate: float) -> Update:
     """Fuse the heading measurement ``z = psi + b_h`` (rad, variance ``r`` rad^2) into
-    ``(x, P)`` in place unless its innovation fails the gate (``force``: fuse anyway)."""
+    ``(x, P)`` in place unless its innovation fails the gate."""
     y = wrap(z - float(x[IPSI]) - float(x[IBH]))
     ph = P[:, IPSI] + P[:, IBH]                 # P H^T
     s = float(ph[IPSI] + ph[IBH]) + r
     d2 = y * y / s
-    ok = force or d2 <= gate
+    ok = d2 <= gate
     if ok:
         k = ph / s
         x += k * y
