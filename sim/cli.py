@@ -6,6 +6,7 @@
     auv-sim --udp 14550 --speedup 10 --disturbance sinusoidal
     auv-sim --udp 14550 --max-peers 8        # relay to at most 8 peers (default 32)
     auv-sim --udp 14550 --lockstep --vehicle remus100-prestero-2001 --current 0.3 90
+    auv-sim --udp 14550 --vehicle remus100-prestero-2001 --plant-scale N_uudr_kg=0.8
     auv-sim --udp 14550 --signing-key run.key    # signed MAVLink 2 (docs/signing.md)
     auv-sim --listen 0.0.0.0:14550 --signing-key run.key   # other machines may join
 
@@ -32,6 +33,7 @@ import signal
 import sys
 from pathlib import Path
 
+from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.link import ids
 from autopilot.link.signing import KeyFileError, load_key
 from autopilot.link.udp import listen_policy, parse_listen
@@ -39,7 +41,12 @@ from autopilot.validation import ParameterError
 from sim.config import SimSettings
 from sim.disturbances import DISTURBANCES
 from sim.hub import DEFAULT_MAX_PEERS, DEFAULT_PEER_BURST, DEFAULT_PEER_RATE_HZ
-from sim.options import add_environment_args, current_from_args, sensors_from_args
+from sim.options import (
+    add_environment_args,
+    current_from_args,
+    plant_scale_from_args,
+    sensors_from_args,
+)
 from sim.plants import make_plant
 from sim.server import SimServer
 
@@ -88,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                          f"whichever is more (default {DEFAULT_PEER_RATE_HZ:g})")
     ap.add_argument("--peer-burst", type=int, default=DEFAULT_PEER_BURST, metavar="N",
                     help=f"per-peer burst allowance, datagrams (default {DEFAULT_PEER_BURST})")
-    ap.add_argument("--origin", type=float, nargs=2, default=(41.5265, -70.6731),
+    ap.add_argument("--origin", type=float, nargs=2, default=DEFAULT_ORIGIN_DEG,
                     metavar=("LAT", "LON"), help="geodetic origin of the local frame")
     ap.add_argument("--initial-yaw-deg", type=float, default=0.0)
     ap.add_argument("--initial-speed", type=float, default=0.0, metavar="M_S",
@@ -143,7 +150,8 @@ def main(argv: list[str] | None = None) -> int:
             position_noise_m=args.position_noise_m,
             yaw_noise_rad=args.yaw_noise_rad, seed=args.seed, duration_s=args.duration,
             spin_us=args.spin_us, actuator_report_steps=args.actuator_report_steps)
-        plant = make_plant(args.vehicle, current_from_args(args), args.disturbance)
+        plant = make_plant(args.vehicle, current_from_args(args), args.disturbance,
+                           plant_scale_from_args(args))
         sensors = sensors_from_args(args)
         if sensors is not None and (args.position_noise_m > 0 or args.yaw_noise_rad > 0):
             raise ParameterError("sensor errors: give either --position-noise-m/--yaw-noise-rad "
