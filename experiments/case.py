@@ -20,8 +20,10 @@ from autopilot.control.gains import (
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.navigation import NavParams
 from autopilot.validation import ParameterError
 from experiments import metrics
+from experiments.navigation import check_navigation, navigation_summary
 from experiments.runner import RunResult, event_dict, simulate
 from sim.disturbances import DISTURBANCES
 from sim.plant import Plant
@@ -57,6 +59,8 @@ class Case:
     ``gains``: a gains file (name or path; ``"paper"``: the paper's section-5 gains); None:
     the file the vehicle names (:func:`autopilot.control.gains.resolve_gains`), else the
     paper's.
+    ``navigation``: what the laws see, "direct" (the sensors' state, the default) or "ekf"
+    (the navigation filter's estimate, with ``nav_params``; None: its defaults).
     """
 
     scheme: str = "tsmc"
@@ -74,9 +78,12 @@ class Case:
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
     plant_scale: PlantScale = ()
+    navigation: str = "direct"
+    nav_params: NavParams | None = None
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
+        check_navigation(self.navigation)
         checks = (("scheme", SCHEMES), ("reference", REFERENCES), ("disturbance", DISTURBANCES),
                   ("on_law_failure", POLICIES))
         for name, allowed in checks:
@@ -123,13 +130,16 @@ def run_case(case: Case, progress: Callable[[float], None] | None = None
     Raises ParameterError (bad input, or a vehicle and plant whose interfaces differ)."""
     plant, controller, x0, vehicle = build(case)
     result = simulate(plant, controller, x0, case.duration_s, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure), case.sensors)
+                      SupervisorSettings(case.on_law_failure), case.sensors,
+                      case.navigation, case.nav_params)
     out = summarize(case, result, vehicle)
     gains = resolve_gains(vehicle, case.gains)
     if gains is not None:                   # the paper's runs keep their published keys
         out["gains"] = str(gains)
     out.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                    result, controller.cfg.kinematics, case.plant_scale))
+    out.update(navigation_summary(result.columns, result.extra, result.navigation,
+                                  case.nav_params))
     return result, out
 
 

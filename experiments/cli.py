@@ -30,6 +30,7 @@ from typing import Any
 from autopilot.control.gains import SCHEMES
 from autopilot.control.supervisor import POLICIES, SupervisorSettings
 from autopilot.guidance.analytic import REFERENCES
+from autopilot.navigation.options import add_navigation_args, nav_params_from_args
 from autopilot.validation import ParameterError
 from experiments.case import DEFAULT_INITIAL_YAW_DEG, Case, run_case
 from experiments.runner import write_csv
@@ -116,6 +117,7 @@ def build_parser(parser_class: type[argparse.ArgumentParser] = argparse.Argument
                          "the velocity relative to the water (default: the gains file's "
                          "kinematics.compensation, off)")
     add_environment_args(ap)
+    add_navigation_args(ap)
     return ap
 
 
@@ -151,7 +153,8 @@ def case_from_args(args: argparse.Namespace) -> Case:
                plant=args.plant, current=current_from_args(args),
                sensors=sensors_from_args(args),
                current_compensation=_switch(args.current_compensation),
-               plant_scale=plant_scale_from_args(args))
+               plant_scale=plant_scale_from_args(args),
+               navigation=args.navigation, nav_params=nav_params_from_args(args))
 
 
 def run_args(args: argparse.Namespace) -> dict[str, Any]:
@@ -226,10 +229,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     try:
         case = case_from_args(args)
         if case.plant is not None or case.current is not None or case.sensors is not None \
-                or case.current_compensation or case.plant_scale:
+                or case.current_compensation or case.plant_scale \
+                or case.navigation != "direct":
             raise ParameterError("--reproduce flies the paper's cases on the --vehicle's "
                                  "own plant in still water with exact sensors (no --plant, "
-                                 "--current, sensor or --plant-scale options)")
+                                 "--current, sensor, --plant-scale or navigation options)")
         from experiments.reproduce import reproduce
         out = reproduce(args.reproduce, case)
     except ParameterError as exc:

@@ -44,6 +44,8 @@ from autopilot.guidance.mission_reference import MissionReference, StartState
 from autopilot.guidance.planner import plan_mission
 from autopilot.mission import Loiter, Mission, MissionProgress, Waypoint, load_mission
 from autopilot.model.vehicle import VehicleParams, load_vehicle
+from autopilot.navigation import NavParams
+from autopilot.navigation.options import nav_params_from_args
 from autopilot.validation import ParameterError
 from experiments import metrics
 from experiments.case import (
@@ -52,6 +54,7 @@ from experiments.case import (
     summarize,
     with_compensation,
 )
+from experiments.navigation import check_navigation, navigation_summary
 from experiments.runner import RunResult, simulate, write_csv
 from sim.disturbances import DISTURBANCES
 from sim.options import current_from_args, plant_scale_from_args, sensors_from_args
@@ -77,7 +80,8 @@ class MissionCase:
     (the vehicle's behaviour, default) or "stop" (see :mod:`autopilot.control.supervisor`).
     ``plant``, ``current``, ``sensors``, ``current_compensation``, ``plant_scale``: the
     simulated vehicle, its environment, the current compensation and the factors on the
-    truth's coefficients, as in :class:`experiments.case.Case`.
+    truth's coefficients, as in :class:`experiments.case.Case`; ``navigation``,
+    ``nav_params``: what the laws see, likewise.
     """
 
     mission: str
@@ -96,9 +100,12 @@ class MissionCase:
     sensors: SensorParams | None = None
     current_compensation: bool | None = None
     plant_scale: PlantScale = ()
+    navigation: str = "direct"
+    nav_params: NavParams | None = None
 
     def __post_init__(self) -> None:
         check_compensation(self.current_compensation)
+        check_navigation(self.navigation)
         for name, allowed in (("scheme", SCHEMES), ("disturbance", DISTURBANCES),
                               ("on_law_failure", POLICIES)):
             if getattr(self, name) not in allowed:
@@ -267,7 +274,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     x0 = (start.north_m, start.east_m, start.yaw_rad, start.speed_m_s, 0.0, 0.0)
     duration = case.duration_s if case.duration_s is not None else ref.suggested_duration_s
     result = simulate(plant, controller, x0, duration, case.substeps, progress,
-                      SupervisorSettings(case.on_law_failure), case.sensors)
+                      SupervisorSettings(case.on_law_failure), case.sensors,
+                      case.navigation, case.nav_params)
     view = _SummaryView(case.scheme, f"mission:{mission.name or path.stem}", case.disturbance,
                         case.rate_hz, duration, math.degrees(start.yaw_rad))
     summary = summarize(view, result, vehicle)  # type: ignore[arg-type]
@@ -278,6 +286,8 @@ def run_mission(case: MissionCase, progress: Callable[[float], None] | None = No
     summary.update(environment_summary(plant.name, vehicle, case.current, case.sensors,
                                        result, cfg.kinematics, case.plant_scale))
     summary.update(mission_metrics(mission, ref, result))
+    summary.update(navigation_summary(result.columns, result.extra, result.navigation,
+                                      case.nav_params))
     summary["mission_ok"] = bool(summary["ok"] and summary["all_reached"])
     return MissionRun(case, mission, vehicle, limits, ref, result, summary, planning_time)
 
@@ -328,7 +338,8 @@ def run_from_args(args: argparse.Namespace) -> dict[str, Any]:
                        sensors=sensors_from_args(args),
                        current_compensation=(None if args.current_compensation is None
                                              else args.current_compensation == "on"),
-                       plant_scale=plant_scale_from_args(args))
+                       plant_scale=plant_scale_from_args(args),
+                       navigation=args.navigation, nav_params=nav_params_from_args(args))
     run = run_mission(case)
     write_outputs(run, args.csv, args.plots)
     return run.summary
