@@ -9,22 +9,25 @@ matters), and a ``send(msg)`` callback that packs with the vehicle's ids and tra
 ``now`` is seconds on any monotonic clock; nothing here reads a clock, sleeps or touches a
 socket. Whether a mission can be flown is not decided here: a ``validate(items)`` callback
 accepts or refuses a fully received mission.
+
+Here: the dispatch, the mission in force, uploads and clears (the transactions that
+replace it) and their final answers. Apart: the settings and outcome records
+(:mod:`autopilot.mission.server_records`, re-exported here), downloads
+(:mod:`autopilot.mission.download`) and the current item with MISSION_CURRENT
+(:mod:`autopilot.mission.current`).
 """
 
 from __future__ import annotations
 
-import enum
 import logging
-import math
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link import statustext
 from autopilot.link.ids import VEHICLE_COMPID, VEHICLE_SYSID
-from autopilot.mission.item import UINT16_MAX
+from autopilot.mission.current import CurrentItem, mission_item_reached_msg, set_current_params
+from autopilot.mission.download import Downloads
 from autopilot.mission.protocol import (
     MISSION_TYPE_ALL,
     MISSION_TYPE_MISSION,
@@ -34,174 +37,36 @@ from autopilot.mission.protocol import (
     MissionRefused,
     check_int,
     check_item,
-    describe_result,
     item_from_legacy,
     refusal_text,
     result_name,
 )
+from autopilot.mission.server_records import (
+    FinalAnswer,
+    MissionServerSettings,
+    OnMission,
+    PendingVerdict,
+    ServerState,
+    Transfer,
+    TransferOutcome,
+    UploadInProgress,
+    Validator,
+)
+
+__all__ = [
+    "MissionItem",
+    "MissionRefused",
+    "MissionServer",
+    "MissionServerSettings",
+    "OnMission",
+    "PendingVerdict",
+    "ServerState",
+    "Transfer",
+    "TransferOutcome",
+    "Validator",
+]
 
 _log = logging.getLogger(__name__)
-
-
-def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}: expected a positive finite number of seconds, got {value!r}")
-
-
-@dataclass(frozen=True)
-class MissionServerSettings:
-    """Timeouts, retries and limits of the vehicle side (validated on construction).
-
-    Attributes
-    ----------
-    item_timeout_s : float
-        Wait for a requested MISSION_ITEM_INT before re-requesting it. Spec [timeout]:
-        "Timeout (mission items): 250 ms".
-    max_retries : int
-        Re-requests of one item with nothing heard from the uploader before the upload is
-        abandoned. Spec [timeout]: "Retries (max): 5". The count restarts whenever the
-        uploader is heard (it is alive, so the link, not the partner, lost the message).
-    stall_timeout_s : float
-        Abandon an upload that has made no progress (no new item) for this long even though
-        the uploader keeps talking, so that a partner stuck re-sending the wrong item cannot
-        hold the vehicle forever. 9 s = 6 x the spec's default timeout of 1500 ms.
-    max_items : int
-        The most items a mission may have; a larger MISSION_COUNT gets
-        MAV_MISSION_NO_SPACE [upload]. 1..65535 (MISSION_COUNT.count is a uint16).
-    final_ack_linger_s : float
-        How long the final MISSION_ACK of an upload (and its STATUSTEXT) is re-sent when the
-        uploader re-sends an item, i.e. it did not hear the ACK [cancel]. The uploader's own
-        retries last 6 x 250 ms, so 3 s covers them with margin.
-    legacy_request_reply_int : bool
-        How to answer the deprecated MISSION_REQUEST. False (default): with MISSION_ITEM, as
-        the mission page says ("must also support MISSION_ITEM and MISSION_REQUEST in the
-        same way") and as a GCS that only knows MISSION_ITEM needs. True: with
-        MISSION_ITEM_INT, as common.xml's deprecation note of MISSION_REQUEST says.
-    """
-
-    item_timeout_s: float = 0.25
-    max_retries: int = 5
-    stall_timeout_s: float = 9.0
-    max_items: int = 500
-    final_ack_linger_s: float = 3.0
-    legacy_request_reply_int: bool = False
-
-    def __post_init__(self) -> None:
-        _positive("MissionServerSettings.item_timeout_s", self.item_timeout_s)
-        _positive("MissionServerSettings.stall_timeout_s", self.stall_timeout_s)
-        _positive("MissionServerSettings.final_ack_linger_s", self.final_ack_linger_s)
-        if isinstance(self.max_retries, bool) or not isinstance(self.max_retries, int) \
-                or self.max_retries < 0:
-            raise ValueError("MissionServerSettings.max_retries: expected an int >= 0, got "
-                             f"{self.max_retries!r}")
-        if isinstance(self.max_items, bool) or not isinstance(self.max_items, int) \
-                or not 1 <= self.max_items <= UINT16_MAX:
-            raise ValueError("MissionServerSettings.max_items: expected an int in 1..65535, "
-                             f"got {self.max_items!r}")
-        if self.stall_timeout_s <= self.item_timeout_s:
-            raise ValueError("MissionServerSettings.stall_timeout_s: must exceed "
-                             f"item_timeout_s ({self.item_timeout_s} s), got "
-                             f"{self.stall_timeout_s}")
-        if not isinstance(self.legacy_request_reply_int, bool):
-            raise ValueError("MissionServerSettings.legacy_request_reply_int: expected a bool")
-
-
-class ServerState(enum.Enum):
-    """What the vehicle side is doing. Downloads are stateless reads and never block."""
-
-    IDLE = "idle"
-    RECEIVING = "receiving"  # an upload is in progress with one partner
-
-
-class Transfer(enum.Enum):
-    """The mission-changing operations a `TransferOutcome` reports."""
-
-    UPLOAD = "upload"
-    CLEAR = "clear"
-
-
-@dataclass(frozen=True)
-class TransferOutcome:
-    """How an upload or clear ended, for logs (``on_outcome`` callback).
-
-    Attributes
-    ----------
-    transfer : Transfer
-    partner : tuple of int
-        (system id, component id) of the ground station.
-    result : int
-        MAV_MISSION_RESULT sent in the final MISSION_ACK.
-    count : int
-        Items announced (0 for a clear).
-    seq : int or None
-        Offending item of a refusal, or the item being waited for when abandoned.
-    reason : str
-        Words for a person.
-    """
-
-    transfer: Transfer
-    partner: tuple[int, int]
-    result: int
-    count: int
-    seq: int | None
-    reason: str
-
-    @property
-    def accepted(self) -> bool:
-        return self.result == mavlink2.MAV_MISSION_ACCEPTED
-
-    def describe(self) -> str:
-        return describe_result(self.result, self.seq, self.reason)
-
-
-@dataclass
-class _Upload:
-    """The one upload in progress (private, mutable)."""
-
-    partner: tuple[int, int]
-    count: int
-    items: list[MissionItem]
-    deadline: float
-    last_progress: float
-    retries: int = 0
-    pending: PendingVerdict | None = None   # every item in; the validator answers later
-
-    @property
-    def expected(self) -> int:
-        return len(self.items)
-
-
-@dataclass(frozen=True)
-class _FinalAck:
-    """The last upload's or clear's final answer, re-sent if the partner repeats itself."""
-
-    partner: tuple[int, int]
-    messages: tuple
-    until: float
-    cleared_generation: int | None = None   # set after an accepted clear
-
-    def repeats_clear(self, partner, generation: int, now: float) -> bool:
-        """True if a clear from ``partner`` now is a repeat of the accepted clear this
-        answered (nothing changed since), so the answer is re-sent instead of clearing
-        (and calling ``on_mission``) again."""
-        return (self.cleared_generation == generation and self.partner == partner
-                and now <= self.until)
-
-
-class PendingVerdict:
-    """What a validator returns to answer later (e.g. a trial plan made off the control
-    loop): the upload stays in progress, nothing is acknowledged, until the validator's
-    owner calls :meth:`MissionServer.complete_validation` with this object and the
-    verdict. Items the uploader re-sends meanwhile are ignored (its answer is coming)."""
-
-    def __init__(self, label: str = "") -> None:
-        self.label = label
-
-
-Validator = Callable[[tuple[MissionItem, ...]], object]
-OnMission = Callable[[tuple[MissionItem, ...], object], None]
-
-_DOWNLOAD_PARTNERS_KEPT = 16
 
 
 class MissionServer:
@@ -297,15 +162,14 @@ class MissionServer:
         self.compid = check_int("MissionServer.compid", compid, 1, 255)
         self._items: tuple[MissionItem, ...] = ()
         self._accepted: object = None
-        self._current = 0
         self._generation = 0
-        self._mission_state = mavlink2.MISSION_STATE_NO_MISSION
-        self._mission_mode = 0
-        self._upload: _Upload | None = None
-        self._final_ack: _FinalAck | None = None
-        self._downloads: OrderedDict[tuple[int, int], int] = OrderedDict()
+        self._current = CurrentItem()
+        self._upload: UploadInProgress | None = None
+        self._final_ack: FinalAnswer | None = None
         # the sender's ids of multi-chunk STATUSTEXTs (shared with the vehicle's own texts)
         self._text_ids = text_ids if text_ids is not None else statustext.TextIds()
+        self._downloads = Downloads(send, self._statustext,
+                                    self.settings.legacy_request_reply_int)
 
     # ----------------------------------------------------------------- read-only state
     @property
@@ -324,7 +188,7 @@ class MissionServer:
 
     @property
     def current_seq(self) -> int:
-        return self._current
+        return self._current.seq
 
     @property
     def generation(self) -> int:
@@ -442,7 +306,7 @@ class MissionServer:
                 return
             self._replace(Transfer.UPLOAD, partner, (), now)
             return
-        self._upload = _Upload(partner=partner, count=msg.count, items=[], deadline=now,
+        self._upload = UploadInProgress(partner=partner, count=msg.count, items=[], deadline=now,
                                last_progress=now)
         self._request(self._upload, now)
 
@@ -484,7 +348,7 @@ class MissionServer:
         items = tuple(up.items)
         self._replace(Transfer.UPLOAD, partner, items, now)
 
-    def _request(self, up: _Upload, now: float) -> None:
+    def _request(self, up: UploadInProgress, now: float) -> None:
         self._send(mavlink2.MAVLink_mission_request_int_message(
             up.partner[0], up.partner[1], up.expected, MISSION_TYPE_MISSION))
         up.deadline = now + self.settings.item_timeout_s
@@ -542,12 +406,10 @@ class MissionServer:
         self._items = items
         self._accepted = verdict
         self._generation += 1
-        self._current = 0
-        self._mission_state = (mavlink2.MISSION_STATE_NOT_STARTED if items
-                               else mavlink2.MISSION_STATE_NO_MISSION)
+        self._current.reset(len(items))
         ack = mavlink2.MAVLink_mission_ack_message(
             partner[0], partner[1], mavlink2.MAV_MISSION_ACCEPTED, mission_type)
-        self._final_ack = _FinalAck(partner, (ack,), now + self.settings.final_ack_linger_s,
+        self._final_ack = FinalAnswer(partner, (ack,), now + self.settings.final_ack_linger_s,
                                     None if items else self._generation)
         self._send(ack)
         self._send(self.mission_current_msg())
@@ -567,7 +429,7 @@ class MissionServer:
         msgs = (*self._statustext(text, mavlink2.MAV_SEVERITY_ERROR),
                 mavlink2.MAVLink_mission_ack_message(partner[0], partner[1], refusal.result,
                                                      mission_type))
-        self._final_ack = _FinalAck(partner, msgs, now + self.settings.final_ack_linger_s)
+        self._final_ack = FinalAnswer(partner, msgs, now + self.settings.final_ack_linger_s)
         for m in msgs:
             self._send(m)
         self._report(TransferOutcome(transfer, partner, refusal.result, count, refusal.seq,
@@ -606,39 +468,14 @@ class MissionServer:
             self._report(TransferOutcome(
                 Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
                 up.expected, "upload abandoned by the partner (it started a download)"))
-        self._downloads[partner] = self._generation
-        self._downloads.move_to_end(partner)
-        while len(self._downloads) > _DOWNLOAD_PARTNERS_KEPT:
-            self._downloads.popitem(last=False)
-        self._send(mavlink2.MAVLink_mission_count_message(
-            partner[0], partner[1], len(self._items), MISSION_TYPE_MISSION))
+        self._downloads.start(partner, len(self._items), self._generation)
 
     def _on_request(self, msg, partner) -> None:
         mtype = self._served_type(msg, partner)
         if mtype is None:
             return
-        started = self._downloads.get(partner)
-        if started is not None and started != self._generation:
-            del self._downloads[partner]
-            for m in self._statustext("mission changed during download",
-                                      mavlink2.MAV_SEVERITY_WARNING):
-                self._send(m)
-            self._ack(partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, mtype)
-            return
-        seq = msg.seq
-        if seq >= len(self._items):
-            for m in self._statustext(
-                    f"mission item {seq} requested, mission has {len(self._items)}",
-                    mavlink2.MAV_SEVERITY_WARNING):
-                self._send(m)
-            self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
-            return
-        item = self._items[seq]
-        current = int(seq == self._current)
-        if msg.get_type() == "MISSION_REQUEST" and not self.settings.legacy_request_reply_int:
-            self._send(item.to_legacy_msg(partner[0], partner[1], seq=seq, current=current))
-        else:
-            self._send(item.to_int_msg(partner[0], partner[1], seq=seq, current=current))
+        self._downloads.request(msg, partner, mtype, self._items, self._current.seq,
+                                self._generation)
 
     def _on_ack(self, msg, partner, now: float) -> None:
         if getattr(msg, "mission_type", MISSION_TYPE_MISSION) != MISSION_TYPE_MISSION:
@@ -650,7 +487,7 @@ class MissionServer:
                 Transfer.UPLOAD, partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.count,
                 up.expected, f"upload cancelled by the partner ({result_name(msg.type)})"))
             return
-        self._downloads.pop(partner, None)  # the downloader's final ACK [download]
+        self._downloads.finished(partner)  # the downloader's final ACK [download]
 
     # ----------------------------------------------------------------- clear, current
     def _on_clear_all(self, msg, partner, now: float) -> None:
@@ -690,7 +527,7 @@ class MissionServer:
                                       mavlink2.MAV_SEVERITY_WARNING):
                 self._send(m)
             return False
-        self._current = seq
+        self._current.seq = seq
         self._send(self.mission_current_msg())
         return True
 
@@ -704,14 +541,14 @@ class MissionServer:
         0/1. On success MISSION_CURRENT is broadcast (whether or not the item changed) and
         ``on_current(seq, reset)`` is called.
         """
-        if not (math.isfinite(param1) and param1 == int(param1) and param1 >= -1) \
-                or param2 not in (0.0, 1.0):
+        wanted = set_current_params(param1, param2, self._current.seq)
+        if wanted is None:
             return mavlink2.MAV_RESULT_DENIED
-        seq = self._current if int(param1) == -1 else int(param1)
+        seq, reset = wanted
         if not self.set_current(seq):
             return mavlink2.MAV_RESULT_FAILED
         if self._on_current is not None:
-            self._on_current(seq, param2 == 1.0)
+            self._on_current(seq, reset)
         return mavlink2.MAV_RESULT_ACCEPTED
 
     def set_mission_state(self, mission_state: int, mission_mode: int | None = None) -> None:
@@ -721,14 +558,7 @@ class MissionServer:
         An accepted upload resets the state to MISSION_STATE_NOT_STARTED, a clear to
         MISSION_STATE_NO_MISSION (common.xml, MISSION_STATE).
         """
-        if mission_state not in mavlink2.enums["MISSION_STATE"] \
-                or mission_state == mavlink2.MISSION_STATE_ENUM_END:
-            raise ValueError(f"mission_state {mission_state}: not a MISSION_STATE")
-        if mission_mode is not None and mission_mode not in (0, 1, 2):
-            raise ValueError(f"mission_mode {mission_mode}: expected 0, 1 or 2")
-        self._mission_state = mission_state
-        if mission_mode is not None:
-            self._mission_mode = mission_mode
+        self._current.set_state(mission_state, mission_mode)
 
     def install(self, items: Sequence[MissionItem], accepted: object = None) -> None:
         """Put a mission in force without the protocol (e.g. one loaded at start-up and
@@ -742,9 +572,7 @@ class MissionServer:
         self._items = items
         self._accepted = accepted
         self._generation += 1
-        self._current = 0
-        self._mission_state = (mavlink2.MISSION_STATE_NOT_STARTED if items
-                               else mavlink2.MISSION_STATE_NO_MISSION)
+        self._current.reset(len(items))
 
     # ----------------------------------------------------------------- messages to stream
     def mission_current_msg(self):
@@ -752,16 +580,10 @@ class MissionServer:
 
         ``total`` is the number of items, UINT16_MAX when there is no mission (common.xml).
         """
-        total = len(self._items) if self._items else UINT16_MAX
-        return mavlink2.MAVLink_mission_current_message(
-            self._current, total, self._mission_state, self._mission_mode)
+        return self._current.message(len(self._items))
 
-    @staticmethod
-    def mission_item_reached_msg(seq: int):
-        """MISSION_ITEM_REACHED for item ``seq``, to broadcast when the vehicle reaches it
-        (spec: Monitor Mission Progress)."""
-        return mavlink2.MAVLink_mission_item_reached_message(
-            check_int("mission_item_reached_msg.seq", seq, 0, UINT16_MAX))
+    # built in autopilot.mission.current; kept here, where the vehicle looks for it
+    mission_item_reached_msg = staticmethod(mission_item_reached_msg)
 
 
 _HANDLED = frozenset({
