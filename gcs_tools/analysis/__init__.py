@@ -8,8 +8,9 @@ The stages, one module each:
 - :mod:`~gcs_tools.analysis.arrivals`: the mission start and end, the mission held, the
   per-waypoint arrivals, the legs and the cross-track distance.
 - :mod:`~gcs_tools.analysis.report`: :func:`analyze_file` (the stages above -> an
-  :class:`AnalysisResult` with a JSON-ready summary of metrics), :func:`comparison_table`,
-  :func:`format_report`.
+  :class:`AnalysisResult` with a JSON-ready summary of metrics).
+- :mod:`~gcs_tools.analysis.result`: :class:`AnalysisResult` and its time series.
+- :mod:`~gcs_tools.analysis.text`: :func:`comparison_table`, :func:`format_report`.
 - :mod:`~gcs_tools.analysis.plots`: :func:`write_plots` (figures, overlaid).
 - :mod:`~gcs_tools.analysis.cli`: the ``auv-gcs analyze`` subcommand.
 
@@ -27,25 +28,22 @@ if TYPE_CHECKING:
     from gcs_tools.analysis.arrivals import NavItem, arrivals_from_positions
     from gcs_tools.analysis.plots import velocity_errors, write_plots
     from gcs_tools.analysis.reader import AnalysisError, decode_filters, read_channels
-    from gcs_tools.analysis.report import (
+    from gcs_tools.analysis.report import analyze_file, analyze_files, scheme_from_name
+    from gcs_tools.analysis.result import (
         AnalysisResult,
         ControlSeries,
         SlidingSeries,
         TrackSeries,
-        analyze_file,
-        analyze_files,
-        comparison_table,
-        format_report,
-        scheme_from_name,
     )
+    from gcs_tools.analysis.text import comparison_table, format_report
 
 _EXPORTS = {
     "AnalysisError": "reader", "read_channels": "reader", "decode_filters": "reader",
     "match_reference": "alignment",
     "NavItem": "arrivals", "arrivals_from_positions": "arrivals",
-    "AnalysisResult": "report", "ControlSeries": "report", "SlidingSeries": "report",
-    "TrackSeries": "report", "analyze_file": "report", "analyze_files": "report",
-    "comparison_table": "report", "format_report": "report", "scheme_from_name": "report",
+    "AnalysisResult": "result", "ControlSeries": "result", "SlidingSeries": "result",
+    "TrackSeries": "result", "analyze_file": "report", "analyze_files": "report",
+    "comparison_table": "text", "format_report": "text", "scheme_from_name": "report",
     "velocity_errors": "plots", "write_plots": "plots",
 }
 """Public name -> the stage module that defines it."""

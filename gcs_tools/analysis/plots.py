@@ -1,7 +1,7 @@
 """Stage 5 of ``auv-gcs analyze``: figures of analysed runs (PNG, drawn by
 :mod:`experiments.plots`, the paper figures' module, imported when drawing).
 
-:func:`write_plots` overlays the runs of :class:`~gcs_tools.analysis.report.AnalysisResult`
+:func:`write_plots` overlays the runs of :class:`~gcs_tools.analysis.result.AnalysisResult`
 objects: path, states, position errors, controls, velocity errors and sliding variables.
 Series longer than :data:`MAX_PLOT_POINTS` are decimated.
 """
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_tools.analysis.report import AnalysisResult
+from gcs_tools.analysis.result import AnalysisResult
 
 MAX_PLOT_POINTS = 20_000
 """Series longer than this are decimated (every k-th sample) for the figures."""

@@ -1,11 +1,14 @@
-"""Stage 4 of ``auv-gcs analyze``: the typed result, its metrics and their reports.
+"""Stage 4 of ``auv-gcs analyze``: the metrics of one run, assembled into its typed result.
 
 :func:`analyze_file` runs the stages on one MCAP file (:mod:`~gcs_tools.analysis.reader`,
 :mod:`~gcs_tools.analysis.alignment`, :mod:`~gcs_tools.analysis.arrivals`) and assembles an
-:class:`AnalysisResult`: the time series of the window and a JSON-ready summary with the
-metrics of ``auv-experiment`` plus control effort, total variation and saturation share
-(:mod:`experiments.metrics`). :func:`comparison_table` prints several runs side by side,
-:func:`format_report` one run in full; figures: :mod:`~gcs_tools.analysis.plots`.
+:class:`~gcs_tools.analysis.result.AnalysisResult`: the time series of the window and a
+JSON-ready summary with the metrics of ``auv-experiment`` plus control effort, total
+variation and saturation share (:mod:`experiments.metrics`). The result types live in
+:mod:`~gcs_tools.analysis.result`, the text reports (:func:`comparison_table` for several
+runs side by side, :func:`format_report` for one run in full) in
+:mod:`~gcs_tools.analysis.text`; both are re-exported here. Figures:
+:mod:`~gcs_tools.analysis.plots`.
 
 Scheme and parameters: ``CTRL_SCHEME`` (the scheme; else a scheme name in the file name),
 ``<SCHEME>_PHI`` (else :data:`DEFAULT_PHI`), ``KIN_*`` (for the velocity errors of the plots;
@@ -40,8 +43,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +56,6 @@ from autopilot.validation import ParameterError
 from experiments import metrics
 from gcs_tools.analysis.alignment import match_reference, paired_in_window
 from gcs_tools.analysis.arrivals import (
-    NavItem,
     left_auto_us,
     mission_metrics,
     mission_start,
@@ -73,6 +74,14 @@ from gcs_tools.analysis.reader import (
     reference_samples,
     state_samples,
 )
+from gcs_tools.analysis.result import (
+    ActuatorSeries,
+    AnalysisResult,
+    ControlSeries,
+    SlidingSeries,
+    TrackSeries,
+)
+from gcs_tools.analysis.text import TABLE_COLUMNS, comparison_table, format_report
 
 DEFAULT_VEHICLE = "remus100-paper"
 DEFAULT_PHI = 0.01
@@ -85,170 +94,6 @@ WINDOW_ENDS = ("log", "auto")
 SATURATION_TOL = 1e-3
 """An actuator vehicle's channel counts as saturated where ``|dem - av| > tol max(1, |dem|)``
 (the two are float32 on the wire and equal up to rounding when not saturated)."""
-
-
-# ------------------------------------------------------------------------- result types
-
-@dataclass(frozen=True)
-class TrackSeries:
-    """Vehicle state and reference at the sim's state samples of the analysis window.
-
-    Attributes
-    ----------
-    t_s : ndarray, shape (n,)
-        Time from the mission start (s).
-    x_m, y_m, psi_rad, u_m_s, v_m_s, r_rad_s : ndarray, shape (n,)
-        True state: north, east (m), yaw (rad), surge, sway (m/s), yaw rate (rad/s).
-    xd_m, yd_m, vxd_m_s, vyd_m_s, axd_m_s2, ayd_m_s2 : ndarray, shape (n,)
-        Reference position (m), velocity (m/s) and acceleration (m/s^2) in NED; NaN where
-        none is available.
-    ref_interpolated : ndarray of bool, shape (n,)
-        True where the reference was interpolated rather than logged at that time.
-    pos_error_m : ndarray, shape (n,)
-        ``hypot(x - xd, y - yd)`` (m); NaN without a reference.
-    cross_track_m : ndarray, shape (n,)
-        Distance to the leg being flown (m); NaN outside the legs.
-    """
-
-    t_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    psi_rad: np.ndarray
-    u_m_s: np.ndarray
-    v_m_s: np.ndarray
-    r_rad_s: np.ndarray
-    xd_m: np.ndarray
-    yd_m: np.ndarray
-    vxd_m_s: np.ndarray
-    vyd_m_s: np.ndarray
-    axd_m_s2: np.ndarray
-    ayd_m_s2: np.ndarray
-    ref_interpolated: np.ndarray
-    pos_error_m: np.ndarray
-    cross_track_m: np.ndarray
-
-    @property
-    def n(self) -> int:
-        return len(self.t_s)
-
-
-@dataclass(frozen=True)
-class ControlSeries:
-    """Commanded controls of the analysis window.
-
-    Attributes
-    ----------
-    t_s : ndarray
-        Time from the mission start (s).
-    tau_u_N, tau_r_Nm : ndarray
-        Surge force (N) and yaw moment (N m) the autopilot commanded.
-    source : str
-        ``"HIL_ACTUATOR_CONTROLS"`` (every control step) or ``"NAMED_VALUE_FLOAT"``.
-    """
-
-    t_s: np.ndarray
-    tau_u_N: np.ndarray
-    tau_r_Nm: np.ndarray
-    source: str
-
-
-@dataclass(frozen=True)
-class ActuatorSeries:
-    """The sim's actual actuators and the autopilot's commands (actuator vehicles).
-
-    Attributes
-    ----------
-    t_s : ndarray
-        Time from the mission start (s) of the sim's reports.
-    shaft_rpm, rudder_deg : ndarray
-        Actual shaft speed (rpm) and rudder angle (deg, positive to starboard).
-    cmd_t_s, shaft_cmd, rudder_cmd : ndarray
-        Times (s) and the autopilot's commands as fractions of the limits (HIL channels 0,
-        1); empty without HIL_ACTUATOR_CONTROLS.
-    """
-
-    t_s: np.ndarray
-    shaft_rpm: np.ndarray
-    rudder_deg: np.ndarray
-    cmd_t_s: np.ndarray
-    shaft_cmd: np.ndarray
-    rudder_cmd: np.ndarray
-
-
-@dataclass(frozen=True)
-class SlidingSeries:
-    """The law's sliding variables S1, S2 (NAMED_VALUE_FLOAT, telemetry rate).
-
-    Attributes
-    ----------
-    t_s : ndarray
-        Time from the mission start (s), samples where both were logged.
-    s1, s2 : ndarray
-        Sliding variables (S1 in m/s, S2 as defined by the scheme).
-    """
-
-    t_s: np.ndarray
-    s1: np.ndarray
-    s2: np.ndarray
-
-
-@dataclass(frozen=True)
-class AnalysisResult:
-    """Everything :func:`analyze_file` found in one MCAP file.
-
-    Attributes
-    ----------
-    path : Path
-        The file.
-    label : str
-        The file's stem (the row label of :func:`comparison_table`).
-    scheme : str or None
-        The control scheme (CTRL_SCHEME if logged, else from the file name).
-    vehicle : VehicleParams
-        Vehicle whose actuator limits define saturation.
-    start_sim_s, end_sim_s : float
-        Sim time of the mission start and of the last state sample (s).
-    track, controls, sliding : TrackSeries, ControlSeries, SlidingSeries
-        The time series of the window (times from the mission start).
-    actuators : ActuatorSeries or None
-        The actual actuators and the commands of an actuator vehicle.
-    nav_items : tuple of NavItem
-        The mission's waypoints and loiters (empty without a mission).
-    kinematic_gains : dict
-        ``kx, ky, lx, ly`` of the desired velocities (logged KIN_* or the defaults).
-    summary : dict
-        JSON-ready metrics (see the module docstring and :mod:`~gcs_tools.analysis.arrivals`).
-    """
-
-    path: Path
-    label: str
-    scheme: str | None
-    vehicle: VehicleParams
-    start_sim_s: float
-    end_sim_s: float
-    track: TrackSeries
-    controls: ControlSeries
-    sliding: SlidingSeries
-    nav_items: tuple[NavItem, ...]
-    kinematic_gains: Mapping[str, float]
-    summary: dict[str, Any] = field(repr=False)
-    actuators: ActuatorSeries | None = None
-
-    @property
-    def display_name(self) -> str:
-        """``label`` with the scheme, for legends: ``"run1 (tsmc)"``."""
-        return f"{self.label} ({self.scheme})" if self.scheme else self.label
-
-    def waypoint_circles(self) -> list[tuple[float, float, float]]:
-        """(north, east, radius) of the mission's waypoints and loiters, for the path plot."""
-        return [(it.north_m, it.east_m, it.radius_m) for it in self.nav_items]
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """The track as the CSV-column arrays :mod:`experiments.plots` draws."""
-        tr = self.track
-        return {"t_s": tr.t_s, "x_m": tr.x_m, "y_m": tr.y_m, "psi_rad": tr.psi_rad,
-                "u_m_s": tr.u_m_s, "v_m_s": tr.v_m_s, "r_rad_s": tr.r_rad_s,
-                "xd_m": tr.xd_m, "yd_m": tr.yd_m}
 
 
 # ------------------------------------------------------------------------- analysis
@@ -559,89 +404,6 @@ def analyze_files(paths: Iterable[str | Path], vehicle: VehicleParams | str | No
     """:func:`analyze_file` of each path (the vehicle loaded once)."""
     vehicle = _load_vehicle(vehicle)
     return [analyze_file(p, vehicle, end) for p in paths]
-
-
-
-# ------------------------------------------------------------------------- reports
-
-def _fmt(v: Any, spec: str = ".3g") -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return format(v, spec)
-    return str(v)
-
-
-TABLE_COLUMNS: tuple[tuple[str, Callable[[dict], str]], ...] = (
-    ("run", lambda s: s["label"]),
-    ("scheme", lambda s: _fmt(s["scheme"])),
-    ("reached", lambda s: f"{sum(1 for it in s['items'] if it['reached'])}/{len(s['items'])}"
-     if s["items"] else "-"),
-    ("mission time (s)", lambda s: _fmt(s["mission_time_flown_s"], ".2f")),
-    ("tracking RMS / max (m)",
-     lambda s: f"{_fmt(s['tracking_rms_m'])} / {_fmt(s['tracking_max_m'])}"),
-    ("after 10 s RMS / max (m)",
-     lambda s: f"{_fmt(s['tracking_rms_after_10s_m'])} / {_fmt(s['tracking_max_after_10s_m'])}"),
-    ("cross-track RMS / max (m)",
-     lambda s: f"{_fmt(s['cross_track_rms_m'])} / {_fmt(s['cross_track_max_m'])}"),
-    ("S1 / S2 reach (s)", lambda s: f"{_fmt(s['s1_reach_s'])} / {_fmt(s['s2_reach_s'])}"),
-    ("effort u (N^2 s) / r (N^2 m^2 s)",
-     lambda s: f"{_fmt(s['effort_tau_u_N2s'])} / {_fmt(s['effort_tau_r_N2m2s'])}"),
-    ("TV u (N) / r (N m)", lambda s: f"{_fmt(s['tv_tau_u_N'])} / {_fmt(s['tv_tau_r_Nm'])}"),
-    ("saturated u / r (%)", lambda s: f"{100 * s['saturation_share_tau_u']:.1f} / "
-                                      f"{100 * s['saturation_share_tau_r']:.1f}"),
-    ("rudder TV/s / RMS rate (deg/s)",
-     lambda s: "-" if s.get("rudder_activity_deg_s") is None else
-     f"{_fmt(s['rudder_activity_deg_s'])} / {_fmt(s['rudder_rate_rms_deg_s'])}"),
-)
-"""(header, cell of a summary) of each column of :func:`comparison_table`."""
-
-
-def comparison_table(results: Sequence[AnalysisResult]) -> str:
-    """One Markdown table row per run (label = file stem) with the headline metrics."""
-    rows = [[head for head, _ in TABLE_COLUMNS]]
-    rows += [[cell(r.summary) for _, cell in TABLE_COLUMNS] for r in results]
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    lines = ["| " + " | ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) + " |"
-             for row in rows]
-    lines.insert(1, "|" + "|".join("-" * (w + 2) for w in widths) + "|")
-    return "\n".join(lines)
-
-
-def format_report(result: AnalysisResult) -> str:
-    """A multi-line text report of one run: the windows, every item, the metrics."""
-    s = result.summary
-    lines = [f"{s['file']}: {_fmt(s['scheme'])} (scheme from {_fmt(s['scheme_source'])}), "
-             f"vehicle {s['vehicle']}",
-             f"  window: sim {s['start_sim_s']:.3f} s ({s['start_source']}) to "
-             f"{s['end_sim_s']:.3f} s, {s['duration_s']:.2f} s, {s['state_samples']} states at "
-             f"{_fmt(s['state_rate_hz'], '.0f')} Hz",
-             f"  reference {_fmt(s['reference_rate_hz'], '.0f')} Hz: {s['reference_matched']} "
-             f"samples matched, {s['reference_interpolated']} interpolated, "
-             f"{s['reference_missing']} without; controls from {s['controls_source']} at "
-             f"{_fmt(s['controls_rate_hz'], '.0f')} Hz; S1/S2 at "
-             f"{_fmt(s['sliding_rate_hz'], '.0f')} Hz, phi {s['phi']:g} ({s['phi_source']})"]
-    for it in s["items"]:
-        arr = _fmt(it["arrival_s"], ".3f")
-        lines.append(f"  item {it['seq']:3d} {it['kind']:8s} reached {arr:>9s} s "
-                     f"({_fmt(it['arrival_source'])}; from positions "
-                     f"{_fmt(it['arrival_from_position_s'], '.3f')} s)  closest "
-                     f"{_fmt(it['closest_m'], '.3f')} m (radius {it['acceptance_radius_m']:g})")
-    for key in ("all_reached", "mission_time_flown_s", "tracking_rms_m", "tracking_max_m",
-                "tracking_rms_after_10s_m", "tracking_max_after_10s_m", "cross_track_rms_m",
-                "cross_track_max_m", "s1_reach_s", "s2_reach_s", "max_abs_tau_u_N",
-                "max_abs_tau_r_Nm", "effort_tau_u_N2s", "effort_tau_r_N2m2s", "tv_tau_u_N",
-                "tv_tau_r_Nm", "saturation_share_tau_u", "saturation_share_tau_r",
-                "interface", "max_abs_rudder_deg", "max_shaft_rpm", "rudder_tv_deg",
-                "rudder_activity_deg_s", "rudder_rate_rms_deg_s"):
-        lines.append(f"  {key:26s} {_fmt(s.get(key), '.4g')}")
-    for w in s["warnings"]:
-        lines.append(f"  warning: {w}")
-    return "\n".join(lines)
-
-
 
 
 __all__ = [
