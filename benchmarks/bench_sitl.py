@@ -43,15 +43,16 @@ import os
 import re
 import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from autopilot.link import fastcodec, hil  # noqa: E402
 from autopilot.link.udp import wait_readable  # noqa: E402
+from gcs_tools.processes import free_udp_port, module_cmd, start, wait_port_bound  # noqa: E402
 from gcs_tools.signing.keys import new_key, write_key  # noqa: E402
 
 ROUNDS = 30000
@@ -70,19 +71,13 @@ def _pin(cpu: int | None) -> None:
         os.sched_setaffinity(0, {cpu})
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def ping_pong(cpu_a: int | None, cpu_b: int | None, spin_s: float, codec: bool,
               rounds: int = ROUNDS) -> float:
     """Round trips per second between this process and a forked echo process.
 
     ``codec``: the echo side decodes a HIL_ACTUATOR_CONTROLS and answers with an encoded
     state datagram; this side decodes the state and encodes the next command."""
-    port = _free_port()
+    port = free_udp_port()
     pid = os.fork()
     if pid == 0:                                  # the sim's side
         try:
@@ -139,20 +134,24 @@ def ping_pong(cpu_a: int | None, cpu_b: int | None, spin_s: float, codec: bool,
 
 
 def _run_pair(sim_args: list[str], ap_args: list[str], timeout: float) -> tuple[str, str]:
-    port = str(_free_port())
-    sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--udp", port, *sim_args],
-                           stderr=subprocess.PIPE, text=True)
-    time.sleep(0.3)
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
-                           f"127.0.0.1:{port}", *ap_args], stderr=subprocess.PIPE, text=True)
-    try:
-        _, sim_err = sim.communicate(timeout=timeout)
-    finally:
-        ap.terminate()
-        _, ap_err = ap.communicate(timeout=10)
-        if sim.poll() is None:
-            sim.kill()
-    return sim_err, ap_err
+    """Run auv-sim (until it exits: its ``--duration``) and auv-autopilot joined to it;
+    their outputs (stdout and stderr) once both have stopped."""
+    port = free_udp_port()
+    with tempfile.TemporaryDirectory(prefix="bench_sitl_") as logs:
+        sim = start("sim", module_cmd("sim.cli", "--udp", str(port), *sim_args),
+                    Path(logs) / "sim.log")
+        ap = None
+        try:
+            wait_port_bound(port, sim)
+            ap = start("autopilot", module_cmd("autopilot.vehicle.cli", "--connect",
+                                               f"127.0.0.1:{port}", *ap_args),
+                       Path(logs) / "autopilot.log")
+            sim.proc.wait(timeout)
+        finally:
+            if ap is not None:
+                ap.stop()
+            sim.stop()
+        return sim.output(), "" if ap is None else ap.output()
 
 
 def _vehicle_args(vehicle: str) -> tuple[list[str], list[str]]:
