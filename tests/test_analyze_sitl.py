@@ -46,12 +46,12 @@ STEP_S = 0.005
 TELEMETRY = ["streams200", pytest.param("telem200", marks=pytest.mark.slow),
              pytest.param("telem10", marks=pytest.mark.slow)]
 
-# SITL / offline agreement of the summary, measured: seven flights of fly_logged_mission
-# below with the same offline run (streams200 x4, telem200, telem10 x2; a machine at load
+# SITL / offline agreement of the summary, measured: nine flights of fly_logged_mission
+# below with the same offline run (streams200 x5, telem200, telem10 x3; a machine at load
 # 3-15 on 2 CPUs; none lost a state), |SITL / offline - 1| at most
 #   reference at every step (streams200, telem200): tracking RMS 3e-5, after 10 s 1.45e-3,
 #     cross-track RMS 4e-5, effort tau_u 4e-5, TV tau_u 5e-5;
-#   telem10 (reference interpolated from 10 Hz): 1.6e-3, 3.2e-3, 3.4e-4, 1e-5, 2e-5.
+#   telem10 (reference interpolated from 10 Hz): 1.6e-3, 3.2e-3, 4e-4, 1e-5, 2e-5.
 # Tolerances: those figures with a margin of about 2x or more (relative).
 AGREEMENT = {
     "matched": {"tracking_rms_m": 1e-4, "tracking_rms_after_10s_m": 3e-3,
@@ -61,9 +61,9 @@ AGREEMENT = {
 }
 EFFORT_TAU_R_RATIO = (1.0051, 1.0072)
 """SITL / offline effort of tau_r over the mission (`_yaw_moment_ratios`): measured
-1.00613-1.00616 (seven flights), margin +-0.001."""
+1.00613-1.00616 (nine flights), margin +-0.001."""
 TV_TAU_R_RATIO = (4.10, 4.19)
-"""SITL / offline total variation of tau_r over the mission: measured 4.1385-4.1449 (seven
+"""SITL / offline total variation of tau_r over the mission: measured 4.1385-4.1473 (nine
 flights), margin +-1 %.
 
 The law's high gain near the sliding surface turns the rounding of the float32 positions
