@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import os
 import resource
-import socket
-import subprocess
 import sys
 import tempfile
 import time
@@ -34,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 from experiments.campaign import cli  # noqa: E402
 from experiments.campaign.spec import load_spec  # noqa: E402
 from experiments.cli import run_experiment  # noqa: E402
+from gcs_tools.processes import dask_cluster  # noqa: E402
 
 
 def spec_file(d: Path, samples: int, duration: float) -> Path:
@@ -68,43 +67,14 @@ def timed(fn) -> tuple[float, float]:
     return time.perf_counter() - t, cpu_s() - c
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def dask_run(spec: Path, out: Path, workers: int) -> tuple[float, float]:
     """(wall s, CPU s) of the campaign on a fresh local Dask cluster: the wall time without
     the cluster's start-up, the CPU time with it (the processes' whole lives)."""
-    from distributed import Client
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    dask = [sys.executable, "-m", "dask"]
     c0 = cpu_s()
-    procs = [subprocess.Popen(dask + ["scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                      "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
-    try:
-        time.sleep(1.0)
-        for i in range(workers):
-            procs.append(subprocess.Popen(
-                dask + ["worker", address, "--host", "127.0.0.1", "--nthreads", "1",
-                        "--no-dashboard", "--no-nanny", "--name", f"w{i}"], env=env,
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        with Client(address, timeout=60, set_as_default=False) as client:
-            client.wait_for_workers(workers, timeout=60)
+    with tempfile.TemporaryDirectory() as logs, \
+            dask_cluster(workers, Path(logs), env=env) as address:
         wall, _ = timed(lambda: cli.run_campaign(spec, out, scheduler=address, quiet=True))
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
     return wall, cpu_s() - c0
 
 

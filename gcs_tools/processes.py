@@ -42,6 +42,13 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+def free_tcp_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago (e.g. a Dask scheduler's)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((LOOPBACK, 0))
+        return s.getsockname()[1]
+
+
 def module_cmd(module: str, *args: str) -> list[str]:
     """The command line running ``module`` with this interpreter."""
     return [sys.executable, "-m", module, *args]
@@ -172,5 +179,44 @@ def started(*specs: tuple[str, Sequence[str]], log_dir: Path, settle_s: float = 
             child.stop(timeout=5.0)
 
 
-__all__ = ["Child", "LOOPBACK", "free_udp_port", "module_cmd", "start", "started",
-           "wait_port_bound"]
+@contextlib.contextmanager
+def dask_cluster(workers: int, log_dir: Path, *, env: Mapping[str, str] | None = None,
+                 cwd: Path | None = None, timeout_s: float = 60.0) -> Iterator[str]:
+    """A Dask scheduler and ``workers`` single-threaded workers (``python -m dask``,
+    no nanny, no dashboard) as separate processes on 127.0.0.1; yields the scheduler's
+    address ``tcp://127.0.0.1:PORT`` once every worker has joined; stops them all on exit,
+    also on failure. Logs ``log_dir/dask-scheduler.log``, ``log_dir/dask-worker-<i>.log``.
+
+    Raises
+    ------
+    RuntimeError
+        The scheduler exited before its workers joined (with its output's tail).
+    TimeoutError
+        Not every worker joined within ``timeout_s``.
+    """
+    from distributed import Client  # the cluster extra; only here
+
+    port = free_tcp_port()
+    address = f"tcp://{LOOPBACK}:{port}"
+    dask = [sys.executable, "-m", "dask"]
+    children = [start("dask scheduler", dask + ["scheduler", "--host", LOOPBACK, "--port",
+                                               str(port), "--no-dashboard"],
+                      log_dir / "dask-scheduler.log", env=env, cwd=cwd)]
+    try:
+        for i in range(workers):
+            children.append(start(f"dask worker {i}", dask + [
+                "worker", address, "--host", LOOPBACK, "--nthreads", "1", "--no-dashboard",
+                "--no-nanny", "--name", f"w{i}"], log_dir / f"dask-worker-{i}.log",
+                env=env, cwd=cwd))
+        if not children[0].alive():
+            raise RuntimeError(f"dask scheduler exited: {children[0].tail()}")
+        with Client(address, timeout=timeout_s, set_as_default=False) as client:
+            client.wait_for_workers(workers, timeout=timeout_s)
+        yield address
+    finally:
+        for child in reversed(children):
+            child.stop(timeout=15.0)
+
+
+__all__ = ["Child", "LOOPBACK", "dask_cluster", "free_tcp_port", "free_udp_port",
+           "module_cmd", "start", "started", "wait_port_bound"]

@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -21,6 +18,7 @@ import pytest
 
 from experiments.campaign import cli
 from experiments.campaign.store import Store
+from gcs_tools.processes import dask_cluster, free_tcp_port, module_cmd, start
 from tests.campaign_specs import write_spec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,11 +48,11 @@ def group_alive(pgid: int) -> bool:
 def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     spec, rows = reference
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "experiments.campaign.cli", "run", str(spec), "--out",
-           str(out), "--workers", "1", "--batch-size", "1", "--quiet"]
-    log = open(tmp_path / "campaign.log", "w")  # noqa: SIM115 - closed in finally
-    p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env(),
-                         start_new_session=True)
+    child = start("auv-campaign", module_cmd(
+        "experiments.campaign.cli", "run", str(spec), "--out", str(out), "--workers", "1",
+        "--batch-size", "1", "--quiet"), tmp_path / "campaign.log", env=env(),
+        new_session=True)
+    p = child.proc
     try:
         deadline = time.monotonic() + 60
         while len(Store(out).parts()) < 2 and time.monotonic() < deadline and p.poll() is None:
@@ -69,12 +67,9 @@ def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
             time.sleep(0.05)
         assert not group_alive(p.pid)
     finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+        child.stop(signal.SIGKILL)
         if group_alive(p.pid):
             os.killpg(p.pid, signal.SIGKILL)
-        log.close()
     # only whole part files count; a temporary one (if the kill came mid-write) is removed
     assert cli.run_campaign(spec, out, workers=2, batch_size=1, quiet=True) == (6, 0)
     assert not list((out / "runs").glob(".*"))
@@ -84,53 +79,18 @@ def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     assert Store(out).rows() == rows
 
 
-def free_tcp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.mark.sitl
 def test_dask_cluster_gives_the_same_rows(reference, tmp_path):
     from distributed import Client
 
     spec, rows = reference
-    port = free_tcp_port()
-    address = f"tcp://127.0.0.1:{port}"
-    dask = [sys.executable, "-m", "dask"]
-    procs: list[subprocess.Popen] = []
-    logs = []
-    try:
-        commands = [dask + ["scheduler", "--host", "127.0.0.1", "--port", str(port),
-                            "--no-dashboard"]]
-        commands += [dask + ["worker", address, "--host", "127.0.0.1", "--nthreads", "1",
-                             "--no-dashboard", "--no-nanny", "--name", f"w{i}"]
-                     for i in range(2)]
-        for i, c in enumerate(commands):
-            logs.append(open(tmp_path / f"dask{i}.log", "w"))  # noqa: SIM115 - closed below
-            procs.append(subprocess.Popen(c, stdout=logs[-1], stderr=subprocess.STDOUT,
-                                          env=env(), cwd=tmp_path))
-            if i == 0:
-                time.sleep(1.0)
+    with dask_cluster(2, tmp_path, env=env(), cwd=tmp_path) as address:
         with Client(address, timeout=60, set_as_default=False) as client:
-            client.wait_for_workers(2, timeout=60)
             assert len(client.scheduler_info()["workers"]) == 2
         out = tmp_path / "out"
         assert cli.main(["run", str(spec), "--out", str(out), "--scheduler", address,
                          "--batch-size", "2", "--quiet"]) == 0
         assert Store(out).rows() == rows
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        for fh in logs:
-            fh.close()
 
 
 @pytest.mark.wallclock

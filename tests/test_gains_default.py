@@ -3,8 +3,6 @@ unless --gains is given, and say which file flies."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,6 +14,7 @@ from autopilot.validation import ParameterError
 from autopilot.vehicle.cli import build_core, build_parser
 from experiments.case import Case, build
 from experiments.mission_run import MissionCase, run_mission
+from gcs_tools.processes import module_cmd, start
 from tests.sitl import free_udp_port
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,17 +93,15 @@ def test_auv_autopilot_flies_the_vehicles_gains():
 def test_the_start_line_names_the_gains_file(tmp_path):
     port = free_udp_port()      # nobody there: the autopilot only starts and waits
     log = tmp_path / "ap.log"
-    with open(log, "w") as fh:
-        p = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
-                              f"127.0.0.1:{port}", "--vehicle", "remus100-fossen-2021"],
-                             stdout=fh, stderr=subprocess.STDOUT)
-        try:
-            deadline = time.monotonic() + 20
-            while "joining" not in log.read_text() and time.monotonic() < deadline:
-                time.sleep(0.1)
-        finally:
-            p.terminate()
-            p.wait(10)
+    child = start("auv-autopilot", module_cmd(
+        "autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}", "--vehicle",
+        "remus100-fossen-2021"), log)
+    try:
+        deadline = time.monotonic() + 20
+        while "joining" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.1)
+    finally:
+        child.stop()
     text = log.read_text()
     assert f"tsmc on remus100-fossen-2021, gains {FOSSEN_GAINS}: joining" in text, text
 
