@@ -21,7 +21,10 @@ saying why), never flown. A plant with actuator states (a truth model) also repo
 actual shaft speed and rudder angle in ACTUATOR_OUTPUT_STATUS every
 ``actuator_report_steps`` steps. With sensor errors (:class:`sim.truth.SensorModel`) the
 emitted position, heading, body velocity (as NED velocity rotated by the emitted heading)
-and yaw rate are the measurement; without, the truth.
+and yaw rate are the measurement; without, the truth. With sensor errors the sim also
+emits, each step, the sensor samples due (DVL, AHRS, position fixes as messages of their
+own components) before the state and its ground truth after it
+(:mod:`sim.sensor_link`).
 
 Signing (``key``, :mod:`autopilot.link.signing`): the sim signs every frame it emits,
 integrates only HIL_ACTUATOR_CONTROLS whose signature verifies with a new timestamp, and
@@ -76,7 +79,8 @@ from autopilot.link.udp import (
 from sim.config import SimSettings
 from sim.hub import RELAY_CHUNK, Hub, HubStats
 from sim.plant import Plant
-from sim.truth import SensorModel, SensorParams
+from sim.sensor_link import SensorLink
+from sim.truth import SensorParams
 
 MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 HOLD_RESEND_S = 0.1
@@ -125,8 +129,8 @@ class SimServer:
         self.interface = plant.interface
         self._decode = hil.decoder(plant.interface)
         self.actuated = plant.interface == hil.INTERFACE_ACTUATORS
-        self.sensors = SensorModel(sensors) if sensors is not None and not sensors.exact \
-            else None
+        self.sensors = SensorLink(sensors, settings.depth_m) \
+            if sensors is not None and not sensors.exact else None
         if self.sensors is not None and (settings.position_noise_m > 0
                                          or settings.yaw_noise_rad > 0):
             raise ValueError("sensor errors: give either the sensor model's options or "
@@ -297,20 +301,24 @@ class SimServer:
 
     def emit_state(self) -> None:
         """LOCAL_POSITION_NED + ATTITUDE of the current step, one datagram to every peer."""
+        tms = int(round(self.k * self.dt * 1000.0))
         if self.sensors is not None:
-            x, y, psi, u, v, r = self.sensors.measure(self.t, self.x)
+            (x, y, psi, u, v, r), samples = self.sensors.frames(self.k, self.t, self.x)
             psi_v = psi            # the body velocity as the vehicle measures it
+            if samples:            # before the state that makes the vehicle use them
+                self._send_all(samples)
         else:
             _, _, psi_v, u, v, r = self.x[:6]
             x, y, psi = self.measured()
         c, s = math.cos(psi_v), math.sin(psi_v)
         vx, vy = u * c - v * s, u * s + v * c
-        tms = int(round(self.k * self.dt * 1000.0))
         mav = self.mav
         buf = fastcodec.encode_state(mav.seq, ids.SIM_SYSID, ids.SIM_COMPID, tms, x, y,
                                      self.s.depth_m, vx, vy, _wrap(psi), r, self.signer)
         mav.seq = (mav.seq + 2) % 256
         self.hub.send_all(buf)          # signed as it was encoded
+        if self.sensors is not None:    # the truth, for loggers (sim/sensor_link.py)
+            self.hub.send_all(self.sensors.truth(tms, self.x, self.signer))
         extra = b""
         if self.k >= self._next_gpi_k:
             self._next_gpi_k = self.k + max(1, round(self.s.rate_hz / 10.0))

@@ -167,10 +167,11 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
         i = end
 
 
-def decode_state(data: bytes, sysid: int
+def decode_state(data: bytes, sysid: int, compid: int | None = None
                  ) -> tuple[int, float, float, float, float, float, float] | None:
     """(time_boot_ms, x, y, vx, vy, yaw, yawspeed) from a datagram holding exactly
-    LOCAL_POSITION_NED + ATTITUDE of the same time from ``sysid``; else None."""
+    LOCAL_POSITION_NED + ATTITUDE of the same time from ``sysid`` (and ``compid``, if
+    given); else None."""
     try:
         frames = list(iter_frames(data))
     except ValueError:
@@ -178,6 +179,8 @@ def decode_state(data: bytes, sysid: int
     if len(frames) != 2 or frames[0][0] != LPN.id or frames[1][0] != ATT.id:
         return None
     if frames[0][1] != sysid or frames[1][1] != sysid:
+        return None
+    if compid is not None and (frames[0][2] != compid or frames[1][2] != compid):
         return None
     t1, x, y, _z, vx, vy, _vz = _F7.unpack(frames[0][3])
     t2, _r, _p, yaw, _rs, _ps, yawspeed = _F7.unpack(frames[1][3])

@@ -10,6 +10,8 @@ VEHICLE_SYSID = 1
 VEHICLE_COMPID = 1            # MAV_COMP_ID_AUTOPILOT1
 SIM_SYSID = 250
 SIM_COMPID = 191              # MAV_COMP_ID_ONBOARD_COMPUTER
+TRUTH_COMPID = 192            # MAV_COMP_ID_ONBOARD_COMPUTER2: the sim's ground truth, for
+                              # logs and analysis only (emitted with sensor errors on)
 GCS_SYSID = 255
 GCS_COMPID = 190              # MAV_COMP_ID_MISSIONPLANNER
 LOGGER_COMPID = 155           # MAV_COMP_ID_LOG

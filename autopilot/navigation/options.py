@@ -1,5 +1,5 @@
 """Command-line options of the navigation filter, shared by the programs that fly the laws
-(``auv-experiment`` now)::
+(``auv-experiment`` and ``auv-autopilot``)::
 
     --navigation {direct,ekf}   what the laws fly on: the measured state as it comes
                                 (default) or the filter's estimate

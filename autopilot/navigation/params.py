@@ -44,6 +44,8 @@ _RANGES: dict[str, tuple[float, float]] = {
     "correction_tau_s": (0.0, 600.0),
 }
 """Closed range of each float field."""
+FIELD_RANGES = _RANGES
+"""The same, public (the vehicle's NAV_* parameters take their ranges from it)."""
 RESET_AFTER_RANGE = (2, 1000)
 
 
@@ -162,4 +164,4 @@ def load_nav_params(path: str | Path) -> NavParams:
     return load_dataclass(NavParams, Path(path))
 
 
-__all__ = ["RESET_AFTER_RANGE", "NavParams", "load_nav_params"]
+__all__ = ["FIELD_RANGES", "RESET_AFTER_RANGE", "NavParams", "load_nav_params"]

@@ -4,6 +4,7 @@
     auv-autopilot --scheme ntsmc --reference line --autostart   # the paper's line at once
     auv-autopilot --state-dir ~/.auv-autopilot     # keep parameters and mission
     auv-autopilot --signing-key run.key            # signed MAVLink 2 (docs/signing.md)
+    auv-autopilot --navigation ekf                 # fly the navigation filter's estimate
 
 The shell survives any exception raised while one input is handled (a message, a state,
 a tick): it prints the traceback on stderr, the core counts it (NAMED_VALUE_FLOAT
@@ -28,11 +29,15 @@ from autopilot.control.gains import SCHEMES, gains_label, load_gains, resolve_ga
 from autopilot.geo import DEFAULT_ORIGIN_DEG
 from autopilot.guidance.analytic import REFERENCES, paper_reference
 from autopilot.link import fastcodec, ids
+from autopilot.link.frame import source as frame_source
 from autopilot.link.signing.keys import KeyFileError, load_key, setup_signing_key
 from autopilot.link.udp import MavUdp, parse_endpoint
 from autopilot.model.vehicle import load_vehicle
+from autopilot.navigation import NavParams
+from autopilot.navigation.options import add_navigation_args, nav_params_from_args
 from autopilot.validation import ParameterError
 from autopilot.vehicle.core import AutopilotCore, HilSender
+from autopilot.vehicle.dispatch import SENSOR_COMPIDS
 from autopilot.vehicle.mission_service import MissionService, warm_up_planner
 from autopilot.vehicle.persistence import StateStore, restore
 from autopilot.vehicle.planning import Planner, ProcessPlanner
@@ -78,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--timing", action="store_true",
                     help="print control-period statistics (wall clock) at exit")
     ap.add_argument("--quiet", action="store_true", help="no event lines on stderr")
+    add_navigation_args(ap)
     return ap
 
 
@@ -94,7 +100,8 @@ def build_core(args, send, log, send_hil: HilSender | None = None,
         scheme=args.scheme, laws=laws, rate_hz=args.rate_hz, telem_rate_hz=args.telem_rate_hz,
         state_timeout_s=args.state_timeout, gcs_failsafe=args.gcs_failsafe,
         gcs_timeout_s=args.gcs_timeout, origin_lat_deg=args.origin[0],
-        origin_lon_deg=args.origin[1], guidance=missions.limits)
+        origin_lon_deg=args.origin[1], guidance=missions.limits, nav_mode=args.navigation,
+        navigation=nav_params_from_args(args) or NavParams())
     analytic = paper_reference(args.reference) if args.reference else None
     return AutopilotCore(settings, vehicle, send, missions=missions, analytic=analytic,
                          autostart=args.autostart, log=log, send_hil=send_hil,
@@ -102,6 +109,20 @@ def build_core(args, send, log, send_hil: HilSender | None = None,
 
 
 SIM_ACTUATOR_REPORT = (fastcodec.AOS.id, ids.SIM_SYSID)
+SIM_TRUTH = (ids.SIM_SYSID, ids.TRUTH_COMPID)
+
+
+def unread(navigation: str) -> Callable[[bytes], bool]:
+    """Which datagrams the vehicle drops unread, by their first frame's header: the sim's
+    actuator report (:func:`is_actuator_report`), its ground truth (never the vehicle's
+    business) and, flying ``direct``, its sensor messages (used only by ``ekf``)."""
+    drop = {SIM_TRUTH}
+    if navigation != "ekf":
+        drop |= {(ids.SIM_SYSID, c) for c in SENSOR_COMPIDS}
+
+    def skip(data: bytes) -> bool:
+        return frame_source(data) in drop or is_actuator_report(data)
+    return skip
 
 
 def is_actuator_report(data: bytes) -> bool:
@@ -138,7 +159,7 @@ def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: b
     whether it was a state."""
     if handle is None:
         handle = core.handle
-    state = fastcodec.decode_state(data, ids.SIM_SYSID)
+    state = fastcodec.decode_state(data, ids.SIM_SYSID, ids.SIM_COMPID)
     if state is not None:
         t_ms, px, py, vx, vy, yaw, yawspeed = state
         if not guarded(core, "state", core.on_state, t_ms, px, py, vx, vy, yaw, yawspeed,
@@ -218,12 +239,13 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
     gains = gains_label(resolve_gains(load_vehicle(args.vehicle), args.gains))
-    log(f"{args.scheme} on {args.vehicle}, gains {gains}: joining "
+    log(f"{args.scheme} on {args.vehicle}, gains {gains}, navigation {args.navigation}: joining "
         f"{host}:{port} from 127.0.0.1:{link.local_port}" + (", signed" if key is not None else ""))
     mono = time.monotonic
     spin_s, spin = args.spin_us * 1e-6, 0.0
     last_state = -1.0
     handle = core.handle if key is None else signed_handler(core, link, log)
+    skip = unread(args.navigation)
     next_report = 0.0 if key is not None else float("inf")
     try:
         while running:
@@ -235,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
                 if report is not None:
                     guarded(core, "signing report", core.statustext, report,
                             mavlink2.MAV_SEVERITY_WARNING)
-            for data in link.datagrams(timeout=0.02, spin_s=spin, skip=is_actuator_report):
+            for data in link.datagrams(timeout=0.02, spin_s=spin, skip=skip):
                 if serve_datagram(core, link.decode, data, mono, handle):
                     now = mono()
                     # States closer than 1 ms apart: lockstep (or a fast speed-up), where

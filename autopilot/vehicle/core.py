@@ -50,6 +50,7 @@ from autopilot.vehicle.failsafes import Failsafes
 from autopilot.vehicle.flight import FlightPlan
 from autopilot.vehicle.mission_service import MissionService, VehicleHooks
 from autopilot.vehicle.modes import Mode
+from autopilot.vehicle.navigation_step import NavigationStep
 from autopilot.vehicle.param_protocol import ParamProtocol
 from autopilot.vehicle.parameters import ParamTable, build_specs
 from autopilot.vehicle.persistence import Store
@@ -59,7 +60,6 @@ from autopilot.vehicle.settings import AutopilotSettings
 from autopilot.vehicle.sim_interface import SimInterface
 from autopilot.vehicle.telemetry import TelemetrySchedule
 from autopilot.vehicle.telemetry_messages import (
-    StepOutput,
     TelemetryMessages,
     base_mode,
     heartbeat,
@@ -127,6 +127,7 @@ class AutopilotCore:
         self.t: float | None = None
         self.x: State | None = None
         self.failsafes = Failsafes()
+        self.navigation = NavigationStep(self, settings.nav_mode, settings.navigation)
         self._last_cmd = (0.0, 0.0)
         self._last_cmd_t: float | None = None
         self.plans = PlanRequests(self, self.planner, missions, analytic)
@@ -145,7 +146,8 @@ class AutopilotCore:
                         PARAM_REQUEST_READ=pp.on_request_read, PARAM_SET=pp.on_set)
         self.dispatcher = Dispatcher(self.on_state, self._on_sim_heartbeat,
                                      self._on_gcs_heartbeat, handlers,
-                                     missions.handle if missions is not None else None)
+                                     missions.handle if missions is not None else None,
+                                     self.navigation.on_sensor)
         if missions is not None:
             missions.attach(send, VehicleHooks(
                 activate_auto=self._mission_changed, standby_after_clear=self._mission_cleared,
@@ -157,20 +159,11 @@ class AutopilotCore:
                 self.text_ids, settings.max_mission_items, planner=self.planner)
 
     # ------------------------------------------------------------------ helpers
-    @property
-    def state_failsafe(self) -> bool:
-        """Whether the state failsafe holds (no vehicle state for FS_STATE_TMO)."""
-        return self.failsafes.state_active
-
-    @property
-    def flight(self) -> FlightPlan | None:
-        """The flight plan that flies (None: nothing flies)."""
-        return self.steps.flight
-
-    @property
-    def out(self) -> StepOutput:
-        """What the last control step did."""
-        return self.steps.out
+    state_failsafe = property(lambda self: self.failsafes.state_active,
+                              doc="Whether the state failsafe holds (no state for FS_STATE_TMO).")
+    flight = property(lambda self: self.steps.flight,
+                      doc="The flight plan that flies (None: nothing flies).")
+    out = property(lambda self: self.steps.out, doc="What the last control step did.")
 
     def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO) -> None:
         """Send STATUSTEXT (chunked as the spec says, see :mod:`autopilot.link.statustext`)
@@ -277,6 +270,7 @@ class AutopilotCore:
             return
         if self.t is not None and t < self.t:
             self._restart_clock()
+        x = self.navigation.on_state(t, x)     # what the laws fly on (ekf: the estimate)
         self.t, self.x = t, x
         if self.autostart and self.sim.arming_refusal() is None:
             # (an actuator vehicle waits for the sim's announced interface)
@@ -586,7 +580,6 @@ class AutopilotCore:
         if self.store is not None:
             self.store.save_params(self.param_protocol.changed())
 
-
     def apply_settings(self, new: AutopilotSettings) -> None:
         """Take new settings at once: recompile the law, keep the integral and the plan."""
         old = self.settings
@@ -595,5 +588,6 @@ class AutopilotCore:
         if new.scheme != old.scheme:
             self.statustext(f"law {new.scheme}")
         self.telemetry.set_rate(new.telem_rate_hz)
+        self.navigation.configure(new.navigation)
         if self.missions is not None and new.guidance is not old.guidance:
             self.missions.set_limits(new.guidance)

@@ -3,10 +3,12 @@
 By sender first (every field of a network message is untrusted; the handlers check the
 fields they use):
 
-- the sim (system :data:`autopilot.link.ids.SIM_SYSID`): its HEARTBEAT announces the
-  plant's actuator interface; LOCAL_POSITION_NED followed by ATTITUDE with the same
-  ``time_boot_ms`` is one vehicle state (one control step); the rest of its traffic is not
-  the vehicle's business;
+- the sim (system :data:`autopilot.link.ids.SIM_SYSID`), component 191: its HEARTBEAT
+  announces the plant's actuator interface; LOCAL_POSITION_NED followed by ATTITUDE with
+  the same ``time_boot_ms`` is one vehicle state (one control step); its sensor components
+  (:data:`SENSOR_COMPIDS`) go to ``on_sensor``; the rest
+  of its traffic (its ground truth, component 192, among it) is not the vehicle's
+  business;
 - the vehicle's own system id: our own traffic relayed back by the hub (or another vehicle
   with our id): ignored;
 - anyone else is a ground station: a HEARTBEAT of MAV_TYPE_GCS feeds the GCS failsafe;
@@ -23,6 +25,9 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.link import ids
+from autopilot.link.sensors import AHRS_COMPID, DVL_COMPID, FIX_COMPID
+
+SENSOR_COMPIDS = frozenset((DVL_COMPID, AHRS_COMPID, FIX_COMPID))
 
 Handler = Callable[[Any, float], object]
 
@@ -42,14 +47,17 @@ LOCAL_POSITION_NED fields in m and m/s, the ATTITUDE fields in rad and rad/s, wa
 class Dispatcher:
     """Routes messages (module text). ``on_state`` takes one vehicle state
     (:data:`StateHandler`), ``on_sim_heartbeat(msg)`` the sim's HEARTBEAT,
-    ``on_gcs_heartbeat(wall)`` a ground station's; ``handlers`` maps a message type to its
+    ``on_gcs_heartbeat(wall)`` a ground station's, ``on_sensor(compid, msg)`` a sensor
+    component's message; ``handlers`` maps a message type to its
     handler; ``missions`` takes the MISSION_* messages (None: no mission service)."""
 
     def __init__(self, on_state: StateHandler,
                  on_sim_heartbeat: Callable[[object], None],
                  on_gcs_heartbeat: Callable[[float], None],
-                 handlers: Mapping[str, Handler], missions: Handler | None) -> None:
+                 handlers: Mapping[str, Handler], missions: Handler | None,
+                 on_sensor: Callable[[int, Any], None] | None = None) -> None:
         self.on_state = on_state
+        self.on_sensor = on_sensor
         self.on_sim_heartbeat = on_sim_heartbeat
         self.on_gcs_heartbeat = on_gcs_heartbeat
         self.handlers = handlers
@@ -78,6 +86,11 @@ class Dispatcher:
         return True
 
     def _from_sim(self, mtype: str, msg, wall: float) -> None:
+        compid = msg.get_srcComponent()
+        if compid != ids.SIM_COMPID:
+            if compid in SENSOR_COMPIDS and self.on_sensor is not None:
+                self.on_sensor(compid, msg)
+            return
         if mtype == "HEARTBEAT":
             self.on_sim_heartbeat(msg)
         elif mtype == "LOCAL_POSITION_NED":
@@ -89,4 +102,4 @@ class Dispatcher:
                           wall)
 
 
-__all__ = ["Dispatcher", "for_vehicle"]
+__all__ = ["SENSOR_COMPIDS", "Dispatcher", "for_vehicle"]

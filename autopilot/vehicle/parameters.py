@@ -35,7 +35,8 @@ Why the ranges (the paper plant: m - X_udot = 31.4 kg, Iz - N_rdot = 39 kg m^2; 
 Naming: ``<SCHEME>_<FIELD>`` for law gains (TSMC_W1, FTSMC_ALPHA1, NTSMC_C2, SMC_LAMBDA1,
 ...), ``KIN_*`` desired-velocity gains and ``GRD_*`` guards (shared by all laws),
 ``CTRL_*`` control, ``FS_*`` failsafes, ``FB_*`` fallback law, ``GUID_*`` / ``LOIT_*``
-guidance.
+guidance, ``NAV_*`` the navigation filter (used with ``--navigation ekf``; ranges are
+:class:`autopilot.navigation.NavParams`'s).
 """
 
 from __future__ import annotations
@@ -49,8 +50,13 @@ from typing import Any
 
 from autopilot.control.gains import SCHEMES
 from autopilot.guidance.limits import LIMIT_RANGES
+from autopilot.navigation.params import FIELD_RANGES as NAV_RANGES
 from autopilot.validation import ParameterError
-from autopilot.vehicle.settings import GCS_FAILSAFE_ACTIONS, AutopilotSettings
+from autopilot.vehicle.settings import (
+    GCS_FAILSAFE_ACTIONS,
+    NAV_FAILSAFE_ACTIONS,
+    AutopilotSettings,
+)
 
 Getter = Callable[[AutopilotSettings], float]
 Setter = Callable[[AutopilotSettings, float], AutopilotSettings]
@@ -239,12 +245,46 @@ def build_specs(settings: AutopilotSettings,
     for pid, field in (guidance_params or {}).items():
         specs.append(_sub(pid, "guidance", field, f"guidance {field}",
                           Range(*LIMIT_RANGES[field])))
+    specs.extend(_nav_specs())
     for sp in specs:
         assert len(sp.name) <= 16, sp.name
         value = sp.get(settings)
         if not sp.range.lo <= value <= sp.range.hi:   # e.g. a command-line option
             raise ParameterError(f"{sp.name} {value:g}: outside {sp.range.lo:g}.."
                                  f"{sp.range.hi:g} {sp.range.unit} ({sp.range.why})")
+    return specs
+
+
+_NAV_FIELDS = (
+    ("NAV_POS_MAX", "max_position_sigma_m", "m", "position uncertainty bound sqrt(P_NN + "
+     "P_EE) of the failsafe (NAV_FS_ACTION); below the fixes' noise it trips at once"),
+    ("NAV_HDG_SIG", "heading_sigma_deg", "deg", "AHRS heading white noise per sample"),
+    ("NAV_YAWR_SIG", "yaw_rate_sigma_deg_s", "deg/s", "AHRS yaw-rate white noise per sample"),
+    ("NAV_HBIAS_SIG", "heading_bias_sigma_deg", "deg", "heading bias prior and stationary "
+     "sigma"),
+    ("NAV_DVL_SIG", "dvl_sigma_floor_m_s", "m/s", "least DVL noise assumed (the sample's "
+     "own when larger)"),
+    ("NAV_FIX_SIG", "fix_sigma_floor_m", "m", "least fix noise assumed (the fix's own when "
+     "larger)"),
+    ("NAV_FIX_GATE", "fix_gate_chi2", "", "chi-square gate of a fix's innovation (2 dof; "
+     "18.42: p = 1e-4)"),
+    ("NAV_DROP_WALK", "dropout_velocity_walk_m_s_sqrt_s", "m/s/sqrt(s)", "the held "
+     "velocity's error without bottom lock (random walk density)"),
+)
+
+
+def _nav_specs() -> list[ParamSpec]:
+    """The navigation filter's parameters (fields of ``settings.navigation``) and the
+    action of its uncertainty failsafe."""
+    specs = [_sub(pid, "navigation", field, f"navigation {field}",
+                  Range(*NAV_RANGES[field], unit, why))
+             for pid, field, unit, why in _NAV_FIELDS]
+    specs.append(ParamSpec(
+        "NAV_FS_ACTION", lambda s: float(NAV_FAILSAFE_ACTIONS.index(s.nav_failsafe)),
+        lambda s, v: s.replace(
+            nav_failsafe=NAV_FAILSAFE_ACTIONS[_index(v, len(NAV_FAILSAFE_ACTIONS))]),
+        True, "position uncertainty above NAV_POS_MAX: 0 none, 1 loiter, 2 standby",
+        Range(0, len(NAV_FAILSAFE_ACTIONS) - 1, "", "index of none, loiter, standby")))
     return specs
 
 

@@ -10,9 +10,11 @@ from typing import Any
 from autopilot.control.fallback import FallbackGains
 from autopilot.control.gains import SCHEMES, ControllerConfig, default_config
 from autopilot.geo import DEFAULT_ORIGIN_DEG
+from autopilot.navigation import NAVIGATION_MODES, NavParams
 from autopilot.validation import fail, require_finite, require_positive
 
 GCS_FAILSAFE_ACTIONS = ("none", "loiter", "standby")
+NAV_FAILSAFE_ACTIONS = ("none", "loiter", "standby")
 
 
 def _default_laws() -> dict[str, ControllerConfig]:
@@ -50,6 +52,15 @@ class AutopilotSettings:
         Geodetic origin of the local NED frame (GPS_GLOBAL_ORIGIN, HOME_POSITION).
     max_mission_items : int
         Largest mission accepted; a larger MISSION_COUNT gets MAV_MISSION_NO_SPACE.
+    nav_mode : str
+        What the laws fly on (:mod:`autopilot.vehicle.navigation_step`): 'direct' (the
+        measured state, default) or 'ekf' (the navigation filter's estimate); fixed for
+        the process (``--navigation``).
+    navigation : NavParams
+        The filter's settings (``--nav-params``; NAV_* parameters).
+    nav_failsafe : str
+        Action when the filter's position uncertainty exceeds
+        ``navigation.max_position_sigma_m``: 'none', 'loiter' or 'standby' (default).
     """
 
     scheme: str = "tsmc"
@@ -65,6 +76,9 @@ class AutopilotSettings:
     origin_lat_deg: float = DEFAULT_ORIGIN_DEG[0]
     origin_lon_deg: float = DEFAULT_ORIGIN_DEG[1]
     max_mission_items: int = 500
+    nav_mode: str = "direct"
+    navigation: NavParams = field(default_factory=NavParams)
+    nav_failsafe: str = "standby"
 
     def __post_init__(self) -> None:
         if self.scheme not in SCHEMES:
@@ -92,6 +106,12 @@ class AutopilotSettings:
                          f"{g.phi:g} at {self.rate_hz:g} Hz (the boundary layer is crossed in "
                          "one control step)", getattr(g, w))
         require_finite(self, "origin_lat_deg", "origin_lon_deg")
+        if self.nav_mode not in NAVIGATION_MODES:
+            fail("nav_mode", f"one of {list(NAVIGATION_MODES)}", self.nav_mode)
+        if not isinstance(self.navigation, NavParams):
+            fail("navigation", "NavParams", self.navigation)
+        if self.nav_failsafe not in NAV_FAILSAFE_ACTIONS:
+            fail("nav_failsafe", f"one of {list(NAV_FAILSAFE_ACTIONS)}", self.nav_failsafe)
         if not isinstance(self.max_mission_items, int) or not 1 <= self.max_mission_items <= 65535:
             fail("max_mission_items", "an integer in 1..65535", self.max_mission_items)
 

@@ -31,6 +31,7 @@ STREAMABLE: Mapping[int, float | None] = {
     mav.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
     mav.MAVLINK_MSG_ID_HOME_POSITION: 1.0,
     mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 1.0,
+    mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS: None,        # only with --navigation ekf
 }
 """Streams (message id -> default interval in s of sim time, None: the telemetry rate), in
 the order they are sent when due at the same step."""

@@ -16,7 +16,10 @@ has :func:`heartbeat` and :func:`base_mode` for it); the rest:
 - POSITION_TARGET_LOCAL_NED, NAV_CONTROLLER_OUTPUT: the reference and the flight plan's
   target, bearing and cross-track distance (only while a plan flies);
 - NAMED_VALUE_FLOAT: the sliding surfaces, the forces demanded and available, and the
-  count of handler errors (``hdl_err``).
+  count of handler errors (``hdl_err``); with ``--navigation ekf`` also the count of
+  sensor messages refused or dropped (``nav_rej``);
+- ESTIMATOR_STATUS (``--navigation ekf`` only): the filter's flags, test ratios and
+  horizontal accuracy (:func:`autopilot.vehicle.navigation_step.estimator_status`).
 
 The messages that need the state are not sent before the first state.
 """
@@ -34,6 +37,7 @@ from autopilot.geo import ned_to_latlon
 from autopilot.model.dynamics import State
 from autopilot.vehicle.flight import FlightPlan
 from autopilot.vehicle.modes import Mode
+from autopilot.vehicle.navigation_step import NavigationStep, estimator_status
 from autopilot.vehicle.settings import AutopilotSettings
 
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
@@ -137,6 +141,9 @@ class TelemetrySource(Protocol):
 
     @property
     def state_failsafe(self) -> bool: ...
+
+    @property
+    def navigation(self) -> NavigationStep: ...
 
     def prearm_ok(self) -> bool:
         """Whether arming would be accepted now (a state, and the sim's interface matches)."""
@@ -248,7 +255,16 @@ class TelemetryMessages:
                                     (b"tau_r", o.tau_r), (b"tau_u_dem", o.tau_u),
                                     (b"tau_u_av", o.tau_u_av), (b"tau_r_dem", o.tau_r),
                                     (b"tau_r_av", o.tau_r_av),
-                                    (b"hdl_err", float(src.handler_errors)))]
+                                    (b"hdl_err", float(src.handler_errors)))] + (
+            [self.mav.named_value_float_encode(ms, b"nav_rej", float(
+                src.navigation.refused + src.navigation.dropped))]
+            if src.navigation.active else [])
+
+    def _estimator_status(self, src: TelemetrySource) -> list:
+        status = src.navigation.status()
+        if status is None:
+            return []
+        return [estimator_status(self.mav, status, int(round((src.t or 0.0) * 1e6)))]
 
 
 _ENCODERS: dict[int, Encoder] = {
@@ -262,6 +278,7 @@ _ENCODERS: dict[int, Encoder] = {
     mav.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: TelemetryMessages._position_target,
     mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: TelemetryMessages._nav_controller,
     mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: TelemetryMessages._named_values,
+    mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS: TelemetryMessages._estimator_status,
 }
 _NEED_STATE = frozenset({
     mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mav.MAVLINK_MSG_ID_ATTITUDE,
