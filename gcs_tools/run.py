@@ -3,12 +3,18 @@
     auv-run                                   # survey mission, TSMC, FTSMC and NTSMC
     auv-run missions/square.yaml --scheme ntsmc,smc --out out/square
     auv-run --live --pace 10                  # watch it in Foxglove at 10x real time
+    auv-run square --vehicle remus100-prestero-2001 --scheme tsmc --navigation ekf \
+        --position-sigma 0.5 --fix-period 1 --velocity-sigma 0.01   # sensors and the filter
 
 For each scheme: start auv-sim (lockstep), auv-autopilot (with a temporary state
 directory of its own) and the MCAP logger on a free loopback port; upload the mission, arm,
 start; show progress until the mission's last item is reached, then one loiter lap; stop
 everything (also on Ctrl-C: no process is left behind); then analyse the logs, print one
-comparison table and say where the MCAP files and plots are.
+comparison table and say where the MCAP files and plots are. The current, sensor and
+plant options of ``auv-sim`` (:mod:`sim.options`) go to the sim, ``--navigation`` and
+``--nav-params`` to the autopilot; with sensor errors on, tracking is on the sim's truth and
+the navigation error (the vehicle's reported position minus the truth) is printed per run
+(:mod:`gcs_tools.analysis.navigation`).
 
 Every run is signed (MAVLink 2 signing, docs/signing.md): a fresh key per scheme, written
 mode 0600 to ``OUT/logs/<mission>-<scheme>.key`` and removed when the run ends, or the
@@ -28,13 +34,33 @@ import time
 from pathlib import Path
 
 from autopilot.control.gains import SCHEMES, TERMINAL_SCHEMES
+from autopilot.navigation.options import add_navigation_args
 from gcs_tools.processes import Child, free_udp_port, module_cmd, start
+from sim.options import add_environment_args
 
 DEFAULT_MISSION = "survey"
 
 
 class RunError(Exception):
     """A run could not be completed; the message says which step and why."""
+
+
+def forwarded(actions: list[argparse.Action], args: argparse.Namespace) -> tuple[str, ...]:
+    """The command-line words of the options among ``actions`` given other than their
+    default (repeated options once per value, pairs as two words): to pass them on."""
+    out: list[str] = []
+    for a in actions:
+        value = getattr(args, a.dest)
+        if not a.option_strings or value == a.default:
+            continue
+        values = value if isinstance(a, argparse._AppendAction) else [value]
+        for v in values:
+            if a.dest == "plant_scale":          # (NAME, FACTOR) back to NAME=FACTOR
+                words = [f"{v[0]}={v[1]!r}"]
+            else:
+                words = [str(w) for w in v] if isinstance(v, (list, tuple)) else [str(v)]
+            out += [a.option_strings[0], *words]
+    return tuple(out)
 
 
 def _start(name: str, args: list[str], log_dir: Path) -> Child:
@@ -71,13 +97,15 @@ def _announce_live(live: Child, timeout_s: float = 10.0) -> None:
 def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter_laps: float,
             timeout_s: float, pin: bool, pace: float | None = None,
             live_port: int | None = None, key_file: Path | None = None,
-            gains: str | None = None) -> Path:
+            gains: str | None = None, sim_extra: tuple[str, ...] = (),
+            autopilot_extra: tuple[str, ...] = ()) -> Path:
     """Fly ``mission_path`` with ``scheme`` in lockstep (at most ``pace`` x real time if
     given); returns the MCAP file. With ``live_port`` an ``auv-gcs live`` serves the run on
     ws://127.0.0.1:<live_port> (0: a free port, printed). Every process signs with the key
     in ``key_file``, or without one with a fresh key written for this run (mode 0600, in
     the logs directory) and removed at its end. ``gains``: the autopilot's ``--gains``
-    (None: the vehicle's own gains file, else the paper's)."""
+    (None: the vehicle's own gains file, else the paper's); ``sim_extra``,
+    ``autopilot_extra``: more options for the sim and the autopilot."""
     from pymavlink.dialects.v20 import common as mav
 
     from autopilot.link import ids
@@ -108,7 +136,7 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
         paced = ["--speedup", f"{pace:g}"] if pace else []
         children.append(_start(f"{stem}-sim", ["sim.cli", "--udp", str(port), "--lockstep",
                                                *paced, "--vehicle", vehicle, "--quiet", *cpu,
-                                               *signing], log_dir))
+                                               *signing, *sim_extra], log_dir))
         time.sleep(0.2)
         children.append(_start(f"{stem}-logger", ["gcs_tools.cli", "log", "--out", str(mcap),
                                                   "--udp", f"127.0.0.1:{port}", "--force",
@@ -127,7 +155,8 @@ def fly_one(mission_path: Path, scheme: str, out_dir: Path, vehicle: str, loiter
                                    ["autopilot.vehicle.cli", "--connect", f"127.0.0.1:{port}",
                                     "--scheme", scheme, "--vehicle", vehicle, "--quiet",
                                     "--state-dir", str(state_dir), *cpu, *signing,
-                                    *(["--gains", gains] if gains is not None else [])],
+                                    *(["--gains", gains] if gains is not None else []),
+                                    *autopilot_extra],
                                    log_dir))
             if link.wait_vehicle(15) is None:
                 raise RunError(f"{scheme}: the autopilot did not come up:\n"
@@ -231,7 +260,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                     help="sign every run with this key file (auv-gcs keygen) instead of a "
                          "fresh key per run, so your own ground station can join")
+    env_start = len(ap._actions)
+    add_environment_args(ap)
+    env_actions = ap._actions[env_start:]
+    add_navigation_args(ap)
+    nav_actions = ap._actions[env_start + len(env_actions):]
     args = ap.parse_args(argv)
+    sim_extra, autopilot_extra = forwarded(env_actions, args), forwarded(nav_actions, args)
     if args.pace is not None and not (math.isfinite(args.pace) and args.pace > 0):
         print(f"auv-run: error: --pace: expected a positive factor, got {args.pace:g}",
               file=sys.stderr)
@@ -273,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
             files.append(fly_one(mission_path, scheme, args.out, args.vehicle, args.loiter_laps,
                                  args.timeout, not args.no_pin, pace=args.pace,
                                  live_port=args.live, key_file=args.signing_key,
-                                 gains=args.gains))
+                                 gains=args.gains, sim_extra=sim_extra,
+                                 autopilot_extra=autopilot_extra))
     except KeyboardInterrupt:
         print("\nauv-run: interrupted; every process was stopped", file=sys.stderr)
         return 130
@@ -295,6 +331,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-run: error: analysis: {exc}", file=sys.stderr)
         return 1
     print(comparison_table(results))
+    for r in results:
+        s = r.summary
+        if s.get("navigation_error_rms_m") is not None:
+            print(f"{r.label}: tracking on the {s['state_source']}; navigation error "
+                  f"(reported position - truth) RMS {s['navigation_error_rms_m']:.3f} m, max "
+                  f"{s['navigation_error_max_m']:.3f} m over {s['navigation_error_samples']} "
+                  "reports")
     print(f"\nflew {mission_path.name} with {', '.join(schemes)} in {flown:.1f} s wall")
     print("MCAP files:  " + "  ".join(str(f) for f in files))
     if not args.no_plots:

@@ -16,12 +16,14 @@ from pymavlink.dialects.v20 import common as mav
 from autopilot.guidance.analytic import paper_reference
 from autopilot.link import hil, ids
 from autopilot.model import load_vehicle
+from autopilot.navigation import NavParams
 from autopilot.vehicle.control_step import ControlStep, event_text
 from autopilot.vehicle.dispatch import Dispatcher, for_vehicle
 from autopilot.vehicle.failsafes import Failsafes
 from autopilot.vehicle.flight import FlightPlan
 from autopilot.vehicle.mission_service import MissionService
 from autopilot.vehicle.modes import Mode
+from autopilot.vehicle.navigation_step import NavigationStep
 from autopilot.vehicle.param_protocol import PARAM_LIST_INTERVAL_S, ParamProtocol
 from autopilot.vehicle.parameters import ParamTable, build_specs
 from autopilot.vehicle.plan_requests import ParamChange, PlanRequests
@@ -387,6 +389,8 @@ class Source:
     handler_errors: int = 0
     state_failsafe: bool = False
     ok: bool = True
+    navigation: NavigationStep = field(
+        default_factory=lambda: NavigationStep(None, "direct", NavParams()))  # type: ignore[arg-type]
 
     def prearm_ok(self) -> bool:
         return self.ok

@@ -10,8 +10,10 @@ arrays. Later stages: :mod:`~gcs_tools.analysis.alignment` (reference at the sta
 What is read (file layout: :mod:`gcs_tools.mcaplog`)
 ----------------------------------------------------
 - Vehicle state: the sim's (250/191) LOCAL_POSITION_NED and ATTITUDE, the true state at
-  every sim step, paired by ``time_boot_ms``; ``u, v`` are the NED velocity rotated by the
-  yaw (as the autopilot does), ``r`` is ``yawspeed``.
+  every sim step (with sensor errors on, its truth channels 250/192 instead:
+  :mod:`~gcs_tools.analysis.navigation`, which also reads the vehicle's reported position
+  for the navigation error), paired by ``time_boot_ms``; ``u, v`` are the NED velocity
+  rotated by the yaw (as the autopilot does), ``r`` is ``yawspeed``.
 - Reference: the autopilot's (1/1) POSITION_TARGET_LOCAL_NED (x, y, vx, vy, afx, afy),
   matched to the state samples by :mod:`~gcs_tools.analysis.alignment`.
 - Controls: HIL_ACTUATOR_CONTROLS, one per control step (``controls[0] * 2000`` N,
@@ -48,6 +50,8 @@ from types import MappingProxyType
 import numpy as np
 
 from autopilot.link import hil, ids
+from gcs_tools.analysis.navigation import TOPICS as NAV_TOPICS
+from gcs_tools.analysis.navigation import state_topics
 
 
 class AnalysisError(ValueError):
@@ -87,7 +91,7 @@ class Channel:
 
 def _wanted(topic: str) -> bool:
     if topic in (TOPIC_STATE_POS, TOPIC_STATE_ATT, TOPIC_REFERENCE, TOPIC_HIL, TOPIC_NVF,
-                 TOPIC_ACTUATOR_STATUS):
+                 TOPIC_ACTUATOR_STATUS) or topic in NAV_TOPICS:
         return True
     m = TOPIC_RE.match(topic)
     if m is None:
@@ -371,9 +375,12 @@ def param_at(params, name: str, t_ns: int) -> float | None:
 
 def state_samples(channels: Mapping[str, Channel], path: Path
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """(time us, columns x, y, psi, u, v, r) of the sim's state samples, time-ordered."""
-    pos = _array(channels[TOPIC_STATE_POS].messages, ("time_boot_ms", "x", "y", "vx", "vy"))
-    att = _array(channels[TOPIC_STATE_ATT].messages, ("time_boot_ms", "yaw", "yawspeed"))
+    """(time us, columns x, y, psi, u, v, r) of the sim's true state samples, time-ordered
+    (its truth channels when the log has them: :func:`gcs_tools.analysis.navigation.
+    state_topics`)."""
+    pos_topic, att_topic, _ = state_topics(channels)
+    pos = _array(channels[pos_topic].messages, ("time_boot_ms", "x", "y", "vx", "vy"))
+    att = _array(channels[att_topic].messages, ("time_boot_ms", "yaw", "yawspeed"))
     ms = pos[:, 0]
     if ms.size > 1 and np.min(np.diff(ms)) < -1000:
         k = int(np.argmin(np.diff(ms)))

@@ -31,6 +31,8 @@ Metrics (``AnalysisResult.summary``; None where undefined)
   ``max_abs_rudder_deg``, ``max_shaft_rpm``; rudder activity (:func:`experiments.metrics.activity`):
   ``rudder_tv_deg`` (total variation), ``rudder_activity_deg_s`` (per second) and
   ``rudder_rate_rms_deg_s``; None without reports.
+- Navigation: ``state_source`` (the truth channels 250/192 when logged) and
+  ``navigation_error_*`` (:mod:`~gcs_tools.analysis.navigation`).
 - Data quality: ``state_gaps`` / ``state_missing_steps`` (lost sim states), the logger's
   ``log_seq_gaps``, ``reference_matched`` / ``reference_interpolated`` /
   ``reference_missing`` (:mod:`~gcs_tools.analysis.alignment`), ``warnings``.
@@ -59,6 +61,7 @@ from gcs_tools.analysis.arrivals import (
     mission_metrics,
     mission_start,
 )
+from gcs_tools.analysis.navigation import navigation_summary
 from gcs_tools.analysis.reader import (
     AnalysisError,
     actuator_samples,
@@ -509,6 +512,7 @@ def analyze_file(path: str | Path, vehicle: VehicleParams | str | Path | None = 
         "saturation_share_tau_r": metrics.saturation_share(cr, vehicle.tau_r_max_Nm),
         "interface": "actuators" if actuated else "force",
         **act_summary,
+        **navigation_summary(channels, st_us, st, start_us, end_us),
         "log_messages": int(stats["messages"]) if "messages" in stats else None,
         "log_seq_gaps": int(stats["seq_gaps"]) if "seq_gaps" in stats else None,
         "warnings": warnings,
@@ -635,7 +639,8 @@ def format_report(result: AnalysisResult) -> str:
                 "max_abs_tau_r_Nm", "effort_tau_u_N2s", "effort_tau_r_N2m2s", "tv_tau_u_N",
                 "tv_tau_r_Nm", "saturation_share_tau_u", "saturation_share_tau_r",
                 "interface", "max_abs_rudder_deg", "max_shaft_rpm", "rudder_tv_deg",
-                "rudder_activity_deg_s", "rudder_rate_rms_deg_s"):
+                "rudder_activity_deg_s", "rudder_rate_rms_deg_s", "state_source",
+                "navigation_error_rms_m", "navigation_error_max_m"):
         lines.append(f"  {key:26s} {_fmt(s.get(key), '.4g')}")
     for w in s["warnings"]:
         lines.append(f"  warning: {w}")
