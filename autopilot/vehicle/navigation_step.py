@@ -17,16 +17,18 @@ Untrusted input. A sensor message is kept raw (at most :data:`MAX_QUEUED` per st
 are dropped and counted) and decoded at the next state: a field missing, of the wrong type,
 out of range (:mod:`autopilot.navigation.measurements`) or a time of validity after the
 state's time (+ :data:`FUTURE_TOLERANCE_S`) is refused and counted (:attr:`NavigationStep.
-refused`, NAMED_VALUE_FLOAT ``nav_rej``; a STATUSTEXT at the first and then at most every
-10 s of sim time). Nothing a message holds raises out of here.
+refused`, NAMED_VALUE_FLOAT ``nav_rej``; a STATUSTEXT ``nav: N sensor messages refused``
+at the first and then at most every 10 s of sim time). Nothing a message holds raises out of here.
 
 Failsafe. Every :data:`CHECK_PERIOD_S` of sim time the horizontal uncertainty
 ``sqrt(P_NN + P_EE)`` is compared with NAV_POS_MAX (``max_position_sigma_m``). Crossing it
-is said once (STATUSTEXT, CRITICAL) with the action of NAV_FS_ACTION: ``standby`` (the
+is said once (STATUSTEXT, CRITICAL: ``nav uncertainty 2.1 m > NAV_POS_MAX: standby``) with
+the action of NAV_FS_ACTION: ``standby`` (the
 default: stop, actuators zero, an AUV's way of surfacing for a fix), ``loiter`` (circle at
 the estimate) or ``none`` (report only); the action is taken if the vehicle is armed and
-not in STANDBY (LOITER is not re-entered). Coming back under the bound is said too; the
-vehicle does not resume by itself.
+not in STANDBY (LOITER is not re-entered). Coming back under the bound is said too
+(NOTICE: ``nav uncertainty 1.2 m within NAV_POS_MAX``); the vehicle does not resume by
+itself.
 
 Parameters. NAV_POS_MAX and the gates and floors read at every update take effect at once;
 a change of any other noise figure restarts the filter at its current position estimate
@@ -181,8 +183,8 @@ class NavigationStep:
             if t >= self._next_report or self._reported == 0:
                 self._next_report = t + REPORT_PERIOD_S
                 self._reported = self.refused
-                self.host.statustext(f"navigation: {self.refused} sensor messages refused "
-                                     "(malformed or out of range)", mav.MAV_SEVERITY_WARNING)
+                self.host.statustext(f"nav: {self.refused} sensor messages refused",
+                                     mav.MAV_SEVERITY_WARNING)
 
     @staticmethod
     def _decode(compid: int, f: tuple, t: float) -> DvlSample | AhrsSample | PositionFix | None:
@@ -215,8 +217,8 @@ class NavigationStep:
         if sigma > bound and not self._over:
             self._over = True
             action = host.settings.nav_failsafe
-            host.statustext(f"navigation: position uncertainty {sigma:.1f} m above NAV_POS_MAX "
-                            f"{bound:g} m, {action}", mav.MAV_SEVERITY_CRITICAL)
+            host.statustext(f"nav uncertainty {sigma:.1f} m > NAV_POS_MAX: {action}",
+                            mav.MAV_SEVERITY_CRITICAL)
             if host.armed and host.mode is not Mode.STANDBY:
                 if action == "standby":
                     host.set_mode(Mode.STANDBY)
@@ -224,8 +226,8 @@ class NavigationStep:
                     host.set_mode(Mode.LOITER)
         elif sigma <= bound and self._over:
             self._over = False
-            host.statustext(f"navigation: position uncertainty {sigma:.1f} m within NAV_POS_MAX "
-                            f"{bound:g} m again", mav.MAV_SEVERITY_NOTICE)
+            host.statustext(f"nav uncertainty {sigma:.1f} m within NAV_POS_MAX",
+                            mav.MAV_SEVERITY_NOTICE)
 
     # ---------------------------------------------------------------- status, parameters
     def status(self) -> NavStatus | None:
