@@ -13,7 +13,7 @@ from pymavlink.dialects.v20 import common as mav
 from autopilot.guidance.analytic import paper_reference
 from autopilot.link import ids, sensors
 from autopilot.model import load_vehicle
-from autopilot.navigation import AhrsSample, DvlSample, Navigator, NavParams
+from autopilot.navigation import AhrsSample, DvlSample, Navigator
 from autopilot.vehicle.core import AutopilotCore
 from autopilot.vehicle.modes import Mode
 from autopilot.vehicle.navigation_step import MAX_QUEUED
