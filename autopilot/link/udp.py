@@ -25,6 +25,7 @@ from collections.abc import Callable, Collection, Iterator
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.link.frame import Header, header
+from autopilot.link.sensors import AHRS_COMPID, DVL_COMPID, FIX_COMPID
 from autopilot.link.signing.clock import SigningClock
 from autopilot.link.signing.signer import Signer
 from autopilot.link.signing.verifier import Verifier
@@ -134,17 +135,24 @@ def set_buffers(sock: socket.socket, size: int = 4 << 20) -> None:
             sock.setsockopt(socket.SOL_SOCKET, plain, size)
 
 
+_SIM_SENSOR_COMPIDS = frozenset((DVL_COMPID, AHRS_COMPID, FIX_COMPID))
+
+
 def is_lockstep_traffic(data: bytes) -> bool:
     """True for the datagrams of the lockstep loop: the sim's state (LOCAL_POSITION_NED +
-    ATTITUDE from system 250) and the autopilot's HIL_ACTUATOR_CONTROLS. Checked on the
-    MAVLink 2 header only (no CRC): used to skip, never to accept."""
+    ATTITUDE from system 250: the state, and with sensor errors on its truth), its sensor
+    samples (from its DVL, AHRS and fix components) and the autopilot's
+    HIL_ACTUATOR_CONTROLS. Checked on the MAVLink 2 header only (no CRC): used to skip,
+    never to accept."""
     h = header(data)
     return h is not None and is_lockstep_header(h)
 
 
 def is_lockstep_header(h: Header) -> bool:
     """:func:`is_lockstep_traffic` of a datagram whose first header is ``h``."""
-    return h.version == 2 and ((h.msgid == 32 and h.sysid == 250) or h.msgid == 93)
+    return h.version == 2 and ((h.sysid == 250 and (h.msgid == 32
+                                                    or h.compid in _SIM_SENSOR_COMPIDS))
+                               or h.msgid == 93)
 
 
 def wait_readable(sock: socket.socket, timeout: float, spin_s: float = 0.0) -> bool:
