@@ -147,7 +147,8 @@ def _logged_run(tmp_path, name: str) -> dict[str, list]:
     (``--autostart``), the typical suite with seed 7; logged; the sim-time channels."""
     port = free_udp_port()
     out = tmp_path / f"{name}.mcap"
-    sim = ("sim.cli", ["--udp", str(port), "--lockstep", "--speedup", "4", *STALL, "--quiet",
+    (tmp_path / name).mkdir()
+    sim = ("sim.cli", ["--udp", str(port), "--lockstep", *STALL, "--quiet",
                        "--vehicle", VEHICLE, "--initial-speed", "1.5", "--duration", "30",
                        *TYPICAL, "--sensor-seed", "7"])
     log = ("gcs_tools.cli", ["log", "--out", str(out), "--udp", f"127.0.0.1:{port}",
@@ -169,7 +170,12 @@ def _logged_run(tmp_path, name: str) -> dict[str, list]:
         parts = topic.split("/")
         return len(parts) == 5 and parts[2] in ("1", "250") and parts[4] in sim_time
     channels, _ = read_channels(out, wanted=wanted)
-    return {t: [(int(lt), m) for lt, m in zip(c.log_time_ns, c.messages, strict=True)]
+    # the messages of each channel in order; not their log times: a message carrying a
+    # sim time behind the newest the logger saw is logged at the newest, which depends on
+    # the order in which two processes' datagrams reach it. Until the autopilot answers,
+    # the sim re-sends step 0 every 0.1 s of wall time (and the vehicle answers each):
+    # consecutive repeats count once.
+    return {t: [m for i, m in enumerate(c.messages) if i == 0 or m != c.messages[i - 1]]
             for t, c in channels.items()}
 
 
