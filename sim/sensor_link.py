@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import math
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from autopilot.link import fastcodec, ids, sensors
 from autopilot.link.signing.signer import Signer
 from sim.truth import SensorModel, SensorParams, SensorSuite
@@ -38,14 +36,16 @@ def _wrap(a: float) -> float:
 
 
 class _Component:
-    """A MAVLink encoder of one component of the sim's system, with its own sequence."""
+    """One component of the sim's system, with its own sequence number: frames of
+    :data:`autopilot.link.fastcodec.SENSOR_MESSAGES` (the bytes pymavlink packs)."""
 
     def __init__(self, compid: int) -> None:
-        self.mav = mavlink2.MAVLink(None, srcSystem=ids.SIM_SYSID, srcComponent=compid)
+        self.compid = compid
+        self.seq = 0
 
-    def pack(self, msg) -> bytes:
-        data = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) % 256
+    def pack(self, cls, fields: dict) -> bytes:
+        data = fastcodec.encode_sensor(cls, self.seq, ids.SIM_SYSID, self.compid, fields)
+        self.seq = (self.seq + 1) % 256
         return data
 
 
@@ -76,13 +76,11 @@ class SensorLink:
         dvl, ahrs, fixes = self.suite.measure(t, x)
         out = []
         if dvl is not None:
-            out.append(self._dvl.pack(self._dvl.mav.odometry_encode(**sensors.encode_dvl(dvl))))
+            out.append(self._dvl.pack(fastcodec.ODO, sensors.encode_dvl(dvl)))
         if ahrs is not None:
-            out.append(self._ahrs.pack(self._ahrs.mav.attitude_encode(
-                **sensors.encode_ahrs(ahrs))))
+            out.append(self._ahrs.pack(fastcodec.ATT, sensors.encode_ahrs(ahrs)))
         for fix in fixes:
-            out.append(self._fix.pack(self._fix.mav.global_vision_position_estimate_encode(
-                **sensors.encode_fix(fix))))
+            out.append(self._fix.pack(fastcodec.GVPE, sensors.encode_fix(fix)))
         self.samples += len(out)
         self._k = k
         self._cached = (meas, b"".join(out))

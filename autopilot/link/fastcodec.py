@@ -10,8 +10,11 @@ zero-truncated as the spec prescribes); the encoders write unsigned frames, whic
 signs when it has a key (:mod:`autopilot.link.signing.signer`); the decoders also take
 signed frames, skipping their 13-byte signature without checking it: whoever has a key
 verifies a datagram before it gets here. It also encodes the sim's actuator report
-(ACTUATOR_OUTPUT_STATUS, every few steps on a truth model). Anything else is left to
-pymavlink. Frame lengths and header fields come from :mod:`autopilot.link.frame`.
+(ACTUATOR_OUTPUT_STATUS, every few steps on a truth model) and, with sensor errors on, the
+sim's sensor messages (:func:`encode_sensor`, :func:`decode_sensors`: ODOMETRY, ATTITUDE,
+GLOBAL_VISION_POSITION_ESTIMATE, every step; pymavlink takes 25 us to encode and 15 us to
+decode an ODOMETRY). Anything else is left to pymavlink. Frame lengths and header fields
+come from :mod:`autopilot.link.frame`.
 """
 
 from __future__ import annotations
@@ -139,6 +142,13 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
     Raises ValueError (having yielded the frames before it) at the first frame that is not
     one of them or is damaged: the caller then hands the whole datagram to pymavlink.
     """
+    return _iter_frames(data, _CRC_EXTRA, _FULL_LEN)
+
+
+def _iter_frames(data: bytes, crc_extra: dict[int, int], full_len: dict[int, int]
+                 ) -> Iterator[tuple[int, int, int, bytes]]:
+    """:func:`iter_frames` for the messages of ``crc_extra`` (their full payload lengths in
+    ``full_len``)."""
     i, n = 0, len(data)
     while i < n:
         end = i + frame_length(data, i)
@@ -148,7 +158,7 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
         if flags and flags != IFLAG_SIGNED:       # unknown incompat flags
             raise ValueError("not a fast frame")
         msgid = frame_msgid(data, i)
-        extra = _CRC_EXTRA.get(msgid)
+        extra = crc_extra.get(msgid)
         if extra is None:
             raise ValueError("not a fast frame")
         plen = data[i + V2_LEN]
@@ -158,7 +168,7 @@ def iter_frames(data: bytes) -> Iterator[tuple[int, int, int, bytes]]:
         if crc != data[crc_at] | (data[crc_at + 1] << 8):
             raise ValueError("bad crc")
         payload = data[i + HEADER_LEN_V2:crc_at]
-        full = _FULL_LEN[msgid]
+        full = full_len[msgid]
         if plen < full:
             payload = payload + b"\0" * (full - plen)
         elif plen > full:
@@ -200,3 +210,69 @@ def decode_hil(data: bytes) -> tuple[int, int, tuple[float, ...], int, int] | No
         return None
     vals = _HIL_STRUCT.unpack(frames[0][3])
     return frames[0][1], vals[0], vals[2:18], vals[18], vals[1]
+
+
+# -- the sim's sensor messages (autopilot.link.sensors): ODOMETRY, ATTITUDE,
+# GLOBAL_VISION_POSITION_ESTIMATE, encoded and decoded from pymavlink's wire layout
+ODO = mav.MAVLink_odometry_message
+GVPE = mav.MAVLink_global_vision_position_estimate_message
+SENSOR_MESSAGES = (ODO, ATT, GVPE)
+
+
+class _Layout:
+    """Wire layout of one message class: its struct and, per field in wire order, the
+    (name, first index, array length or 0) in the flat tuple of values."""
+
+    def __init__(self, cls) -> None:
+        self.cls = cls
+        self.struct = struct.Struct(cls.unpacker.format)
+        self.fields: list[tuple[str, int, int]] = []
+        i = 0
+        for name, n in zip(cls.ordered_fieldnames, cls.array_lengths, strict=True):
+            self.fields.append((name, i, n))
+            i += n or 1
+
+    def pack(self, values: dict) -> bytes:
+        flat: list = []
+        for name, _, n in self.fields:
+            v = values[name]
+            if n:
+                flat.extend(v)
+            else:
+                flat.append(v)
+        return self.struct.pack(*flat)
+
+    def unpack(self, payload: bytes) -> dict:
+        flat = self.struct.unpack(payload)
+        return {name: (list(flat[i:i + n]) if n else flat[i]) for name, i, n in self.fields}
+
+
+_LAYOUT = {cls.id: _Layout(cls) for cls in SENSOR_MESSAGES}
+_SENSOR_EXTRA = {cls.id: cls.crc_extra for cls in SENSOR_MESSAGES}
+_SENSOR_FULL = {cls.id: cls.unpacker.size for cls in SENSOR_MESSAGES}
+_EXTRA_BYTE.update({cls.id: bytes((cls.crc_extra,)) for cls in SENSOR_MESSAGES})
+
+
+def encode_sensor(cls, seq: int, sysid: int, compid: int, values: dict,
+                  signer: Signer | None = None) -> bytes:
+    """A frame of ``cls`` (one of :data:`SENSOR_MESSAGES`) with the fields ``values``
+    (every field by name, arrays as sequences of their length; the keyword arguments of
+    pymavlink's encoder): the bytes pymavlink's ``pack`` makes."""
+    return frame(cls.id, _LAYOUT[cls.id].pack(values), seq, sysid, compid, signer)
+
+
+def decode_sensors(data: bytes, sysid: int) -> list[tuple[int, str, dict]] | None:
+    """``(compid, message name, fields)`` of every frame of a datagram made only of good
+    :data:`SENSOR_MESSAGES` frames from ``sysid`` (the field values as pymavlink decodes
+    them: arrays as lists); None otherwise (then pymavlink takes the datagram)."""
+    try:
+        frames = list(_iter_frames(data, _SENSOR_EXTRA, _SENSOR_FULL))
+    except ValueError:
+        return None
+    out = []
+    for msgid, sid, compid, payload in frames:
+        if sid != sysid:
+            return None
+        layout = _LAYOUT[msgid]
+        out.append((compid, layout.cls.msgname, layout.unpack(payload)))
+    return out or None

@@ -168,6 +168,11 @@ def serve_datagram(core: AutopilotCore, decode: Callable[[bytes], list], data: b
         return True
     if is_actuator_report(data):
         return False        # the sim's actuator report, for loggers: not decoded here
+    samples = fastcodec.decode_sensors(data, ids.SIM_SYSID)
+    if samples is not None:     # the sim's sensor samples (ekf), fast path of the dispatch
+        for compid, mtype, values in samples:
+            guarded(core, mtype, core.navigation.on_decoded, compid, mtype, values)
+        return False
     msgs: list = []
     if not guarded(core, "decode", lambda: msgs.extend(decode(data))):
         return False

@@ -83,17 +83,11 @@ class NavHost(Protocol):
     def set_mode(self, mode: Mode) -> int: ...
 
 
-def _fields(compid: int, msg: Any) -> tuple | None:
-    """The raw fields the decoder of ``compid`` takes, or None for another message."""
-    mtype = msg.get_type()
-    if mtype != _KINDS.get(compid):
-        return None
-    if compid == sensors.DVL_COMPID:
-        return (msg.time_usec, msg.child_frame_id, msg.vx, msg.vy,
-                msg.velocity_covariance, msg.quality)
-    if compid == sensors.AHRS_COMPID:
-        return (msg.time_boot_ms, msg.yaw, msg.yawspeed)
-    return (msg.usec, msg.x, msg.y, msg.covariance)
+_FIELDS = {sensors.DVL_COMPID: ("time_usec", "child_frame_id", "vx", "vy",
+                                 "velocity_covariance", "quality"),
+           sensors.AHRS_COMPID: ("time_boot_ms", "yaw", "yawspeed"),
+           sensors.FIX_COMPID: ("usec", "x", "y", "covariance")}
+"""The fields each decoder of :mod:`autopilot.link.sensors` takes, by component."""
 
 
 class NavigationStep:
@@ -120,16 +114,18 @@ class NavigationStep:
 
     # ---------------------------------------------------------------- inputs
     def on_sensor(self, compid: int, msg: Any) -> None:
-        """A message from a sensor component of the sim (kept until the next state)."""
-        if not self.active:
-            return
-        try:
-            fields = _fields(compid, msg)
-        except AttributeError:            # not a pymavlink message of that type
-            fields = None
-            self.refused += 1
-        if fields is None:
-            return
+        """A pymavlink message from a sensor component of the sim (kept until the next
+        state; a message of another type than the component's is not a sample)."""
+        if self.active and msg.get_type() == _KINDS.get(compid):
+            self._keep(compid, tuple(getattr(msg, name, None) for name in _FIELDS[compid]))
+
+    def on_decoded(self, compid: int, mtype: str, values: dict) -> None:
+        """:meth:`on_sensor` of a message decoded by
+        :func:`autopilot.link.fastcodec.decode_sensors` (type name, fields by name)."""
+        if self.active and mtype == _KINDS.get(compid):
+            self._keep(compid, tuple(values.get(name) for name in _FIELDS[compid]))
+
+    def _keep(self, compid: int, fields: tuple) -> None:
         if len(self._queue) >= MAX_QUEUED:
             self.dropped += 1
             return
