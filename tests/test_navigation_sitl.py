@@ -26,7 +26,6 @@ from gcs_tools.mission.client import upload_blocking
 from gcs_tools.mission.files import load_items
 from sim.truth import SensorParams
 from tests.sitl import Gcs, free_udp_port, processes, value_name
-from tests.test_sitl_mission import mission_start_ms
 from tests.test_sitl_truth_mission import GAINS, VEHICLE, check_flown, last_nav, sim_start
 
 pytestmark = pytest.mark.sitl
@@ -108,9 +107,13 @@ def fly_navigated(tmp_path, mission: str, scheme: str, sim_extra: list[str], tim
 
 def test_sitl_ekf_agrees_with_offline(tmp_path, capsys):
     """Square, TSMC, Prestero truth, shipped gains, the typical suite: every item reached
-    without fallback, the same arrivals as offline; tracking RMS on the truth within the
-    measured agreement (the noise realisations differ: the SITL's sensors start at sim
-    time 0, the mission later) plus a margin; the navigation error small."""
+    without fallback, the same arrivals as offline; tracking RMS on the truth and the
+    navigation error from t = 20 s on within the measured agreement plus a margin. Before
+    that the runs differ by their start: the SITL plans its mission from the filter's
+    estimate a few steps after launch (its position from the first fix, its heading with
+    the AHRS bias not yet found), the offline run from the exact start pose; the start
+    transient (1.3 m RMS over the first 20 s offline) follows. The noise realisations differ
+    too (the SITL's sensors start at sim time 0, its mission a little later)."""
     mission, scheme = "square", "tsmc"
     items, reached, truth, ref, est, texts = fly_navigated(tmp_path, mission, scheme, TYPICAL,
                                                            timeout=400)
@@ -120,26 +123,39 @@ def test_sitl_ekf_agrees_with_offline(tmp_path, capsys):
     r = run.result
     xd, yd = r["xd_m"], r["yd_m"]
     keys = sorted(k for k in ref if k in truth)
-    start_ms = mission_start_ms(ref, keys, xd, yd)
+    # the mission's t = 0: its first reference sample (streamed at every step from the
+    # start; none lost there, or the alignment would be off). The references differ by the
+    # estimate's error at the start (each run plans from its own), so each run's tracking
+    # is measured against its own reference.
+    start_ms = keys[0]
+    assert keys[:400] == list(range(start_ms, start_ms + 2000, 5))
     keys = [k for k in keys if (k - start_ms) // 5 < len(xd)]
     idx = np.array([(k - start_ms) // 5 for k in keys])
     off = np.hypot(r["x_m"][idx] - xd[idx], r["y_m"][idx] - yd[idx])
-    offline_rms = float(np.sqrt(np.mean(off ** 2)))
     err = np.array([math.hypot(truth[k][0] - ref[k][0], truth[k][1] - ref[k][1]) for k in keys])
-    sitl_rms = float(np.sqrt(np.mean(err ** 2)))
-    nav_keys = [k for k in est if k in truth and k >= start_ms]
-    nav_err = np.array([math.hypot(est[k][0] - truth[k][0], est[k][1] - truth[k][1])
-                        for k in nav_keys])
-    nav_rms = float(np.sqrt(np.mean(nav_err ** 2)))
-    offline_nav = run.summary["navigation_error"]["position_rms_m"]
+    late = idx * 0.005 >= 20.0
+
+    def rms(a):
+        return float(np.sqrt(np.mean(a ** 2)))
+    # the navigation error at the vehicle's reports (10 Hz), offline at the same instants
+    nav_keys = [k for k in sorted(est) if k in truth and 20_000 <= k - start_ms
+                and (k - start_ms) // 5 < len(xd)]
+    nav_idx = np.array([(k - start_ms) // 5 for k in nav_keys])
+    nav_sitl = np.array([math.hypot(est[k][0] - truth[k][0], est[k][1] - truth[k][1])
+                         for k in nav_keys])
+    nav_off = np.hypot(r.extra["nav_x_m"][nav_idx] - r["x_m"][nav_idx],
+                       r.extra["nav_y_m"][nav_idx] - r["y_m"][nav_idx])
     with capsys.disabled():
-        print(f"\nSITL tracking RMS {sitl_rms:.4f} m, offline {offline_rms:.4f} m (ratio "
-              f"{sitl_rms / offline_rms:.4f}); navigation error RMS SITL {nav_rms:.4f} m, "
-              f"offline {offline_nav:.4f} m")
+        print(f"\nSITL / offline tracking RMS on the truth: whole run {rms(err):.4f} / "
+              f"{rms(off):.4f} m, from 20 s {rms(err[late]):.4f} / {rms(off[late]):.4f} m "
+              f"(ratio {rms(err[late]) / rms(off[late]):.4f}); navigation error RMS from 20 s "
+              f"{rms(nav_sitl):.4f} / {rms(nav_off):.4f} m ({len(nav_keys)} reports)")
     assert [it["seq"] for it in run.summary["items"] if it["reached"]] == reached
-    # measured 2026-12-22: ratio 1.0xx; tolerance: the measured deviation plus 5 points
-    assert sitl_rms == pytest.approx(offline_rms, rel=0.08), (sitl_rms, offline_rms)
-    assert nav_rms == pytest.approx(offline_nav, rel=0.25), (nav_rms, offline_nav)
+    # Measured 2026-12-22: from 20 s tracking 0.3157 / 0.3009 m (+4.9 %), navigation
+    # error 0.1376 / 0.1387 m (-0.8 %); whole run 0.661 / 0.496 m (the start, above).
+    # Tolerance: the measured deviation plus 5 points.
+    assert rms(err[late]) == pytest.approx(rms(off[late]), rel=0.10)
+    assert rms(nav_sitl) == pytest.approx(rms(nav_off), rel=0.06)
 
 
 def _logged_run(tmp_path, name: str) -> dict[str, list]:
