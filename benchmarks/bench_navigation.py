@@ -17,8 +17,10 @@ decoding, checking, the filter), CPU time; then the lockstep speed of
 auv-sim and auv-autopilot flying the paper's line on remus100-prestero-2001 for 60 s of
 sim time, exact sensors and ``--navigation direct`` beside the typical suite and
 ``--navigation ekf``, interleaved, median of the repeats: steps per second of wall time and
-the CPU time of both processes per step (``getrusage`` of the children; less sensitive to
-other load on the machine than the wall time).
+the CPU time of both processes per step (``getrusage`` of the children, a 60 s run less a
+10 s run so that their starts cancel; both processes sleep in select() for a datagram,
+``--spin-us 0``, so the CPU time is their work, not their polling: less sensitive to other
+load on the machine than the wall time).
 
     python benchmarks/bench_navigation.py
     python benchmarks/bench_navigation.py --sitl [--repeats 3]
@@ -115,10 +117,10 @@ def sitl_parts(n: int = 20000) -> tuple[float, float]:
     return sim_s, veh_s
 
 
-def lockstep(navigated: bool, duration_s: float = 60.0) -> tuple[float, float]:
-    """(steps per wall second, CPU seconds of both processes per step) of a lockstep run
-    of the paper's line on :data:`VEHICLE`: exact sensors, ``direct``; or the typical suite
-    and ``ekf``."""
+def lockstep(navigated: bool, duration_s: float = 60.0) -> tuple[float, float, int]:
+    """(steps per wall second, CPU seconds of both processes, steps) of a lockstep run of
+    the paper's line on :data:`VEHICLE`: exact sensors, ``direct``; or the typical suite
+    and ``ekf``. The CPU time includes the processes' start (imports, planning)."""
     import os
     import re
     import resource
@@ -136,12 +138,13 @@ def lockstep(navigated: bool, duration_s: float = 60.0) -> tuple[float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--udp", port, "--lockstep",
                             "--duration", str(duration_s), "--vehicle", VEHICLE,
-                            "--initial-speed", "1.5", *sim_extra],
+                            "--initial-speed", "1.5", "--spin-us", "0", *sim_extra],
                            stderr=subprocess.PIPE, text=True)
     time.sleep(0.3)
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.vehicle.cli", "--connect",
                            f"127.0.0.1:{port}", "--reference", "line", "--autostart",
-                           "--quiet", "--vehicle", VEHICLE, "--gains", gains, *ap_extra],
+                           "--quiet", "--vehicle", VEHICLE, "--gains", gains, "--spin-us", "0",
+                           *ap_extra],
                           stderr=subprocess.PIPE, text=True)
     try:
         _, sim_err = sim.communicate(timeout=600)
@@ -155,9 +158,8 @@ def lockstep(navigated: bool, duration_s: float = 60.0) -> tuple[float, float]:
     m = re.search(r"lockstep (\d+) steps in ([\d.]+) s wall: (\d+) steps/s", sim_err)
     if not m:
         raise RuntimeError(f"no lockstep figure from auv-sim:\n{sim_err}")
-    steps = int(m.group(1))
     cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
-    return float(m.group(3)), cpu / steps
+    return float(m.group(3)), cpu, int(m.group(1))
 
 
 def main() -> None:
@@ -178,17 +180,21 @@ def main() -> None:
     sim_s, veh_s = sitl_parts()
     print("SITL, CPU per step with the typical suite: sim sensor messages "
           f"{sim_s * 1e6:.1f} us, vehicle navigation (parse, decode, filter) {veh_s * 1e6:.1f} us")
+    # speed: the 60 s runs (the sim's own count, from the first synced step); CPU per
+    # step: the 60 s run less a 10 s run (their starts cancel), over the extra steps
     runs: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
     for _ in range(args.repeats):
         for navigated in (False, True):
-            runs[navigated].append(lockstep(navigated))
+            speed, cpu_long, n_long = lockstep(navigated, 60.0)
+            _, cpu_short, n_short = lockstep(navigated, 10.0)
+            runs[navigated].append((speed, (cpu_long - cpu_short) / (n_long - n_short)))
     print(f"lockstep, paper's line on {VEHICLE}, 60 s of sim time, median of {args.repeats} "
           f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs):")
     for navigated, label in ((False, "exact sensors, direct"), (True, "typical suite, ekf")):
         speed = statistics.median(r[0] for r in runs[navigated])
         cpu = statistics.median(r[1] for r in runs[navigated])
         print(f"  {label:22s} {speed:7.0f} steps/s = {speed * DT_S:5.1f}x real time; "
-              f"{cpu * 1e6:6.1f} us CPU per step (both processes)")
+              f"{cpu * 1e6:6.1f} us CPU per step (both processes, 60 s run less 10 s run)")
 
 
 if __name__ == "__main__":
