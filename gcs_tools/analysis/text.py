@@ -82,7 +82,8 @@ def format_report(result: AnalysisResult) -> str:
                 "max_abs_tau_r_Nm", "effort_tau_u_N2s", "effort_tau_r_N2m2s", "tv_tau_u_N",
                 "tv_tau_r_Nm", "saturation_share_tau_u", "saturation_share_tau_r",
                 "interface", "max_abs_rudder_deg", "max_shaft_rpm", "rudder_tv_deg",
-                "rudder_activity_deg_s", "rudder_rate_rms_deg_s"):
+                "rudder_activity_deg_s", "rudder_rate_rms_deg_s", "state_source",
+                "navigation_error_rms_m", "navigation_error_max_m"):
         lines.append(f"  {key:26s} {_fmt(s.get(key), '.4g')}")
     for w in s["warnings"]:
         lines.append(f"  warning: {w}")
