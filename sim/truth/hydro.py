@@ -15,15 +15,17 @@ current's earth-fixed acceleration (Fossen 2021 sec. 10.3, the relative-velocity
 irrotational current; exact for a neutrally buoyant body). Positions integrate the ground
 velocity.
 
-The derivative functions use plain floats on purpose: they run 16 times per 200 Hz step
-(RK4 x 4), and scalar ``math`` is several times faster than NumPy at this size.
+The derivatives are kernels (:mod:`autopilot.jit`): scalar floats and a coefficient tuple,
+compiled with numba when it is installed; they run 16 times per 200 Hz step (RK4 x 4).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from math import cos, exp, pi, sin, sqrt
+from math import cos, exp, pi, pow, sin, sqrt
+from typing import Any
 
+from autopilot.jit import floats, kernel, kernel_params
 from sim.truth.params import TruthVehicle
 
 Derivative = Callable[..., tuple[float, float, float, float, float, float, float, float]]
@@ -35,6 +37,7 @@ the held actuator commands, already within their limits.
 """
 
 
+@kernel
 def crossflow_integrals(v: float, r: float, half_length: float) -> tuple[float, float]:
     """Strip-theory integrals I0 = int s|s| dx and I1 = int x s|s| dx over the hull.
 
@@ -48,8 +51,9 @@ def crossflow_integrals(v: float, r: float, half_length: float) -> tuple[float, 
     rl = r * lv if r >= 0.0 else -r * lv
     if v >= rl or -v >= rl:
         # s keeps the sign of v over the hull: s|s| = sign(v) s^2.
-        i0 = 2.0 * lv * v * v + (2.0 / 3.0) * lv**3 * r * r
-        i1 = (4.0 / 3.0) * lv**3 * v * r
+        lv3 = pow(lv, 3.0)      # what lv**3 is in Python (libm pow), compiled or not
+        i0 = 2.0 * lv * v * v + (2.0 / 3.0) * lv3 * r * r
+        i1 = (4.0 / 3.0) * lv3 * v * r
         return (i0, i1) if v >= 0.0 else (-i0, -i1)
     x0 = -v / r
     p, q = lv - x0, lv + x0
@@ -60,11 +64,37 @@ def crossflow_integrals(v: float, r: float, half_length: float) -> tuple[float, 
     return i0, i1
 
 
+PRESTERO, FOSSEN = 0, 1
+"""Model numbers of :func:`derivative`."""
+
+
 def make_derivative(truth: TruthVehicle) -> Derivative:
-    """The state derivative of ``truth`` (a closure over its coefficients)."""
+    """The state derivative of ``truth``: its model's kernel bound to its coefficients."""
+    model, k = derivative_kernel(truth)
+    fn = prestero_derivative if model == PRESTERO else fossen_derivative
+
+    def f(psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
+        return fn(k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
+
+    return f
+
+
+def derivative_kernel(truth: TruthVehicle) -> tuple[int, Any]:
+    """``(model, coefficients)`` of :func:`derivative` for ``truth``: :data:`PRESTERO` or
+    :data:`FOSSEN` and its coefficients (:func:`prestero_coefficients`,
+    :func:`fossen_coefficients`), as a float array when kernels are compiled (an array
+    argument costs a compiled call less than a tuple), else the tuple."""
     if truth.model == "prestero-2001":
-        return _prestero(truth)
-    return _fossen(truth)
+        return PRESTERO, kernel_params(prestero_coefficients(truth))
+    return FOSSEN, kernel_params(fossen_coefficients(truth))
+
+
+@kernel
+def derivative(model, k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
+    """The state derivative of model number ``model`` (:func:`derivative_kernel`)."""
+    if model == PRESTERO:
+        return prestero_derivative(k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
+    return fossen_derivative(k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
 
 
 def rudder_yaw_moment_Nm(truth: TruthVehicle, u_r_m_s: float, delta_rad: float) -> float:
@@ -82,8 +112,8 @@ def rudder_yaw_moment_Nm(truth: TruthVehicle, u_r_m_s: float, delta_rad: float) 
         * h.rudder_cl_delta * delta_rad
 
 
-def _prestero(truth: TruthVehicle) -> Derivative:
-    """Prestero (2001) horizontal-plane equations (see :class:`PresteroHydro`)."""
+def prestero_coefficients(truth: TruthVehicle) -> tuple[float, ...]:
+    """The coefficient tuple of :func:`prestero_derivative` (see :class:`PresteroHydro`)."""
     h = truth.prestero
     # TruthVehicle checks on construction that the model's sections are there
     assert h is not None and truth.rudder is not None and truth.propeller is not None
@@ -94,91 +124,106 @@ def _prestero(truth: TruthVehicle) -> Derivative:
     c, d = -h.N_vdot_kg_m, h.Iz_kg_m2 - h.N_rdot_kg_m2
     det = a * d - b * c
     i11, i12, i21, i22 = d / det, -b / det, -c / det, a / det
-    xuu, xvr, xrr = h.X_uu_kg_m, m + h.X_vr_kg, h.X_rr_kg_m
-    yvv, yrr, yuv, yur, yd = h.Y_vv_kg_m, h.Y_rr_kg_m, h.Y_uv_kg_m, h.Y_ur_kg - m, h.Y_uudr_kg_m
-    nvv, nrr, nuv, nur, nd = h.N_vv_kg, h.N_rr_kg_m2, h.N_uv_kg, h.N_ur_kg_m, h.N_uudr_kg
-    k_rud, rate = 1.0 / truth.rudder.time_constant_s, truth.rudder.rate_limit_rad_s
-    k_prop = 1.0 / truth.propeller.time_constant_s
-    cq, ca = truth.propeller.c_quad, truth.propeller.c_adv
-
-    def f(psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
-        cp, sp = cos(psi), sin(psi)
-        uc = vn * cp + ve * sp
-        vc = ve * cp - vn * sp
-        ur, vr = u - uc, v - vc
-        thrust = (cq * w + ca * ur) * w if w > 0.0 else -cq * w * w
-        avr = vr if vr >= 0.0 else -vr
-        ar = r if r >= 0.0 else -r
-        aur = ur if ur >= 0.0 else -ur
-        uu = ur * ur
-        fu = xuu * ur * aur + xvr * vr * r + xrr * r * r + thrust
-        fv = yvv * vr * avr + yrr * r * ar + yuv * ur * vr + yur * ur * r + yd * uu * dl
-        fr = nvv * vr * avr + nrr * r * ar + nuv * ur * vr + nur * ur * r + nd * uu * dl
-        ddl = (dlc - dl) * k_rud
-        if ddl > rate:
-            ddl = rate
-        elif ddl < -rate:
-            ddl = -rate
-        return (u * cp - v * sp, u * sp + v * cp, r,
-                iu * fu + an * cp + ae * sp + r * vc,
-                i11 * fv + i12 * fr + ae * cp - an * sp - r * uc,
-                i21 * fv + i22 * fr,
-                ddl, (wc - w) * k_prop)
-
-    return f
+    return floats(iu, i11, i12, i21, i22,
+                  h.X_uu_kg_m, m + h.X_vr_kg, h.X_rr_kg_m,
+                  h.Y_vv_kg_m, h.Y_rr_kg_m, h.Y_uv_kg_m, h.Y_ur_kg - m, h.Y_uudr_kg_m,
+                  h.N_vv_kg, h.N_rr_kg_m2, h.N_uv_kg, h.N_ur_kg_m, h.N_uudr_kg,
+                  1.0 / truth.rudder.time_constant_s, truth.rudder.rate_limit_rad_s,
+                  1.0 / truth.propeller.time_constant_s,
+                  truth.propeller.c_quad, truth.propeller.c_adv)
 
 
-def _fossen(truth: TruthVehicle) -> Derivative:
-    """Fossen (2021) REMUS 100 in surge, sway and yaw (see :class:`FossenHydro`).
+@kernel
+def prestero_derivative(k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
+    """Prestero (2001) horizontal-plane equations (see :class:`PresteroHydro`): the state
+    derivative (8 floats) with the coefficients ``k`` of :func:`prestero_coefficients`."""
+    iu, i11, i12, i21, i22 = k[0], k[1], k[2], k[3], k[4]
+    xuu, xvr, xrr = k[5], k[6], k[7]
+    yvv, yrr, yuv, yur, yd = k[8], k[9], k[10], k[11], k[12]
+    nvv, nrr, nuv, nur, nd = k[13], k[14], k[15], k[16], k[17]
+    k_rud, rate, k_prop, cq, ca = k[18], k[19], k[20], k[21], k[22]
+    cp, sp = cos(psi), sin(psi)
+    uc = vn * cp + ve * sp
+    vc = ve * cp - vn * sp
+    ur, vr = u - uc, v - vc
+    thrust = (cq * w + ca * ur) * w if w > 0.0 else -cq * w * w
+    avr = vr if vr >= 0.0 else -vr
+    ar = r if r >= 0.0 else -r
+    aur = ur if ur >= 0.0 else -ur
+    uu = ur * ur
+    fu = xuu * ur * aur + xvr * vr * r + xrr * r * r + thrust
+    fv = yvv * vr * avr + yrr * r * ar + yuv * ur * vr + yur * ur * r + yd * uu * dl
+    fr = nvv * vr * avr + nrr * r * ar + nuv * ur * vr + nur * ur * r + nd * uu * dl
+    ddl = (dlc - dl) * k_rud
+    if ddl > rate:
+        ddl = rate
+    elif ddl < -rate:
+        ddl = -rate
+    return (u * cp - v * sp, u * sp + v * cp, r,
+            iu * fu + an * cp + ae * sp + r * vc,
+            i11 * fv + i12 * fr + ae * cp - an * sp - r * uc,
+            i21 * fv + i22 * fr,
+            ddl, (wc - w) * k_prop)
+
+
+def fossen_coefficients(truth: TruthVehicle) -> tuple[float, ...]:
+    """The coefficient tuple of :func:`fossen_derivative` (see :class:`FossenHydro`)."""
+    h = truth.fossen
+    assert h is not None and truth.rudder is not None and truth.propeller is not None
+    m = h.m_kg
+    m11, m22, m66 = m + h.A11_kg, m + h.A22_kg, h.Iz_kg_m2 + h.A66_kg_m2
+    b = 0.5 * h.diameter_m
+    return floats(m, 1.0 / m11, 1.0 / m22, 1.0 / m66,
+                  m11 / h.T_surge_s, m22 / h.T_sway_s, m66 / h.T_yaw_s,
+                  h.damping_decay_s_m,
+                  0.5 * h.rho_kg_m3 * h.cd_surge * pi * b * b,
+                  0.5 * h.rho_kg_m3 * h.rudder_area_m2 * h.rudder_cl_delta,
+                  h.rudder_x_m,
+                  0.5 * h.rho_kg_m3 * h.diameter_m * h.crossflow_cd_2d,
+                  0.5 * h.length_m,
+                  1.0 / truth.rudder.time_constant_s, truth.rudder.rate_limit_rad_s,
+                  1.0 / truth.propeller.time_constant_s,
+                  truth.propeller.c_quad, truth.propeller.c_adv)
+
+
+@kernel
+def fossen_derivative(k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
+    """Fossen (2021) REMUS 100 in surge, sway and yaw (see :class:`FossenHydro`): the state
+    derivative (8 floats) with the coefficients ``k`` of :func:`fossen_coefficients`.
 
     M nu_r' = tau_prop + tau_rudder + tau_drag + tau_crossflow - C_RB(nu_r) nu_r - D nu_r,
     M = diag(m + A11, m + A22, Iz + A66); the added-mass Coriolis terms of these three
     degrees of freedom are zero in his code (the Munk moment is removed there).
     """
-    h = truth.fossen
-    assert h is not None and truth.rudder is not None and truth.propeller is not None
-    m = h.m_kg
-    m11, m22, m66 = m + h.A11_kg, m + h.A22_kg, h.Iz_kg_m2 + h.A66_kg_m2
-    im11, im22, im66 = 1.0 / m11, 1.0 / m22, 1.0 / m66
-    d11, d22, d66 = m11 / h.T_surge_s, m22 / h.T_sway_s, m66 / h.T_yaw_s
-    decay = h.damping_decay_s_m
-    b = 0.5 * h.diameter_m
-    kx = 0.5 * h.rho_kg_m3 * h.cd_surge * pi * b * b
-    kr = 0.5 * h.rho_kg_m3 * h.rudder_area_m2 * h.rudder_cl_delta
-    xr = h.rudder_x_m
-    kcf = 0.5 * h.rho_kg_m3 * h.diameter_m * h.crossflow_cd_2d
-    half = 0.5 * h.length_m
-    k_rud, rate = 1.0 / truth.rudder.time_constant_s, truth.rudder.rate_limit_rad_s
-    k_prop = 1.0 / truth.propeller.time_constant_s
-    cq, ca = truth.propeller.c_quad, truth.propeller.c_adv
-    cross = crossflow_integrals
-
-    def f(psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc):
-        cp, sp = cos(psi), sin(psi)
-        uc = vn * cp + ve * sp
-        vc = ve * cp - vn * sp
-        ur, vr = u - uc, v - vc
-        u2 = ur * ur + vr * vr
-        ua = sqrt(u2)
-        fade = exp(-decay * ua)
-        thrust = (cq * w + ca * ur) * w if w > 0.0 else -cq * w * w
-        lift = kr * u2 * dl
-        i0, i1 = cross(vr, r, half)
-        fx = thrust - lift * dl - kx * ua * ur - d11 * fade * ur + m * r * vr
-        fy = -lift - kcf * i0 - d22 * fade * vr - m * r * ur
-        fn = -xr * lift - kcf * i1 - d66 * r
-        ddl = (dlc - dl) * k_rud
-        if ddl > rate:
-            ddl = rate
-        elif ddl < -rate:
-            ddl = -rate
-        return (u * cp - v * sp, u * sp + v * cp, r,
-                im11 * fx + an * cp + ae * sp + r * vc,
-                im22 * fy + ae * cp - an * sp - r * uc,
-                im66 * fn,
-                ddl, (wc - w) * k_prop)
-
-    return f
+    m, im11, im22, im66, d11, d22, d66 = k[0], k[1], k[2], k[3], k[4], k[5], k[6]
+    decay, kx, kr, xr, kcf, half = k[7], k[8], k[9], k[10], k[11], k[12]
+    k_rud, rate, k_prop, cq, ca = k[13], k[14], k[15], k[16], k[17]
+    cp, sp = cos(psi), sin(psi)
+    uc = vn * cp + ve * sp
+    vc = ve * cp - vn * sp
+    ur, vr = u - uc, v - vc
+    u2 = ur * ur + vr * vr
+    ua = sqrt(u2)
+    fade = exp(-decay * ua)
+    thrust = (cq * w + ca * ur) * w if w > 0.0 else -cq * w * w
+    lift = kr * u2 * dl
+    i0, i1 = crossflow_integrals(vr, r, half)
+    fx = thrust - lift * dl - kx * ua * ur - d11 * fade * ur + m * r * vr
+    fy = -lift - kcf * i0 - d22 * fade * vr - m * r * ur
+    fn = -xr * lift - kcf * i1 - d66 * r
+    ddl = (dlc - dl) * k_rud
+    if ddl > rate:
+        ddl = rate
+    elif ddl < -rate:
+        ddl = -rate
+    return (u * cp - v * sp, u * sp + v * cp, r,
+            im11 * fx + an * cp + ae * sp + r * vc,
+            im22 * fy + ae * cp - an * sp - r * uc,
+            im66 * fn,
+            ddl, (wc - w) * k_prop)
 
 
-__all__ = ["Derivative", "crossflow_integrals", "make_derivative", "rudder_yaw_moment_Nm"]
+__all__ = ["FOSSEN", "PRESTERO", "Derivative", "crossflow_integrals", "derivative",
+           "derivative_kernel", "fossen_coefficients",
+           "fossen_derivative", "make_derivative", "prestero_coefficients",
+           "prestero_derivative", "rudder_yaw_moment_Nm"]

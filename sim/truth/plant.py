@@ -20,10 +20,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
+from autopilot.jit import kernel
 from sim.truth.current import ConstantCurrent, Current
-from sim.truth.hydro import Derivative, make_derivative, rudder_yaw_moment_Nm
+from sim.truth.hydro import (
+    Derivative,
+    derivative,
+    derivative_kernel,
+    make_derivative,
+    rudder_yaw_moment_Nm,
+)
 from sim.truth.params import PropellerParams, RudderParams, TruthVehicle
 
 TruthState = tuple[float, float, float, float, float, float, float, float]
@@ -45,12 +52,17 @@ class ActuatorPlant:
     actuator_columns: ClassVar[tuple[str, ...]] = ("rudder_deg", "shaft_rpm")
     rudder_sign: float = field(init=False, repr=False)
     _f: Derivative = field(init=False, repr=False, compare=False)
+    _model: int = field(init=False, repr=False, compare=False)
+    _k: Any = field(init=False, repr=False, compare=False)
     _h_max: float = field(init=False, repr=False, compare=False)
     _rudder: RudderParams = field(init=False, repr=False, compare=False)
     _prop: PropellerParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_f", make_derivative(self.truth))
+        model, k = derivative_kernel(self.truth)
+        object.__setattr__(self, "_model", model)
+        object.__setattr__(self, "_k", k)
         # TruthVehicle checks on construction that both actuators are there
         assert self.truth.rudder is not None and self.truth.propeller is not None
         object.__setattr__(self, "_rudder", self.truth.rudder)
@@ -97,28 +109,32 @@ class ActuatorPlant:
         if not 0.0 < h <= self._h_max:
             raise ValueError(f"RK4 step {h:g} s: expected 0 < dt/substeps <= {self._h_max:g} s "
                              "(half the fastest actuator time constant)")
+        cur = self.current
+        if not cur.varying:
+            vn, ve, an, ae = cur.at(t)
+            return rk4_steps(self._model, self._k, x, vn, ve, an, ae, dlc, wc, h, substeps)
+        return self._step_varying(t, x, dlc, wc, h, substeps)
+
+    def _step_varying(self, t: float, x: TruthState, dlc: float, wc: float, h: float,
+                      substeps: int) -> TruthState:
+        """:func:`rk4_steps` with the current evaluated at every stage's time."""
         h2 = 0.5 * h
         h6 = h / 6.0
         f = self._f
         cur = self.current
-        varying = cur.varying
-        vn, ve, an, ae = cur.at(t)
         px, py, psi, u, v, r, dl, w = x
         for i in range(substeps):
             ti = t + i * h
-            if varying:
-                vn, ve, an, ae = cur.at(ti)
+            vn, ve, an, ae = cur.at(ti)
             a0, a1, a2, a3, a4, a5, a6, a7 = f(psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
-            if varying:
-                vn, ve, an, ae = cur.at(ti + h2)
+            vn, ve, an, ae = cur.at(ti + h2)
             b0, b1, b2, b3, b4, b5, b6, b7 = f(
                 psi + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5, dl + h2 * a6, w + h2 * a7,
                 vn, ve, an, ae, dlc, wc)
             c0, c1, c2, c3, c4, c5, c6, c7 = f(
                 psi + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5, dl + h2 * b6, w + h2 * b7,
                 vn, ve, an, ae, dlc, wc)
-            if varying:
-                vn, ve, an, ae = cur.at(ti + h)
+            vn, ve, an, ae = cur.at(ti + h)
             d0, d1, d2, d3, d4, d5, d6, d7 = f(
                 psi + h * c2, u + h * c3, v + h * c4, r + h * c5, dl + h * c6, w + h * c7,
                 vn, ve, an, ae, dlc, wc)
@@ -216,4 +232,38 @@ class ActuatorPlant:
         return 0.5 * (lo + hi)
 
 
-__all__ = ["ActuatorPlant", "RAD_S_PER_RPM", "TruthState"]
+@kernel
+def rk4_steps(model, k, x, vn, ve, an, ae, dlc, wc, h, substeps):
+    """``substeps`` classical RK4 steps of length ``h`` (s) of the truth derivative
+    (:func:`sim.truth.hydro.derivative`) of model ``model`` with coefficients ``k``
+    (:func:`sim.truth.hydro.derivative_kernel`) from the state
+    ``x`` (8 floats), in a current of constant earth-fixed velocity ``(vn, ve)`` (m/s) and
+    acceleration ``(an, ae)`` (m/s^2), the actuator commands ``dlc`` (rad) and ``wc`` (rad/s)
+    held."""
+    f = derivative
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    px, py, psi, u, v, r, dl, w = x
+    for _ in range(substeps):
+        a0, a1, a2, a3, a4, a5, a6, a7 = f(model, k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
+        b0, b1, b2, b3, b4, b5, b6, b7 = f(
+            model, k, psi + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5, dl + h2 * a6,
+            w + h2 * a7, vn, ve, an, ae, dlc, wc)
+        c0, c1, c2, c3, c4, c5, c6, c7 = f(
+            model, k, psi + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5, dl + h2 * b6,
+            w + h2 * b7, vn, ve, an, ae, dlc, wc)
+        d0, d1, d2, d3, d4, d5, d6, d7 = f(
+            model, k, psi + h * c2, u + h * c3, v + h * c4, r + h * c5, dl + h * c6, w + h * c7,
+            vn, ve, an, ae, dlc, wc)
+        px += h6 * (a0 + 2.0 * (b0 + c0) + d0)
+        py += h6 * (a1 + 2.0 * (b1 + c1) + d1)
+        psi += h6 * (a2 + 2.0 * (b2 + c2) + d2)
+        u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
+        v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
+        r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
+        dl += h6 * (a6 + 2.0 * (b6 + c6) + d6)
+        w += h6 * (a7 + 2.0 * (b7 + c7) + d7)
+    return (px, py, psi, u, v, r, dl, w)
+
+
+__all__ = ["ActuatorPlant", "RAD_S_PER_RPM", "TruthState", "rk4_steps"]
