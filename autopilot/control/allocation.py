@@ -45,6 +45,7 @@ from enum import IntEnum
 from math import isfinite, sqrt
 from typing import NamedTuple
 
+from autopilot.jit import kernel
 from autopilot.model.actuators import ActuatorParams
 
 
@@ -101,19 +102,41 @@ def _zero(tau_u: float, tau_r: float, status: AllocationStatus, reason: str) -> 
                       Saturation.NONE, Saturation.NONE, status, reason)
 
 
-def _branch(act: ActuatorParams, u: float) -> tuple[float, float, float, float]:
+# The kernels take the actuator model as ``A = ActuatorParams.kernel_params``
+# (autopilot.model.actuators.allocation_params): (1 - t, Kn, Ku, 1 - w, n_max, reverse,
+# N_delta, rudder_max).
+
+@kernel
+def _thrust(A, n, u):
+    """:meth:`ActuatorParams.thrust_N` on the kernel parameters (same operations)."""
+    if n > 0.0:
+        return A[0] * n * (A[1] * n + A[2] * (A[3] * (u if u > 0.0 else 0.0)))
+    return A[0] * A[1] * n * -n if n < 0.0 else 0.0
+
+
+@kernel
+def _branch(A, u):
     """``(A, B, n_lo, n_hi)``: the thrust quadratic and the rising branch ``[n_lo, n_hi]``.
 
     If the advance speed is so high that T falls over the whole forward range
     (``n_v >= n_max``, far beyond a REMUS's speed) the branch shrinks to ``n = 0``, ``T = 0``.
     """
-    k = 1.0 - act.thrust_deduction
-    a = k * act.thrust_Kn_N_s2
-    b = k * act.thrust_Ku_N_s2_m * act.advance_speed_m_s(u)
+    a = A[0] * A[1]
+    b = A[0] * A[2] * (A[3] * (u if u > 0.0 else 0.0))
     n_v = -b / (2.0 * a) if b < 0.0 else 0.0
-    if n_v < act.shaft_speed_max_rps:
-        return a, b, n_v, act.shaft_speed_max_rps
+    if n_v < A[4]:
+        return a, b, n_v, A[4]
     return a, b, 0.0, 0.0
+
+
+@kernel
+def _range(A, u):
+    """``(T_min, T_max)`` of :func:`thrust_range_N` on the kernel parameters."""
+    _, _, n_lo, n_hi = _branch(A, u)
+    t_max = _thrust(A, n_hi, u)
+    if A[5] != 0.0:
+        return _thrust(A, -A[4], u), t_max
+    return _thrust(A, n_lo, u), t_max
 
 
 def thrust_range_N(act: ActuatorParams, u_m_s: float) -> tuple[float, float]:
@@ -122,29 +145,61 @@ def thrust_range_N(act: ActuatorParams, u_m_s: float) -> tuple[float, float]:
     ``T_max = T(n_max)``; ``T_min`` is ``T(n_v)`` (braking on the rising branch's low end),
     or ``T(-n_max)`` when reverse is allowed.
     """
-    _, _, n_lo, n_hi = _branch(act, u_m_s)
-    t_max = act.thrust_N(n_hi, u_m_s)
-    if act.reverse_allowed:
-        return act.thrust_N(-act.shaft_speed_max_rps, u_m_s), t_max
-    return act.thrust_N(n_lo, u_m_s), t_max
+    return _range(act.kernel_params, float(u_m_s))
 
 
-def _shaft(act: ActuatorParams, tau_u: float, u: float) -> tuple[float, Saturation]:
-    """Shaft speed (rev/s) for the thrust ``tau_u`` (N) at surge speed ``u``, and saturation."""
-    a, b, n_lo, n_hi = _branch(act, u)
-    if tau_u > act.thrust_N(n_hi, u):
-        return n_hi, Saturation.HIGH
-    if tau_u >= act.thrust_N(n_lo, u):
+@kernel
+def _shaft(A, tau_u, u):
+    """Shaft speed (rev/s) for the thrust ``tau_u`` (N) at surge speed ``u``, and saturation
+    (-1, 0, 1: :class:`Saturation`)."""
+    a, b, n_lo, n_hi = _branch(A, u)
+    if tau_u > _thrust(A, n_hi, u):
+        return n_hi, 1
+    if tau_u >= _thrust(A, n_lo, u):
         disc = b * b + 4.0 * a * tau_u
         n = (-b + sqrt(disc if disc > 0.0 else 0.0)) / (2.0 * a)
         # Rounding can leave n a hair outside the branch.
-        return min(max(n, n_lo), n_hi), Saturation.NONE
-    n_max = act.shaft_speed_max_rps
-    if not act.reverse_allowed:
-        return n_lo, Saturation.LOW
-    if tau_u < act.thrust_N(-n_max, u):
-        return -n_max, Saturation.LOW
-    return max(-sqrt(-tau_u / a), -n_max), Saturation.NONE
+        return min(max(n, n_lo), n_hi), 0
+    n_max = A[4]
+    if A[5] == 0.0:
+        return n_lo, -1
+    if tau_u < _thrust(A, -n_max, u):
+        return -n_max, -1
+    return max(-sqrt(-tau_u / a), -n_max), 0
+
+
+@kernel
+def allocation_kernel(A, tau_u_N, tau_r_Nm, u_m_s):
+    """The arithmetic of :func:`allocate` on plain numbers: the fields of
+    :class:`Allocation` up to the flags, then the saturations (-1, 0, 1) and the
+    :class:`AllocationStatus` number (on anything but OK the caller makes zero commands)."""
+    if not (isfinite(tau_u_N) and isfinite(tau_r_Nm) and isfinite(u_m_s)):
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 0, 1)
+    n, sat_u = _shaft(A, tau_u_N, u_m_s)
+    t_min, t_max = _range(A, u_m_s)
+    shaft_cmd = n / A[4]
+    tau_u = _thrust(A, n, u_m_s)
+    n_delta, d_max = A[6], A[7]
+    authority = abs(n_delta) * u_m_s * u_m_s * d_max
+    if tau_r_Nm > authority:
+        rudder_cmd, sat_r = 1.0, 1
+    elif tau_r_Nm < -authority:
+        rudder_cmd, sat_r = -1.0, -1
+    else:
+        # |tau_r| <= authority here, so authority == 0 only with tau_r == 0.
+        rudder_cmd = tau_r_Nm / authority if authority > 0.0 else 0.0
+        sat_r = 0
+    sign = 1.0 if n_delta > 0 else -1.0
+    delta = sign * rudder_cmd * d_max
+    tau_r = n_delta * u_m_s * u_m_s * delta          # ActuatorParams.rudder_moment_Nm
+    # (one sum: NaN or inf in any term makes it non-finite)
+    status = 0 if isfinite(shaft_cmd + rudder_cmd + n + delta + tau_u + tau_r + t_min + t_max
+                           + authority) else 2
+    return (shaft_cmd, rudder_cmd, n, delta, tau_u_N, tau_r_Nm, tau_u, tau_r, t_min, t_max,
+            authority, sat_u, sat_r, status)
+
+
+_SATURATION = (Saturation.NONE, Saturation.HIGH, Saturation.LOW)   # indexed by -1, 0, 1
 
 
 def allocate(act: ActuatorParams, tau_u_N: float, tau_r_Nm: float, u_m_s: float) -> Allocation:
@@ -165,39 +220,21 @@ def allocate(act: ActuatorParams, tau_u_N: float, tau_r_Nm: float, u_m_s: float)
     Allocation
         Commands, demanded and achieved forces, achievable ranges and saturation flags.
         Inside the achievable ranges the achieved forces equal the demands (up to rounding);
-        outside, the command is the limit on the demand's side.
+        outside, the command is the limit on the demand's side. The arithmetic is
+        :func:`allocation_kernel`'s (compiled when numba is installed).
     """
     # Plain floats: numpy scalars would warn on overflow instead of giving inf.
     tau_u_N, tau_r_Nm, u_m_s = float(tau_u_N), float(tau_r_Nm), float(u_m_s)
-    if not (isfinite(tau_u_N) and isfinite(tau_r_Nm) and isfinite(u_m_s)):
+    o = allocation_kernel(act.kernel_params, tau_u_N, tau_r_Nm, u_m_s)
+    status = o[13]
+    if status == 0:
+        return Allocation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10],
+                          _SATURATION[o[11]], _SATURATION[o[12]], AllocationStatus.OK, "")
+    if status == 1:
         return _zero(tau_u_N, tau_r_Nm, AllocationStatus.NONFINITE_INPUT,
                      f"non-finite input (tau_u = {tau_u_N}, tau_r = {tau_r_Nm}, u = {u_m_s})")
-    n, sat_u = _shaft(act, tau_u_N, u_m_s)
-    t_min, t_max = thrust_range_N(act, u_m_s)
-    shaft_cmd = n / act.shaft_speed_max_rps
-    tau_u = act.thrust_N(n, u_m_s)
-
-    authority = abs(act.rudder_N_delta_kg_rad) * u_m_s * u_m_s * act.rudder_max_rad
-    if tau_r_Nm > authority:
-        rudder_cmd, sat_r = 1.0, Saturation.HIGH
-    elif tau_r_Nm < -authority:
-        rudder_cmd, sat_r = -1.0, Saturation.LOW
-    else:
-        # |tau_r| <= authority here, so authority == 0 only with tau_r == 0.
-        rudder_cmd = tau_r_Nm / authority if authority > 0.0 else 0.0
-        sat_r = Saturation.NONE
-    sign = 1.0 if act.rudder_N_delta_kg_rad > 0 else -1.0
-    delta = sign * rudder_cmd * act.rudder_max_rad
-    tau_r = act.rudder_moment_Nm(delta, u_m_s)
-
-    out = Allocation(shaft_cmd, rudder_cmd, n, delta, tau_u_N, tau_r_Nm, tau_u, tau_r,
-                     t_min, t_max, authority, sat_u, sat_r, AllocationStatus.OK, "")
-    # (one sum: NaN or inf in any term makes it non-finite)
-    if not isfinite(shaft_cmd + rudder_cmd + n + delta + tau_u + tau_r + t_min + t_max
-                    + authority):
-        return _zero(tau_u_N, tau_r_Nm, AllocationStatus.NONFINITE_OUTPUT,
-                     f"non-finite allocation at u = {u_m_s} m/s (speed out of range)")
-    return out
+    return _zero(tau_u_N, tau_r_Nm, AllocationStatus.NONFINITE_OUTPUT,
+                 f"non-finite allocation at u = {u_m_s} m/s (speed out of range)")
 
 
 def conditional_integration(eu_int: float, eu_int_next: float, surge: Saturation) -> float:

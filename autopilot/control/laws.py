@@ -107,6 +107,7 @@ from autopilot.control.gains import (
     TSMCGains,
 )
 from autopilot.control.reference import RefSample
+from autopilot.jit import floats, kernel, kernel_params
 from autopilot.model.vehicle import VehicleParams
 
 State = tuple[float, float, float, float, float, float]
@@ -182,7 +183,7 @@ def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
     compensation (``k.compensation``) the ``v'`` of the module text, with the estimate
     ``current`` (m/s, north and east) and the gates ``gate = (su, pv)``.
     """
-    kk = _kin(k.kx, k.ky, k.lx, k.ly, p, ref, x)
+    kk = _kin(k.kx, k.ky, k.lx, k.ly, p.M2, p.Yv_kg_s, p.a13, ref, x)
     if not (k.compensation and (k.ki > 0.0 or k.kv > 0.0)):
         return Kinematics(kk[0], kk[1], kk[2], kk[3], kk[4], kk[5], kk[6], kk[7])
     uc, vc, ur, vr, gu, gv, _, _ = _current(k.ki, k.kv, current[0], current[1], gate[0],
@@ -191,6 +192,7 @@ def kinematics(k: KinematicGains, p: VehicleParams, ref: RefSample, x: State,
     return Kinematics(kk[0], kk[1], kk[2], kk[3], kk[4], kk[5], v1, v1 - kk[3])
 
 
+@kernel
 def _current(ki, kv, cx, cy, su, pv, c, s, x, ref, ev):
     """Current terms of the module text: body current (uc, vc), relative velocity (ur, vr),
     body components (gu, gv) of the estimate's rate and the body position error (ebx, eby).
@@ -206,7 +208,8 @@ def _current(ki, kv, cx, cy, su, pv, c, s, x, ref, ev):
     return uc, vc, x[3] - uc, x[4] - vc, gu, pv * (ki * eby + kv * ev), ebx, eby
 
 
-def _kin(kx, ky, lx, ly, p, ref, x):
+@kernel
+def _kin(kx, ky, lx, ly, M2, Yv, a13, ref, x):
     xp, yp, psi, u, v, r = x
     xd, yd, xd1, yd1, xd2, yd2, _, _ = ref
     c = cos(psi)
@@ -227,13 +230,14 @@ def _kin(kx, ky, lx, ly, p, ref, x):
     ay = yd2 - Y2                             # yd'' - Y2 of eq. (15)
     ud1 = r * vd + c * ax + s * ay            # ud', eq. (15)
     vd1 = c * ay - s * ax - r * ud            # vd', eq. (15)
-    v1 = p.M2 * (p.Yv_kg_s * v + p.a13 * u * r)   # v', eq. (2)
+    v1 = M2 * (Yv * v + a13 * u * r)          # v', eq. (2)
     eu = u - ud                               # eu, eq. (5)
     ev = v - vd                               # ev, eq. (5)
     return (ud, vd, ud1, vd1, eu, ev, v1, v1 - vd1,   # ev' = v' - vd', eq. (6)
             c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2)
 
 
+@kernel
 def _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2):
     """Gamma of eq. (17) (the reference jerk in its first two terms, corrected from the paper:
     docs/paper.md, deviations), the part of ``vd'' = Gamma - ud r'``, eq. (16), that does not
@@ -278,6 +282,145 @@ class LawFn(Protocol):
                  cy: float = 0.0, su: float = 0.0, pv: float = 1.0, /) -> LawOutput: ...
 
 
+SCHEME_TERMINAL, SCHEME_NONSINGULAR, SCHEME_LINEAR = 0, 1, 2
+"""Scheme numbers of :func:`law_kernel`: TSMC and FTSMC, NTSMC, SMC."""
+
+_STATUSES = tuple(LawStatus)
+
+
+def law_params(cfg: ControllerConfig, p: VehicleParams) -> tuple[float, ...]:
+    """The parameter tuple of :func:`law_kernel`: ``cfg``'s gains and guards and the nominal
+    model ``p``, flattened once (indices in :func:`law_kernel`)."""
+    g = cfg.gains
+    k = cfg.kinematics
+    comp = k.compensation and (k.ki > 0.0 or k.kv > 0.0)
+    if isinstance(g, TSMCGains | FTSMCGains):
+        scheme = SCHEME_TERMINAL
+        al1 = g.alpha1 if isinstance(g, FTSMCGains) else 0.0
+        al2 = g.alpha2 if isinstance(g, FTSMCGains) else 0.0
+        gains = (al1, al2, g.beta1, g.beta2, g.q1 / g.p1, g.q2 / g.p2, 0.0, 0.0)
+    elif isinstance(g, NTSMCGains):
+        scheme = SCHEME_NONSINGULAR
+        r1, r2 = g.p1 / g.q1, g.p2 / g.q2          # p/q in (1, 2), eq. (44), eq. (45)
+        gains = (g.c1, g.c2, r1, r2,
+                 (g.q1 / g.p1) / g.c1, (g.q2 / g.p2) / g.c2,   # (q/p)/c of eq. (48), (49)
+                 2.0 - r1, 2.0 - r2)                # 2 - p/q of eq. (48), eq. (49)
+    else:
+        scheme = SCHEME_LINEAR
+        gains = (g.lambda1, g.lambda2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return floats(1.0 if comp else 0.0, scheme, k.kx, k.ky, k.lx, k.ly, k.ki, k.kv,
+                  k.current_max_m_s ** 2, cfg.guards.singular_floor,
+                  cfg.guards.divisor_min_m_s, cfg.guards.ud_min_m_s,
+                  p.M1, p.M2, p.M3, p.Xu_kg_s, p.Yv_kg_s, p.Nr_kg_m2_s, p.a12, p.a13, p.a23,
+                  g.phi, g.W1, g.W2, *gains)
+
+
+@kernel
+def law_kernel(P, ref, x, eu_int, dt, cx, cy, su, pv):
+    """One law step on plain numbers: the body of :func:`make_law`'s ``step``.
+
+    ``P``: :func:`law_params`. Returns ``(tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int_next,
+    status, cx_next, cy_next, aux1, aux2)``: the fields of :class:`LawOutput` but the
+    reason, ``status`` the :class:`LawStatus` number, and what the reason quotes (the
+    yaw-law divisor and 0 for DIVISOR_SMALL; tau_u and tau_r for NONFINITE_OUTPUT).
+    """
+    comp = P[0] != 0.0
+    scheme = P[1]
+    kx, ky, lx, ly, ki, kv, cmax2 = P[2], P[3], P[4], P[5], P[6], P[7], P[8]
+    floor, div_min, ud_min = P[9], P[10], P[11]
+    M1, M2, M3, Xu, Yv, Nr = P[12], P[13], P[14], P[15], P[16], P[17]
+    a12, a13, a23 = P[18], P[19], P[20]
+    phi, W1, W2 = P[21], P[22], P[23]
+    if not comp:
+        cx = cy = 0.0
+    if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int + cx + cy
+                    + ref[0] + ref[1] + ref[2] + ref[3] + ref[4] + ref[5] + ref[6] + ref[7]):
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, eu_int, 1,
+                cx if isfinite(cx) else 0.0, cy if isfinite(cy) else 0.0, 0.0, 0.0)
+    (ud, vd, ud1, vd1, eu, ev, v1, ev1,
+     c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2) = _kin(kx, ky, lx, ly, M2, Yv, a13, ref, x)
+    u, v, r = x[3], x[4], x[5]
+    cxn, cyn = cx, cy
+    uc = vc = ur = vr = gu = gv = ebx = 0.0
+    held = False
+    if comp:    # current compensation (module text)
+        uc, vc, ur, vr, gu, gv, ebx, eby = _current(ki, kv, cx, cy, su, pv, c, s, x, ref, ev)
+        cxn, cyn = cx + dt * (c * gu - s * gv), cy + dt * (s * gu + c * gv)
+        n2 = cxn * cxn + cyn * cyn
+        held = n2 > cmax2 and n2 > cx * cx + cy * cy  # clamp: hold at |c| <= current_max
+        if held:
+            gu = gv = 0.0
+            cxn, cyn = cx, cy
+        v1 = M2 * (Yv * vr + a13 * ur * r) - r * uc + gv      # v' over ground
+        ev1 = v1 - vd1
+    if scheme == SCHEME_TERMINAL:
+        al1, al2, b1, b2, ga1, ga2 = P[24], P[25], P[26], P[27], P[28], P[29]
+        # TSMC/FTSMC: |x|**(gamma-1) is singular at 0; the base is floored (Guards).
+        aeu = abs(eu_int)
+        aev = abs(ev)
+        # S1: TSMC eq. (18), FTSMC eq. (33) (al1 = 0 for TSMC)
+        s1 = eu + al1 * eu_int + b1 * copysign(aeu ** ga1, eu_int)
+        # S2: TSMC eq. (19), FTSMC eq. (34) (al2 = 0 for TSMC)
+        s2 = ev1 + al2 * ev + b2 * copysign(aev ** ga2, ev)
+        # alpha1 eu + beta1 (q1/p1) eu |eu~|^(q1/p1 - 1): TSMC eq. (24), FTSMC eq. (35)
+        surge = al1 * eu + b1 * ga1 * eu * (aeu if aeu > floor else floor) ** (ga1 - 1.0)
+        # alpha2 ev' + beta2 (q2/p2) ev' |ev|^(q2/p2 - 1): TSMC eq. (25), FTSMC eq. (36)
+        sway = al2 * ev1 + b2 * ga2 * ev1 * (aev if aev > floor else floor) ** (ga2 - 1.0)
+    elif scheme == SCHEME_NONSINGULAR:
+        c1, c2, r1, r2, k1, k2, e1, e2 = P[24], P[25], P[26], P[27], P[28], P[29], P[30], P[31]
+        s1 = eu_int + c1 * copysign(abs(eu) ** r1, eu)      # NTSMC S1, eq. (44)
+        s2 = ev + c2 * copysign(abs(ev1) ** r2, ev1)        # NTSMC S2, eq. (45)
+        surge = k1 * copysign(abs(eu) ** e1, eu)            # (q1/p1)/c1 term, eq. (48)
+        sway = k2 * copysign(abs(ev1) ** e2, ev1)           # (q2/p2)/c2 term, eq. (49)
+    else:
+        lam1, lam2 = P[24], P[25]
+        # SMC baseline (not in the paper): FTSMC without its terminal (beta) terms
+        s1 = eu + lam1 * eu_int                             # as eq. (33), beta1 = 0
+        s2 = ev1 + lam2 * ev                                # as eq. (34), beta2 = 0
+        surge = lam1 * eu                                   # as eq. (35), beta1 = 0
+        sway = lam2 * ev1                                   # as eq. (36), beta2 = 0
+    # sat(S) of eq. (59) in place of sign(S) in eq. (22), eq. (23)
+    z1 = s1 / phi
+    z2 = s2 / phi
+    sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)   # sat(S1), eq. (59)
+    sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)   # sat(S2), eq. (59)
+    # tau_u: TSMC eq. (24), FTSMC eq. (35), NTSMC eq. (48)
+    if comp:
+        tau_u = -Xu * ur - a23 * vr * r + (ud1 - surge - W1 * sat1 - r * vc - gu) / M1
+    else:
+        tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
+    if ud <= ud_min:
+        return (0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, 2, cx, cy, 0.0, 0.0)
+    if comp:
+        den = M2 * a13 * ur - uc + ud     # the yaw law's divisor with the current
+    else:
+        den = M2 * a13 * u + ud    # the divisor of eq. (25), eq. (36), eq. (49) without M3
+    if den < div_min:
+        return (0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, 3, cx, cy, den, 0.0)
+    if comp:
+        ur1 = M1 * (Xu * ur + a23 * vr * r + tau_u)      # ur'
+        uc1 = r * vc + gu                                # uc'
+        u1 = ur1 + uc1                                   # u' over ground
+        vr1 = M2 * (Yv * vr + a13 * ur * r)              # vr'
+        gv1 = 0.0 if held else pv * (ki * (c * ye1 - s * xe1 - r * ebx) + kv * ev1)
+        gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
+                     sy, Y1, Y2)                         # Gamma, eq. (17)
+        tau_r = -Nr * r - a12 * ur * vr + (
+            -M2 * (Yv * vr1 + a13 * ur1 * r) + r * uc1 - gv1
+            + gam - sway - W2 * sat2) / (M3 * den)
+    else:
+        u1 = M1 * (Xu * u + a23 * v * r + tau_u)    # u' of eq. (2) with this tau_u
+        gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
+                     sy, Y1, Y2)                    # Gamma, eq. (17)
+        # tau_r: TSMC eq. (25), FTSMC eq. (36), NTSMC eq. (49)
+        tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
+                                         - W2 * sat2) / (M3 * den)
+    if not isfinite(tau_u + tau_r):
+        return (0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, 4, cx, cy, tau_u, tau_r)
+    # eu~ of eq. (18) advanced by forward Euler
+    return (tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu, 0, cxn, cyn, 0.0, 0.0)
+
+
 def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     """Compile ``cfg`` and the nominal model ``p`` into a fast step function.
 
@@ -285,131 +428,35 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     pure: same inputs, same output; its only state is the integral ``eu_int`` passed in and
     returned advanced, and with current compensation (``cfg.kinematics.compensation``) the
     current estimate ``(cx, cy)`` with its anti-windup gates ``su, pv`` (module text);
-    without, those are ignored.
+    without, those are ignored. The arithmetic is :func:`law_kernel`'s (compiled when numba
+    is installed, :mod:`autopilot.jit`).
     """
-    g = cfg.gains
-    kx, ky, lx, ly = cfg.kinematics.kx, cfg.kinematics.ky, cfg.kinematics.lx, cfg.kinematics.ly
-    ki, kv = cfg.kinematics.ki, cfg.kinematics.kv
-    cmax2 = cfg.kinematics.current_max_m_s ** 2
-    comp = cfg.kinematics.compensation and (ki > 0.0 or kv > 0.0)
-    floor = cfg.guards.singular_floor
-    div_min = cfg.guards.divisor_min_m_s
+    P = kernel_params(law_params(cfg, p))
     ud_min = cfg.guards.ud_min_m_s
-    M1, M2, M3 = p.M1, p.M2, p.M3
-    Xu, Yv, Nr = p.Xu_kg_s, p.Yv_kg_s, p.Nr_kg_m2_s
-    a12, a13, a23 = p.a12, p.a13, p.a23
-    phi = g.phi
-    W1, W2 = g.W1, g.W2
-    if isinstance(g, TSMCGains | FTSMCGains):
-        scheme = 0
-        al1 = g.alpha1 if isinstance(g, FTSMCGains) else 0.0
-        al2 = g.alpha2 if isinstance(g, FTSMCGains) else 0.0
-        b1, b2 = g.beta1, g.beta2
-        ga1, ga2 = g.q1 / g.p1, g.q2 / g.p2
-    elif isinstance(g, NTSMCGains):
-        scheme = 1
-        c1, c2 = g.c1, g.c2
-        r1, r2 = g.p1 / g.q1, g.p2 / g.q2          # p/q in (1, 2), eq. (44), eq. (45)
-        k1, k2 = (g.q1 / g.p1) / c1, (g.q2 / g.p2) / c2   # (q/p)/c of eq. (48), eq. (49)
-        e1, e2 = 2.0 - r1, 2.0 - r2                # 2 - p/q of eq. (48), eq. (49)
-    else:
-        scheme = 2
-        lam1, lam2 = g.lambda1, g.lambda2
+    div_min = cfg.guards.divisor_min_m_s
+    statuses = _STATUSES
+    fn = law_kernel
 
     def step(ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
              cy: float = 0.0, su: float = 0.0, pv: float = 1.0) -> LawOutput:
-        if not comp:
-            cx = cy = 0.0
-        if not isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + eu_int + cx + cy
-                        + ref[0] + ref[1] + ref[2] + ref[3] + ref[4] + ref[5] + ref[6] + ref[7]):
-            return LawOutput(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, eu_int,
-                             LawStatus.NONFINITE_INPUT, "non-finite state or reference input",
-                             cx if isfinite(cx) else 0.0, cy if isfinite(cy) else 0.0)
-        (ud, vd, ud1, vd1, eu, ev, v1, ev1,
-         c, s, xe1, ye1, thx, thy, sx, sy, Y1, Y2) = _kin(kx, ky, lx, ly, p, ref, x)
-        u, v, r = x[3], x[4], x[5]
-        cxn, cyn = cx, cy
-        if comp:    # current compensation (module text)
-            uc, vc, ur, vr, gu, gv, ebx, eby = _current(ki, kv, cx, cy, su, pv, c, s, x, ref,
-                                                        ev)
-            cxn, cyn = cx + dt * (c * gu - s * gv), cy + dt * (s * gu + c * gv)
-            n2 = cxn * cxn + cyn * cyn
-            held = n2 > cmax2 and n2 > cx * cx + cy * cy  # clamp: hold at |c| <= current_max
-            if held:
-                gu = gv = 0.0
-                cxn, cyn = cx, cy
-            v1 = M2 * (Yv * vr + a13 * ur * r) - r * uc + gv      # v' over ground
-            ev1 = v1 - vd1
-        if scheme == 0:
-            # TSMC/FTSMC: |x|**(gamma-1) is singular at 0; the base is floored (Guards).
-            aeu = abs(eu_int)
-            aev = abs(ev)
-            # S1: TSMC eq. (18), FTSMC eq. (33) (al1 = 0 for TSMC)
-            s1 = eu + al1 * eu_int + b1 * copysign(aeu ** ga1, eu_int)
-            # S2: TSMC eq. (19), FTSMC eq. (34) (al2 = 0 for TSMC)
-            s2 = ev1 + al2 * ev + b2 * copysign(aev ** ga2, ev)
-            # alpha1 eu + beta1 (q1/p1) eu |eu~|^(q1/p1 - 1): TSMC eq. (24), FTSMC eq. (35)
-            surge = al1 * eu + b1 * ga1 * eu * (aeu if aeu > floor else floor) ** (ga1 - 1.0)
-            # alpha2 ev' + beta2 (q2/p2) ev' |ev|^(q2/p2 - 1): TSMC eq. (25), FTSMC eq. (36)
-            sway = al2 * ev1 + b2 * ga2 * ev1 * (aev if aev > floor else floor) ** (ga2 - 1.0)
-        elif scheme == 1:
-            s1 = eu_int + c1 * copysign(abs(eu) ** r1, eu)      # NTSMC S1, eq. (44)
-            s2 = ev + c2 * copysign(abs(ev1) ** r2, ev1)        # NTSMC S2, eq. (45)
-            surge = k1 * copysign(abs(eu) ** e1, eu)            # (q1/p1)/c1 term, eq. (48)
-            sway = k2 * copysign(abs(ev1) ** e2, ev1)           # (q2/p2)/c2 term, eq. (49)
+        o = fn(P, ref, x if type(x) is tuple else tuple(x), float(eu_int), float(dt),
+               float(cx), float(cy), float(su), float(pv))
+        code = o[9]
+        if code == 0:
+            return LawOutput(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8],
+                             LawStatus.OK, "", o[10], o[11])
+        if code == 1:
+            reason = "non-finite state or reference input"
+        elif code == 2:
+            reason = (f"desired surge ud = {o[6]:.4g} m/s <= {ud_min:g} m/s "
+                      "(the laws assume the vehicle moves forward)")
+        elif code == 3:
+            reason = (f"yaw-law divisor M2 a13 u + ud = {o[12]:.4g} m/s < {div_min:g} m/s "
+                      f"(u = {x[3]:.4g} m/s, ud = {o[6]:.4g} m/s)")
         else:
-            # SMC baseline (not in the paper): FTSMC without its terminal (beta) terms
-            s1 = eu + lam1 * eu_int                             # as eq. (33), beta1 = 0
-            s2 = ev1 + lam2 * ev                                # as eq. (34), beta2 = 0
-            surge = lam1 * eu                                   # as eq. (35), beta1 = 0
-            sway = lam2 * ev1                                   # as eq. (36), beta2 = 0
-        # sat(S) of eq. (59) in place of sign(S) in eq. (22), eq. (23)
-        z1 = s1 / phi
-        z2 = s2 / phi
-        sat1 = 1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1)   # sat(S1), eq. (59)
-        sat2 = 1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2)   # sat(S2), eq. (59)
-        # tau_u: TSMC eq. (24), FTSMC eq. (35), NTSMC eq. (48)
-        if comp:
-            tau_u = -Xu * ur - a23 * vr * r + (ud1 - surge - W1 * sat1 - r * vc - gu) / M1
-        else:
-            tau_u = -Xu * u - a23 * v * r + (ud1 - surge - W1 * sat1) / M1
-        if ud <= ud_min:
-            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.UD_NONPOSITIVE,
-                             f"desired surge ud = {ud:.4g} m/s <= {ud_min:g} m/s "
-                             "(the laws assume the vehicle moves forward)", cx, cy)
-        if comp:
-            den = M2 * a13 * ur - uc + ud     # the yaw law's divisor with the current
-        else:
-            den = M2 * a13 * u + ud    # the divisor of eq. (25), eq. (36), eq. (49) without M3
-        if den < div_min:
-            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, LawStatus.DIVISOR_SMALL,
-                             f"yaw-law divisor M2 a13 u + ud = {den:.4g} m/s < {div_min:g} m/s "
-                             f"(u = {u:.4g} m/s, ud = {ud:.4g} m/s)", cx, cy)
-        if comp:
-            ur1 = M1 * (Xu * ur + a23 * vr * r + tau_u)      # ur'
-            uc1 = r * vc + gu                                # uc'
-            u1 = ur1 + uc1                                   # u' over ground
-            vr1 = M2 * (Yv * vr + a13 * ur * r)              # vr'
-            gv1 = 0.0 if held else pv * (ki * (c * ye1 - s * xe1 - r * ebx) + kv * ev1)
-            gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
-                         sy, Y1, Y2)                         # Gamma, eq. (17)
-            tau_r = -Nr * r - a12 * ur * vr + (
-                -M2 * (Yv * vr1 + a13 * ur1 * r) + r * uc1 - gv1
-                + gam - sway - W2 * sat2) / (M3 * den)
-        else:
-            u1 = M1 * (Xu * u + a23 * v * r + tau_u)    # u' of eq. (2) with this tau_u
-            gam = _gamma(kx, ky, lx, ly, ref, x, u1, v1, ud1, c, s, xe1, ye1, thx, thy, sx,
-                         sy, Y1, Y2)                    # Gamma, eq. (17)
-            # tau_r: TSMC eq. (25), FTSMC eq. (36), NTSMC eq. (49)
-            tau_r = -Nr * r - a12 * u * v + (M2 * (-Yv * v1 - a13 * u1 * r) + gam - sway
-                                             - W2 * sat2) / (M3 * den)
-        if not isfinite(tau_u + tau_r):
-            return LawOutput(0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int,
-                             LawStatus.NONFINITE_OUTPUT,
-                             f"non-finite control (tau_u = {tau_u}, tau_r = {tau_r})", cx, cy)
-        # eu~ of eq. (18) advanced by forward Euler
-        return LawOutput(tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu,
-                         LawStatus.OK, "", cxn, cyn)
+            reason = f"non-finite control (tau_u = {o[12]}, tau_r = {o[13]})"
+        return LawOutput(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8],
+                         statuses[code], reason, o[10], o[11])
 
     return step
 

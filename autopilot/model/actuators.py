@@ -33,7 +33,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
+from autopilot.jit import floats, kernel_params
 from autopilot.validation import fail, require_finite, require_positive
 
 RUDDER_MAX_DEG_LIMIT = 45.0
@@ -95,6 +97,8 @@ class ActuatorParams:
     shaft_time_constant_s: float = 0.0
     rudder_max_rad: float = field(init=False, repr=False)
     shaft_speed_max_rps: float = field(init=False, repr=False)
+    kernel_params: Any = field(init=False, repr=False, compare=False)
+    """The parameters of the allocation kernel (:func:`allocation_params`), built once."""
 
     def __post_init__(self) -> None:
         require_positive(self, "rudder_max_deg", "shaft_speed_max_rpm", "thrust_Kn_N_s2")
@@ -118,6 +122,7 @@ class ActuatorParams:
             fail("reverse_allowed", "true or false", self.reverse_allowed)
         object.__setattr__(self, "rudder_max_rad", math.radians(self.rudder_max_deg))
         object.__setattr__(self, "shaft_speed_max_rps", self.shaft_speed_max_rpm / 60.0)
+        object.__setattr__(self, "kernel_params", kernel_params(allocation_params(self)))
 
     def advance_speed_m_s(self, u_m_s: float) -> float:
         """Propeller advance speed ``u_a = (1 - w) max(u, 0)`` (m/s) from the surge speed.
@@ -140,4 +145,15 @@ class ActuatorParams:
         return rudder_moment(self.rudder_N_delta_kg_rad, u_m_s, delta_rad)
 
 
-__all__ = ["RUDDER_MAX_DEG_LIMIT", "ActuatorParams", "forward_thrust_N", "rudder_moment"]
+def allocation_params(act: ActuatorParams) -> tuple[float, ...]:
+    """``(1 - t, Kn, Ku, 1 - w, n_max (rev/s), reverse (1 or 0), N_delta, rudder_max (rad))``:
+    ``act`` as the allocation kernel (:func:`autopilot.control.allocation.allocation_kernel`)
+    takes it."""
+    return floats(1.0 - act.thrust_deduction, act.thrust_Kn_N_s2, act.thrust_Ku_N_s2_m,
+                  1.0 - act.wake_fraction, act.shaft_speed_max_rps,
+                  1.0 if act.reverse_allowed else 0.0, act.rudder_N_delta_kg_rad,
+                  act.rudder_max_rad)
+
+
+__all__ = ["RUDDER_MAX_DEG_LIMIT", "ActuatorParams", "allocation_params", "forward_thrust_N",
+           "rudder_moment"]
