@@ -9,7 +9,8 @@ row, every ``STRIDE``-th row and the last) and the summary's numbers.
 
     python benchmarks/fastpath_reference.py --dump /tmp/new.npz [--duration 30]
     python benchmarks/fastpath_reference.py --compare /tmp/main.npz /tmp/new.npz
-    python benchmarks/fastpath_reference.py --golden /tmp/main.npz tests/data/X.json
+    python benchmarks/fastpath_reference.py --golden /tmp/main30.npz \
+        tests/data/fastpath_main_30s.json --duration 30
 
 Run ``--dump`` once with another checkout on PYTHONPATH (e.g. a worktree of main) and once
 with this one, then ``--compare``: it prints the largest difference of each run, relative
@@ -149,17 +150,21 @@ def compare(pa: Path, pb: Path) -> int:
     return 1 if bad else 0
 
 
-def golden(pa: Path, out: Path) -> None:
-    """The final row and the summary numbers of every run, for tests/test_fastpath.py."""
+def golden(pa: Path, out: Path, duration: float) -> None:
+    """The options, final row and top-level summary numbers of every run of a dump made
+    with ``--duration``, for tests/test_fastpath.py."""
     a = np.load(pa)
     na = json.loads(str(a["_numbers"]))
+    options = dict(cases())
     data = {}
     for label, nums in na.items():
         if "error" in nums:
             continue
         last = {k.split("|", 1)[1]: float(a[k][-1]) for k in a.files
                 if k.startswith(label + "|")}
-        data[label] = {"last": last, "summary": nums}
+        data[label] = {"options": [*options[label], "--duration", str(duration)],
+                       "last": last,
+                       "summary": {k: v for k, v in nums.items() if "[" not in k}}
     out.write_text(json.dumps(data, indent=0, sort_keys=True) + "\n")
 
 
@@ -168,12 +173,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dump", type=Path)
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--compare", type=Path, nargs=2)
-    ap.add_argument("--golden", type=Path, nargs=2)
+    ap.add_argument("--golden", type=Path, nargs=2, metavar=("DUMP", "JSON"),
+                    help="write the test data of a dump made with --duration")
     args = ap.parse_args(argv)
     if args.dump:
         dump(args.dump, args.duration)
     if args.golden:
-        golden(*args.golden)
+        golden(*args.golden, args.duration)
     if args.compare:
         return compare(*args.compare)
     return 0

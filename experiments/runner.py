@@ -179,11 +179,14 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
     nav = NavigatedSensors(sensors, nav_params, x0[0], x0[1]) if navigation == "ekf" else None
     dt = controller.dt
     n_steps = int(round(duration_s / dt))
-    rows = np.empty((n_steps, len(CSV_COLUMNS)))
+    # one tuple a step, made into arrays at the end (a list append costs a fraction of an
+    # array row assignment)
+    rows: list[tuple[float, ...]] = []
     # eu, ev, eu~, fallback flying, tau_u av, tau_r av, surge sat, yaw sat
     # [+ shaft_cmd, rudder_cmd, actuator columns]
-    extra = np.empty((n_steps, 10 + n_act if actuated else 8))
-    nav_rows = np.empty((n_steps if nav is not None else 0, len(NAV_COLUMNS)))
+    extra: list[tuple[float, ...]] = []
+    nav_rows: list[tuple[float, ...]] = []
+    add_row, add_extra, add_nav = rows.append, extra.append, nav_rows.append
     x = plant.start_state(x0)
     events: list[SupervisorEvent] = []
     every = max(1, n_steps // 50)
@@ -194,7 +197,7 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
         t = k * dt
         if nav is not None:
             xm = nav.measure(t, x)
-            nav_rows[k] = (xm[0], xm[1], xm[2], nav.sigma_m())
+            add_nav((xm[0], xm[1], xm[2], nav.sigma_m()))
         elif sensor is not None:
             xm = sensor.measure(t, x)
         else:
@@ -208,16 +211,16 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
             if supervisor.stopped:
                 break
         out, ref = step.law, step.ref
-        rows[k] = (t, x[0], x[1], x[2], x[3], x[4], x[5], ref.xd, ref.yd, out.ud, out.vd,
-                   out.s1, out.s2, step.tau_u, step.tau_r)
+        add_row((t, x[0], x[1], x[2], x[3], x[4], x[5], ref.xd, ref.yd, out.ud, out.vd,
+                 out.s1, out.s2, step.tau_u, step.tau_r))
         if actuated:
-            extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
-                        cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
-                        cmd.yaw_saturation, cmd.c0, cmd.c1, *actuators(x))
+            add_extra((out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
+                       cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
+                       cmd.yaw_saturation, cmd.c0, cmd.c1, *actuators(x)))
         else:
-            extra[k] = (out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
-                        cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
-                        cmd.yaw_saturation)
+            add_extra((out.eu, out.ev, eu_int, 1.0 if step.source is fallback else 0.0,
+                       cmd.tau_u_av_N, cmd.tau_r_av_Nm, cmd.surge_saturation,
+                       cmd.yaw_saturation))
         x = plant.step(t, x, cmd.c0, cmd.c1, dt, substeps)
         if progress is not None and k % every == 0:
             progress(k / n_steps)
@@ -225,26 +228,36 @@ def simulate(plant: Plant, controller: Controller, x0: tuple[float, ...],
         k = n_steps
     if progress is not None:
         progress(1.0)
-    fallback_time_s = float(np.count_nonzero(extra[:k, 3])) * dt
+    rows_a = _table(rows, k, len(CSV_COLUMNS))
+    extra_a = _table(extra, k, 10 + n_act if actuated else 8)
+    nav_a = _table(nav_rows, k if nav is not None else 0, len(NAV_COLUMNS))
+    fallback_time_s = float(np.count_nonzero(extra_a[:, 3])) * dt
     ok, message, status, fail_t = True, "completed", LawStatus.OK, None
     if events:
         first = events[0]
         assert isinstance(first, FallbackEntered | LawStopped)
         ok, status, fail_t = False, first.status, first.t_s
         message = _failure_message(events, fallback_time_s)
-    cols = {name: rows[:k, i].copy() for i, name in enumerate(CSV_COLUMNS)}
+    cols = {name: rows_a[:, i].copy() for i, name in enumerate(CSV_COLUMNS)}
     names = ["eu_m_s", "ev_m_s", "eu_int_m", "fallback", "tau_u_av_N", "tau_r_av_Nm",
              "surge_saturation", "yaw_saturation"]
     if actuated:
         names += ["shaft_cmd", "rudder_cmd"]
         for i, name in enumerate(actuator_columns):
-            cols[name] = extra[:k, 10 + i].copy()
-    ext = {name: extra[:k, i].copy() for i, name in enumerate(names)}
+            cols[name] = extra_a[:, 10 + i].copy()
+    ext = {name: extra_a[:, i].copy() for i, name in enumerate(names)}
     if nav is not None:
-        ext.update({name: nav_rows[:k, i].copy() for i, name in enumerate(NAV_COLUMNS)})
+        ext.update({name: nav_a[:, i].copy() for i, name in enumerate(NAV_COLUMNS)})
     return RunResult(cols, ok, message, controller.cfg.gains.phi, status, fail_t, ext,
                      settings.policy, tuple(events), fallback_time_s, plant.interface,
                      actuator_columns, nav.outcome() if nav is not None else None)
+
+
+def _table(rows: list[tuple[float, ...]], k: int, width: int) -> np.ndarray:
+    """The first ``k`` rows as a float array of shape ``(k, width)``."""
+    if k == 0:
+        return np.empty((0, width))
+    return np.array(rows[:k], dtype=float)
 
 
 def csv_columns(result: RunResult) -> tuple[str, ...]:

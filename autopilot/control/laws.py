@@ -439,8 +439,9 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
 
     def step(ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
              cy: float = 0.0, su: float = 0.0, pv: float = 1.0) -> LawOutput:
-        o = fn(P, ref, x if type(x) is tuple else tuple(x), float(eu_int), float(dt),
-               float(cx), float(cy), float(su), float(pv))
+        # plain tuples: a compiled call types a tuple of floats far faster than a NamedTuple
+        o = fn(P, tuple(ref), x if type(x) is tuple else tuple(x), float(eu_int), dt, cx, cy,
+               su, pv)
         code = o[9]
         if code == 0:
             return LawOutput(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8],

@@ -31,6 +31,9 @@ MAX_SIGMA = 1.0e6
 """Largest standard deviation a record may claim (any unit)."""
 
 
+# Each check first takes the common case, a float within its bounds, in one comparison
+# (NaN and inf fail it and go on to the full check); records are made at every step.
+
 def _number(name: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         fail(name, "a number", value)
@@ -39,18 +42,24 @@ def _number(name: str, value: object) -> float:
 
 
 def _finite(name: str, value: object, bound: float) -> None:
+    if type(value) is float and -bound <= value <= bound:
+        return
     v = _number(name, value)
     if not (math.isfinite(v) and abs(v) <= bound):
         fail(name, f"a finite number of magnitude <= {bound:g}", value)
 
 
 def _time(name: str, value: object) -> None:
+    if type(value) is float and 0.0 <= value < math.inf:
+        return
     v = _number(name, value)
     if not (math.isfinite(v) and v >= 0.0):
         fail(name, "a finite time >= 0 s", value)
 
 
 def _sigma(name: str, value: object) -> None:
+    if type(value) is float and 0.0 <= value <= MAX_SIGMA:
+        return
     v = _number(name, value)
     if not (math.isfinite(v) and 0.0 <= v <= MAX_SIGMA):
         fail(name, f"a standard deviation in [0, {MAX_SIGMA:g}]", value)
