@@ -60,4 +60,13 @@ def kernel_params(values: tuple[float, ...]) -> Any:
     return out
 
 
-__all__ = ["ENABLED", "floats", "kernel", "kernel_params", "python_function"]
+def warm(fn: Callable[..., Any], *args: Any) -> None:
+    """Compile ``fn`` (or load it from the cache) for the types of ``args`` now, when its
+    module is imported: a process pays for it as it starts, not in its first control step
+    (a lockstep sim waits for a command about a second of wall time, then runs on without
+    it). Nothing when kernels are not compiled."""
+    if ENABLED:
+        fn(*args)
+
+
+__all__ = ["ENABLED", "floats", "kernel", "kernel_params", "python_function", "warm"]

@@ -45,7 +45,7 @@ from enum import IntEnum
 from math import isfinite, sqrt
 from typing import NamedTuple
 
-from autopilot.jit import kernel
+from autopilot.jit import kernel, kernel_params, warm
 from autopilot.model.actuators import ActuatorParams
 
 
@@ -198,6 +198,8 @@ def allocation_kernel(A, tau_u_N, tau_r_Nm, u_m_s):
     return (shaft_cmd, rudder_cmd, n, delta, tau_u_N, tau_r_Nm, tau_u, tau_r, t_min, t_max,
             authority, sat_u, sat_r, status)
 
+
+warm(allocation_kernel, kernel_params((1.0,) * 8), 1.0, 0.1, 1.0)   # the loop's types
 
 _SATURATION = (Saturation.NONE, Saturation.HIGH, Saturation.LOW)   # indexed by -1, 0, 1
 

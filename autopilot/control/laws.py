@@ -107,7 +107,7 @@ from autopilot.control.gains import (
     TSMCGains,
 )
 from autopilot.control.reference import RefSample
-from autopilot.jit import floats, kernel, kernel_params
+from autopilot.jit import floats, kernel, kernel_params, warm
 from autopilot.model.vehicle import VehicleParams
 
 State = tuple[float, float, float, float, float, float]
@@ -419,6 +419,11 @@ def law_kernel(P, ref, x, eu_int, dt, cx, cy, su, pv):
         return (0.0, 0.0, s1, s2, eu, ev, ud, vd, eu_int, 4, cx, cy, tau_u, tau_r)
     # eu~ of eq. (18) advanced by forward Euler
     return (tau_u, tau_r, s1, s2, eu, ev, ud, vd, eu_int + dt * eu, 0, cxn, cyn, 0.0, 0.0)
+
+
+# the types the loop passes (parameters all 1: no division by zero)
+warm(law_kernel, kernel_params((1.0,) * 32), (0.0,) * 8, (0.0,) * 6, 0.0, 0.005, 0.0, 0.0,
+     0.0, 1.0)
 
 
 def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:

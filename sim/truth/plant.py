@@ -22,13 +22,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from autopilot.jit import kernel
+from autopilot.jit import kernel, kernel_params, warm
 from sim.truth.current import ConstantCurrent, Current
 from sim.truth.hydro import (
     Derivative,
     derivative,
     derivative_kernel,
+    fossen_derivative,
     make_derivative,
+    prestero_derivative,
     rudder_yaw_moment_Nm,
 )
 from sim.truth.params import PropellerParams, RudderParams, TruthVehicle
@@ -265,5 +267,12 @@ def rk4_steps(model, k, x, vn, ve, an, ae, dlc, wc, h, substeps):
         w += h6 * (a7 + 2.0 * (b7 + c7) + d7)
     return (px, py, psi, u, v, r, dl, w)
 
+
+# the types the loop passes (coefficients all 1; both models: one compiled function)
+warm(rk4_steps, 0, kernel_params((1.0,) * 23), (0.0,) * 8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+     0.00125, 4)
+# and the derivatives alone (make_derivative's closure: trim and steady speed at start-up)
+warm(prestero_derivative, kernel_params((1.0,) * 23), *(0.0,) * 12)
+warm(fossen_derivative, kernel_params((1.0,) * 23), *(0.0,) * 12)
 
 __all__ = ["ActuatorPlant", "RAD_S_PER_RPM", "TruthState", "rk4_steps"]
