@@ -1,8 +1,8 @@
-"""Bounds of planning (issue 10): the range limit of targets, loiter radii, the planning
+"""Bounds of planning: the range limit of targets, loiter radii, the planning
 budget (knots, duration, re-timing work), the ranges of the guidance settings, and that the
 planner raises nothing but GuidanceError for any input.
 
-Each case of the issue has a test that fails on the code before the bounds: there a 1000 km
+Each case has a test that fails on the code before the bounds: there a 1000 km
 go-to was planned (2.8 s), 1e15 m raised ArithmeticError, a 1e6 m loiter was accepted and
 planned for 13-16 s, a 200 km local waypoint was accepted, GUID_ACC_MAX 0.001 and
 LOIT_RADIUS_M 1e30 were accepted and the next plan failed in numpy's words.
