@@ -225,3 +225,22 @@ def test_shipped_example_spec_is_valid():
     from pathlib import Path
     spec = load_spec(Path(__file__).resolve().parents[1] / "campaigns" / "example.yaml")
     assert spec.n_runs == len(spec.runs()) == 36
+
+
+def test_shipped_robustness_spec_covers_what_it_promises():
+    from pathlib import Path
+    spec = load_spec(Path(__file__).resolve().parents[1] / "campaigns" / "robustness.yaml")
+    runs = spec.runs()
+    assert spec.n_runs == len(runs) >= 2000
+    seen = {k: {r.options[k] for r in runs}
+            for k in ("scheme", "vehicle", "mission", "current_compensation", "navigation")}
+    assert seen == {"scheme": {"tsmc", "ftsmc", "ntsmc", "smc"},
+                    "vehicle": {"remus100-prestero-2001", "remus100-fossen-2021"},
+                    "mission": {"square", "survey"}, "current_compensation": {"off", "on"},
+                    "navigation": {"ekf"}}
+    speeds = [r.drawn["current.speed"] for r in runs]
+    assert 0.0 <= min(speeds) < 0.05 and 0.45 < max(speeds) <= 0.5
+    factors = [f for r in runs for f in r.options["plant_scale"].values()]
+    assert 0.75 <= min(factors) < 0.76 and 1.24 < max(factors) <= 1.25
+    fossen = next(r for r in runs if r.options["vehicle"] == "remus100-fossen-2021")
+    assert fossen.options["plant_scale"] and "--plant-scale" in fossen.argv
