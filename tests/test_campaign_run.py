@@ -188,7 +188,8 @@ def test_report_has_every_section(reference, tmp_path):
         assert f"\n## {section}\n" in text
     for needle in ("| scheme=tsmc | 3 |", "95 % interval", "![tracking error RMS: box plot]",
                    "![cross-track error RMS: CDF]", "rudder activity", "control energy",
-                   "| `scale_", "| all | smc vs tsmc | 3 |", "Wilcoxon", "read_parquet("):
+                   "| `scale_", "| all | smc vs tsmc | 3 |", "Wilcoxon", "read_parquet(",
+                   "| TSMC | 3 |", "| SMC | 3 |", "cross-track RMS, straight legs (m): median"):
         assert needle in text, needle
     images = re.findall(r"\]\(([\w.]+\.png)\)", text)
     assert len(images) >= 8

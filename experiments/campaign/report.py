@@ -3,6 +3,9 @@
 Sections (each always present; one says so when it has nothing to show):
 
 1. the campaign: spec, hash, version and commit, runs flown and failed;
+   the headline per scheme (pooled over every other condition): share of runs completed,
+   median and 95th percentile of the cross-track and tracking errors, and the share
+   completed for each value of every other swept key;
 2. outcomes and failures per condition: runs that raised (their messages), the law's
    failures (fallback or stop, by status) and missions with an item not reached;
 3. statistics per metric and condition: runs, median with a bootstrap 95 % interval
@@ -49,7 +52,12 @@ FIGURE_METRICS = ("tracking_rms_m", "cross_track_rms_m", "rms_pos_error_m",
                   "rudder_activity_deg_s", "effort_tau_u_N2s")
 BOOTSTRAP_RESAMPLES = 2000
 TOP_DRIVERS = 8
-SECTIONS = ("Campaign", "Outcomes and failures", "Statistics", "Distributions",
+HEADLINE_METRICS = (
+    ("cross_track_straight_rms_m", "cross-track RMS, straight legs (m)"),
+    ("cross_track_rms_m", "cross-track RMS, all legs (m)"),
+    ("tracking_rms_m", "tracking RMS (m)"),
+)
+SECTIONS = ("Campaign", "Headline per scheme", "Outcomes and failures", "Statistics", "Distributions",
             "What drives each metric", "Paired comparison of the schemes",
             "Querying the results")
 
@@ -84,6 +92,44 @@ def _outcome(r: dict[str, Any]) -> str:
     if r.get("mission_ok") is False:
         return "item missed"
     return "completed"
+
+
+def headline(rows: list[dict[str, Any]], swept: list[str]) -> list[str]:
+    """Markdown of the headline per scheme, pooled over every other condition: runs, the
+    share completed (every item reached, no fallback, no stop, no error), the median and
+    95th percentile of :data:`HEADLINE_METRICS` over the runs that did not raise; then the
+    share completed per scheme for each value of every other swept key."""
+    if "scheme" not in swept:
+        return ["No scheme sweep: no headline per scheme.", ""]
+    by_scheme: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by_scheme.setdefault(str(r["opt_scheme"]), []).append(r)
+    head = ["| scheme | runs | completed |"] + [f" {t}: median / p95 |"
+                                                for _, t in HEADLINE_METRICS]
+    lines = ["".join(head), "|---|---|---|" + "---|" * len(HEADLINE_METRICS)]
+    for scheme, rs in by_scheme.items():
+        done = sum(1 for r in rs if _outcome(r) == "completed")
+        cells = [f"| {scheme.upper()} | {len(rs)} | {100 * done / len(rs):.1f} % |"]
+        for name, _ in HEADLINE_METRICS:
+            x = _values(rs, name)
+            cells.append(f" {_g(float(np.median(x)), '.3g')} / "
+                         f"{_g(float(np.percentile(x, 95)), '.3g')} |" if x.size else " - |")
+        lines.append("".join(cells))
+    others = [k for k in swept if k != "scheme"]
+    cols = [(k, v) for k in others for v in dict.fromkeys(r.get(f"opt_{k}") for r in rows)]
+    if cols:
+        lines += ["", "Share of runs completed, by the value of each other swept key:", "",
+                  "| scheme |" + "".join(f" {k}={v} |" for k, v in cols),
+                  "|---|" + "---|" * len(cols)]
+        for scheme, rs in by_scheme.items():
+            cells = [f"| {scheme.upper()} |"]
+            for k, v in cols:
+                sub = [r for r in rs if r.get(f"opt_{k}") == v]
+                done = sum(1 for r in sub if _outcome(r) == "completed")
+                cells.append(f" {100 * done / len(sub):.1f} % ({len(sub)}) |" if sub
+                             else " - |")
+            lines.append("".join(cells))
+    return lines + [""]
 
 
 def _law_reason(r: dict[str, Any]) -> str | None:
@@ -212,7 +258,8 @@ def write_report(store: Store, out: Path) -> Path:
              f", commit `{manifest.get('git_commit')}`.", "",
              f"## {SECTIONS[0]}", "", "```yaml", yaml.safe_dump(spec, sort_keys=False).strip(),
              "```", "", "Every metric: lower is better.", ""]
-    lines += [f"## {SECTIONS[1]}", "",
+    lines += [f"## {SECTIONS[1]}", "", *headline(rows, list(spec.get("sweep") or {}))]
+    lines += [f"## {SECTIONS[2]}", "",
               "| condition | runs | completed | law fell back | law stopped | item missed | "
               "error | failure rate |", "|---|---|---|---|---|---|---|---|"]
     reasons: Counter[tuple[str, str]] = Counter()
@@ -236,7 +283,7 @@ def write_report(store: Store, out: Path) -> Path:
                   for (lab, why), n in sorted(reasons.items())]
     else:
         lines.append("None: every run completed.")
-    lines += ["", f"## {SECTIONS[2]}", "",
+    lines += ["", f"## {SECTIONS[3]}", "",
               "Over the runs that did not raise; interval: bootstrap 95 % of the median.", ""]
     for name, title, unit in metrics:
         lines += [f"### {title} ({unit}), `{name}`", "",
@@ -253,8 +300,8 @@ def write_report(store: Store, out: Path) -> Path:
         lines.append("")
     if not metrics:
         lines += ["No run with metrics.", ""]
-    lines += [f"## {SECTIONS[3]}", "", *_figures(by_label, metrics, out)]
-    lines += [f"## {SECTIONS[4]}", ""]
+    lines += [f"## {SECTIONS[4]}", "", *_figures(by_label, metrics, out)]
+    lines += [f"## {SECTIONS[5]}", ""]
     drivers = _drivers(rows)
     if not drivers:
         lines += ["Nothing was drawn at random.", ""]
@@ -277,12 +324,12 @@ def write_report(store: Store, out: Path) -> Path:
                   for d, v in ranked[:TOP_DRIVERS]]
         lines.append("")
     swept = list(spec.get("sweep") or {})
-    lines += [f"## {SECTIONS[5]}", "",
+    lines += [f"## {SECTIONS[6]}", "",
               *_paired(rows, metrics, bool(spec.get("common_random_numbers", True)), swept)]
     query = ("SELECT label, count(*) AS runs, median(cross_track_rms_m) AS xt_median FROM "
              f"read_parquet('{store.runs_dir}/*.parquet', union_by_name=true) "
              "GROUP BY label ORDER BY xt_median")
-    lines += [f"## {SECTIONS[6]}", "", "Every row is in the Parquet part files, e.g. with "
+    lines += [f"## {SECTIONS[7]}", "", "Every row is in the Parquet part files, e.g. with "
               "DuckDB (`pip install duckdb`; `union_by_name`: a part file of failed runs "
               "only has no metric columns):", "", "```bash",
               f"python -c \"import duckdb; print(duckdb.sql(\\\"{query}\\\"))\"", "```", ""]
