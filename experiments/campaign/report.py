@@ -57,8 +57,8 @@ HEADLINE_METRICS = (
     ("cross_track_rms_m", "cross-track RMS, all legs (m)"),
     ("tracking_rms_m", "tracking RMS (m)"),
 )
-SECTIONS = ("Campaign", "Headline per scheme", "Outcomes and failures", "Statistics", "Distributions",
-            "What drives each metric", "Paired comparison of the schemes",
+SECTIONS = ("Campaign", "Headline per scheme", "Outcomes and failures", "Statistics",
+            "Distributions", "What drives each metric", "Paired comparison of the schemes",
             "Querying the results")
 
 
