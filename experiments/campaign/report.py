@@ -10,7 +10,8 @@ Sections (each always present; one says so when it has nothing to show):
    failures (fallback or stop, by status) and missions with an item not reached;
 3. statistics per metric and condition: runs, median with a bootstrap 95 % interval
    (percentile method, 2,000 resamples, seeded), 95th percentile, worst;
-4. distributions: a box plot and the empirical CDFs of each metric per condition;
+4. distributions: a box plot and the empirical CDFs of each metric, a panel per
+   combination of the other swept keys with the schemes side by side;
 5. what drives each metric: Spearman's rank correlation of each drawn input with the
    metric within each condition, strongest (mean |rho| over conditions) first;
 6. with common random numbers, a paired comparison of every two schemes on the same
@@ -156,48 +157,84 @@ def _drivers(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+def _panels(labels: list[str]) -> dict[str, list[tuple[str, str]]]:
+    """The figure panels: one per combination of the swept keys other than the scheme
+    (``"all"`` when the scheme is the only one), each a list of (label, scheme or label)."""
+    panels: dict[str, list[tuple[str, str]]] = {}
+    for lab in labels:
+        parts = lab.split(", ")
+        scheme = next((p[len("scheme="):] for p in parts if p.startswith("scheme=")), None)
+        rest = ", ".join(p for p in parts if not p.startswith("scheme=")) or "all"
+        panels.setdefault(rest if scheme else "all", []).append(
+            (lab, scheme.upper() if scheme else lab))
+    return panels
+
+
 def _figures(rows_by_label: dict[str, list[dict[str, Any]]], metrics: list[tuple],
              out: Path) -> list[str]:
+    """A box plot and an empirical CDF of each metric: one panel per combination of the
+    other swept keys, the schemes side by side in each (small multiples)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     lines = []
-    labels = list(rows_by_label)
+    panels = _panels(list(rows_by_label))
+    ncols = min(4, len(panels))
+    nrows = -(-len(panels) // ncols)
     for name, title, unit in metrics:
         if name not in FIGURE_METRICS:
             continue
-        data = [_values(rows_by_label[lab], name) for lab in labels]
-        if not any(d.size for d in data):
+        if not any(_values(rs, name).size for rs in rows_by_label.values()):
             continue
-        fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(labels) + 2), 4.0))
-        ax.boxplot([d if d.size else np.array([np.nan]) for d in data], showfliers=True)
-        ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, ha="right",
-                      fontsize=8)
-        ax.set_title(title, fontsize=10)
-        ax.set_ylabel(unit)
-        ax.grid(True, axis="y", alpha=0.3)
-        fig.tight_layout()
-        box = f"box_{name}.png"
-        fig.savefig(out / box, dpi=90)
-        plt.close(fig)
-        fig, ax = plt.subplots(figsize=(6.5, 4.0))
-        for lab, d in zip(labels, data, strict=True):
-            if d.size:
-                xs = np.sort(d)
-                ax.step(np.r_[xs[0], xs], np.r_[0.0, np.arange(1, xs.size + 1) / xs.size],
-                        where="post", label=lab)
-        ax.set_title(f"{title}: empirical CDF", fontsize=10)
-        ax.set_xlabel(unit)
-        ax.set_ylabel("share of runs")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        cdf = f"cdf_{name}.png"
-        fig.savefig(out / cdf, dpi=90)
-        plt.close(fig)
-        lines += [f"### {title}", "", f"![{title}: box plot]({box})", "",
-                  f"![{title}: CDF]({cdf})", ""]
+        pooled = np.concatenate([_values(rs, name) for rs in rows_by_label.values()])
+        # heavy tails (a failed run is 100x a good one): a log axis shows both
+        log = bool(pooled.min() > 0 and pooled.max() > 100 * pooled.min())
+        files = []
+        for kind in ("box", "cdf"):
+            width = max(6.0, 0.9 * max(len(v) for v in panels.values()) + 2) if ncols == 1 \
+                else 4.2 * ncols
+            fig, axes = plt.subplots(nrows, ncols, figsize=(width, 3.4 * nrows + 0.6),
+                                     squeeze=False)
+            for ax, (panel, members) in zip(axes.flat, panels.items(), strict=False):
+                data = [_values(rows_by_label[lab], name) for lab, _ in members]
+                names = [short for _, short in members]
+                if kind == "box":
+                    ax.boxplot([d if d.size else np.array([np.nan]) for d in data],
+                               showfliers=True)
+                    ax.set_xticks(range(1, len(names) + 1), names,
+                                  rotation=0 if ncols > 1 else 30,
+                                  ha="center" if ncols > 1 else "right", fontsize=8)
+                    ax.set_ylabel(unit + (", log scale" if log else ""), fontsize=8)
+                    if log:
+                        ax.set_yscale("log")
+                    ax.grid(True, axis="y", alpha=0.3)
+                else:
+                    for short, d in zip(names, data, strict=True):
+                        if d.size:
+                            xs = np.sort(d)
+                            ax.step(np.r_[xs[0], xs],
+                                    np.r_[0.0, np.arange(1, xs.size + 1) / xs.size],
+                                    where="post", label=short)
+                    ax.set_xlabel(unit + (", log scale" if log else ""), fontsize=8)
+                    if log:
+                        ax.set_xscale("log")
+                    ax.set_ylabel("share of runs", fontsize=8)
+                    ax.grid(True, alpha=0.3)
+                    ax.legend(fontsize=7)
+                if len(panels) > 1:
+                    ax.set_title(panel.replace(", ", "\n"), fontsize=7)
+                ax.tick_params(labelsize=7)
+            for ax in list(axes.flat)[len(panels):]:
+                ax.set_visible(False)
+            fig.suptitle(title if kind == "box" else f"{title}: empirical CDF", fontsize=10)
+            fig.tight_layout()
+            fname = f"{kind}_{name}.png"
+            fig.savefig(out / fname, dpi=90)
+            plt.close(fig)
+            files.append(fname)
+        lines += [f"### {title}", "", f"![{title}: box plot]({files[0]})", "",
+                  f"![{title}: CDF]({files[1]})", ""]
     return lines or ["No metric with values to plot.", ""]
 
 
