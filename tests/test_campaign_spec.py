@@ -244,3 +244,16 @@ def test_shipped_robustness_spec_covers_what_it_promises():
     assert 0.75 <= min(factors) < 0.76 and 1.24 < max(factors) <= 1.25
     fossen = next(r for r in runs if r.options["vehicle"] == "remus100-fossen-2021")
     assert fossen.options["plant_scale"] and "--plant-scale" in fossen.argv
+
+
+def test_runs_are_flown_sample_by_sample():
+    from experiments.campaign.cli import flight_order
+    spec = parse_spec(GOOD)
+    runs = spec.runs()
+    order = flight_order(list(reversed(runs)))
+    assert sorted(r.index for r in order) == [r.index for r in runs]
+    assert [(r.sample, r.condition) for r in order] == sorted(
+        (r.sample, r.condition) for r in runs)
+    n_cond = len({r.condition for r in runs})
+    assert {r.sample for r in order[:n_cond]} == {0}
+    assert {r.condition for r in order[:n_cond]} == set(range(n_cond))

@@ -29,7 +29,7 @@ from typing import Any
 
 from autopilot.validation import ParameterError
 from experiments.campaign import engine
-from experiments.campaign.spec import load_spec
+from experiments.campaign.spec import Run, load_spec
 from experiments.campaign.store import Store, make_row, summary_of
 from experiments.progressbar import ProgressBar
 
@@ -104,6 +104,14 @@ class Progress:
                         f"{rate:.2f} runs/s, {eta} left")
 
 
+def flight_order(runs: list[Run]) -> list[Run]:
+    """The runs in the order they are flown: sample by sample (every condition of draw 0,
+    then of draw 1, ...), so a campaign stopped early holds complete paired draws for the
+    report, and the rate and time left are measured over a mix of every condition. Rows do
+    not depend on the order (each run has its own seed)."""
+    return sorted(runs, key=lambda r: (r.sample, r.condition, r.index))
+
+
 def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
                  scheduler: str | None = None, batch_size: int | None = None,
                  retries: int = engine.DEFAULT_RETRIES, quiet: bool = False,
@@ -127,7 +135,7 @@ def run_campaign(spec_path: Path, out: Path, workers: int | None = None,
     with store.lock():
         store.open(spec)
         done = store.done_keys()
-        todo = [r for r in runs if r.key not in done]
+        todo = flight_order([r for r in runs if r.key not in done])
         by_key = {r.key: r for r in todo}
         n_workers = workers or engine.cpu_count()
         size = batch_size or engine.auto_batch(len(todo), n_workers)
