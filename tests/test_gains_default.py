@@ -103,7 +103,8 @@ def test_the_start_line_names_the_gains_file(tmp_path):
     finally:
         child.stop()
     text = log.read_text()
-    assert f"tsmc on remus100-fossen-2021, gains {FOSSEN_GAINS}: joining" in text, text
+    assert (f"tsmc on remus100-fossen-2021, gains {FOSSEN_GAINS}, navigation direct: "
+            "joining") in text, text
 
 
 def test_auv_run_refuses_an_unknown_gains_file_before_starting_anything(capsys):

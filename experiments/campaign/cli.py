@@ -30,7 +30,7 @@ from typing import Any
 from autopilot.validation import ParameterError
 from experiments.campaign import engine
 from experiments.campaign.spec import Run, load_spec
-from experiments.campaign.store import Store, make_row, summary_of
+from experiments.campaign.store import JSON_KEYS, Store, make_row, summary_of
 from experiments.progressbar import ProgressBar
 
 
@@ -191,7 +191,9 @@ def experiment_command(argv: list[str] | tuple[str, ...]) -> str:
 def compare(row: dict[str, Any], summary: dict[str, Any]) -> list[str]:
     """Keys where a stored row and a summary differ (exactly; None for a key missing)."""
     stored = summary_of(row)
-    return sorted(k for k in set(stored) | set(summary) if stored.get(k) != summary.get(k))
+    # a JSON column comes back as lists where the summary may hold tuples
+    flown = {k: json.loads(json.dumps(v)) if k in JSON_KEYS else v for k, v in summary.items()}
+    return sorted(k for k in set(stored) | set(flown) if stored.get(k) != flown.get(k))
 
 
 def cmd_rerun(args: argparse.Namespace) -> int:
