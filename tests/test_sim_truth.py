@@ -152,10 +152,15 @@ def test_sensor_model_on_the_emitted_state(peer):
         for _ in range(50):
             srv.step((0.5, 0.2))
         truth = srv.x
-        got = {m.get_type(): m for m in _messages(peer, 0.2)
-               if m.get_type() in ("LOCAL_POSITION_NED", "ATTITUDE")
-               and m.get_srcSystem() == ids.SIM_SYSID and m.time_boot_ms == 250}
-        lp, att = got["LOCAL_POSITION_NED"], got["ATTITUDE"]
+        got: dict[int, dict[str, object]] = {ids.SIM_COMPID: {}, ids.TRUTH_COMPID: {}}
+        for m in _messages(peer, 0.2):
+            if m.get_type() in ("LOCAL_POSITION_NED", "ATTITUDE") \
+                    and m.get_srcSystem() == ids.SIM_SYSID and m.time_boot_ms == 250 \
+                    and m.get_srcComponent() in got:       # not the AHRS's own ATTITUDE
+                got[m.get_srcComponent()][m.get_type()] = m
+        # the measured state on the sim's component, its truth on the truth component
+        assert got[ids.TRUTH_COMPID]["ATTITUDE"].yaw == pytest.approx(truth[2], abs=1e-6)
+        lp, att = got[ids.SIM_COMPID]["LOCAL_POSITION_NED"], got[ids.SIM_COMPID]["ATTITUDE"]
         assert att.yaw == pytest.approx(truth[2] + math.radians(2.0), abs=1e-6)
         c, s = math.cos(att.yaw), math.sin(att.yaw)
         u, v = lp.vx * c + lp.vy * s, -lp.vx * s + lp.vy * c
