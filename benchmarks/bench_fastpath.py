@@ -14,8 +14,8 @@ checkout with NUMBA_DISABLE_JIT=1 (the kernels interpreted: their Python source)
     python benchmarks/bench_fastpath.py --compile-time
 
 ``--compile-time`` starts two fresh processes on an empty numba cache: the first compiles
-every kernel (and writes the cache), the second loads them; each prints the CPU time of its
-first short run beyond a warm one.
+every kernel as it imports them (and writes the cache), the second loads them; each prints
+its import's CPU time and its first short run's beyond a warm one.
 """
 
 from __future__ import annotations
@@ -69,7 +69,10 @@ def _child(extra_env: dict[str, str], pythonpath: str | None, args: list[str]) -
 
 
 def compile_time() -> None:
+    # kernels compile (or load from the cache) when their modules are imported
+    t0 = time.process_time()
     from experiments.cli import run_experiment
+    imported = time.process_time() - t0
     argv = [*CASES["square, Prestero, EKF + current"], "--scheme", "ftsmc", "--duration", "5"]
     t0 = time.process_time()
     run_experiment(argv)
@@ -77,7 +80,7 @@ def compile_time() -> None:
     t0 = time.process_time()
     run_experiment(argv)
     second = time.process_time() - t0
-    print(json.dumps({"first_s": first, "warm_s": second}))
+    print(json.dumps({"import_s": imported, "first_s": first, "warm_s": second}))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,9 +103,12 @@ def main(argv: list[str] | None = None) -> int:
             env = {"NUMBA_CACHE_DIR": cache}
             cold = json.loads(_child(env, None, ["--first-run"]))
             warm = json.loads(_child(env, None, ["--first-run"]))
-        print(f"compile every kernel (empty cache): {cold['first_s'] - cold['warm_s']:.2f} s "
-              f"CPU; load them from the cache: {warm['first_s'] - warm['warm_s']:.2f} s CPU "
-              "(first 5 s run minus a warm one, one process each)")
+        for what, r in (("compile every kernel (empty cache)", cold),
+                        ("load them from the cache", warm)):
+            print(f"{what}: import {r['import_s']:.2f} s CPU, then the first 5 s run "
+                  f"{r['first_s'] - r['warm_s']:+.2f} s beyond a warm one")
+        print(f"compile time: {cold['import_s'] - warm['import_s']:.2f} s CPU per process "
+              "with an empty cache, paid once per machine (the cache is on disk)")
         return 0
     env = {} if args.baseline else {"NUMBA_DISABLE_JIT": "1"}
     before = json.loads(_child(env, args.baseline, ["--measure", "--repeat", str(args.repeat)]))
