@@ -15,7 +15,8 @@ does:
 - ``wallclock``: the outcome depends on real time passing (a sim in real time or at a
   speed-up, wall-clock timeouts). A test that starts ``auv-sim`` without ``--lockstep`` (or
   with a pace, ``--speedup``) must carry it.
-- ``slow``: long cases (15 s or more on 2 cores), deselected by the fast loop.
+- ``slow``: cases of 1.5 s or more on 2 cores (closed-loop runs, identification, lossy
+  protocol sessions, process tests), deselected by the fast loop.
 - ``mavproxy`` / ``mavsdk``: the test needs that ground station (both are in the ``test``
   extra). With ``--require-ground-stations`` (what ``.ci/run`` passes) a skip of such a
   test is a failure: CI never passes with the real ground stations untested.

@@ -250,6 +250,7 @@ def test_straight_leg_cross_track_is_the_offset_beside_the_reference():
     assert m["cross_track_straight_max_m"] == pytest.approx(0.5, abs=1e-2)
 
 
+@pytest.mark.slow
 def test_compensation_switch_and_table(capsys):
     assert main(["--vehicle", "remus100-prestero-2001", "--mission", "line", "--json",
                  "--current", "0.2", "90", "--current-compensation", "on",

@@ -177,6 +177,7 @@ def _first_reach(phi: float, every: int) -> float:
 # ---------------------------------------------------------------------------- metrics
 
 @pytest.mark.parametrize("ref_every", [1, 20])
+@pytest.mark.slow
 def test_constant_offset_gives_known_metrics(tmp_path, ref_every):
     r = analyze_file(write_run(tmp_path / "run.mcap", ref_every=ref_every))
     s = r.summary
@@ -242,6 +243,7 @@ def test_saturation_share_uses_the_vehicle_limits(tmp_path):
     assert s["tau_u_max_N"] == A_N
 
 
+@pytest.mark.slow
 def test_defaults_without_parameters_and_scheme_from_the_file_name(tmp_path):
     s = analyze_file(write_run(tmp_path / "square_ntsmc_run.mcap", params=False)).summary
     assert s["scheme"] == "ntsmc" and s["scheme_source"] == "file name"
@@ -274,6 +276,7 @@ def test_lost_reference_stretch_is_not_interpolated(tmp_path):
 
 
 @pytest.mark.parametrize("message_lost", [False, True])
+@pytest.mark.slow
 def test_arrival_inside_lost_states(tmp_path, message_lost):
     # The sim states of t = 8.5 .. 12 s are lost: the vehicle crossed the 2 m circle of
     # (10, 0) (x = 8.0025 .. 11.9975, t = 9.0025 .. 12.9975) partly unseen; the first state
@@ -399,6 +402,7 @@ def test_arrivals_from_positions_equal_the_tracker_at_every_sample(case, first):
 
 # ---------------------------------------------------------------------------- several runs
 
+@pytest.mark.slow
 def test_comparison_table_json_and_plots(tmp_path, capsys):
     a = write_run(tmp_path / "run_tsmc.mcap", offset_m=0.1, params=False)
     b = write_run(tmp_path / "run_ntsmc.mcap", offset_m=0.2, params=False)
@@ -426,6 +430,7 @@ def test_comparison_table_json_and_plots(tmp_path, capsys):
     assert "item   1 waypoint reached    18.005 s" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_write_plots_single_run_names_files_after_it(tmp_path):
     r = analyze_file(write_run(tmp_path / "one.mcap", ref_every=20))
     paths = write_plots([r], tmp_path / "figs")

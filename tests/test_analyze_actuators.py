@@ -92,6 +92,7 @@ def actuator_result(tmp_path_factory):
     return analyze_file(path, "remus100-prestero-2001")
 
 
+@pytest.mark.slow
 def test_actuator_metrics_are_the_known_ones(actuator_result):
     s = actuator_result.summary
     assert s["interface"] == "actuators" and s["controls_source"] == "NAMED_VALUE_FLOAT"
@@ -110,12 +111,14 @@ def test_actuator_metrics_are_the_known_ones(actuator_result):
     assert act.shaft_cmd.size == n_window and float(act.shaft_cmd[-1]) == pytest.approx(0.8)
 
 
+@pytest.mark.slow
 def test_force_logs_say_force_and_have_no_actuator_metrics(tmp_path):
     s = analyze_file(write_run(tmp_path / "force_ftsmc.mcap")).summary
     assert s["interface"] == "force" and s["controls_source"] == "HIL_ACTUATOR_CONTROLS"
     assert s["rudder_activity_deg_s"] is None and s["actuator_samples"] is None
 
 
+@pytest.mark.slow
 def test_table_json_and_actuator_plot(actuator_result, tmp_path, capsys):
     table = comparison_table([actuator_result])
     assert "rudder TV/s / RMS rate (deg/s)" in table

@@ -93,6 +93,7 @@ def test_guided_by_set_position_target_then_loiters_there():
 
 @pytest.mark.parametrize("frame", [mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT,
                                    mav.MAV_FRAME_GLOBAL_RELATIVE_ALT])
+@pytest.mark.slow
 def test_do_reposition_goes_to_latlon_and_survives_state_loss(frame):
     """COMMAND_INT x, y are degE7 in every global frame (MAVSDK's goto_location sends
     MAV_FRAME_GLOBAL; the *_INT frames are deprecated synonyms)."""
@@ -120,6 +121,7 @@ def test_do_reposition_goes_to_latlon_and_survives_state_loss(frame):
 
 # (4, 3): PX4's AUTO.LOITER, what MAVSDK's Action.hold() sends to a generic autopilot
 @pytest.mark.parametrize("mode_params", [(Mode.LOITER,), (4, 3)], ids=["loiter", "px4-hold"])
+@pytest.mark.slow
 def test_loiter_circles_where_it_was_entered(mode_params):
     loop = Loop()
     loop.run(0.1)

@@ -152,6 +152,7 @@ def inline_run():
 
 
 @pytest.mark.parametrize("where", ["thread", "process"])
+@pytest.mark.slow
 def test_lockstep_run_is_the_same_whatever_planning_takes(inline_run, where):
     """In lockstep the step a plan is for is held until the plan is ready: with plans on a
     thread taking random extra times, or in the shell's worker process, every state and

@@ -45,6 +45,7 @@ def group_alive(pgid: int) -> bool:
 
 
 @pytest.mark.wallclock
+@pytest.mark.slow
 def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     spec, rows = reference
     out = tmp_path / "out"
@@ -94,6 +95,7 @@ def test_dask_cluster_gives_the_same_rows(reference, tmp_path):
 
 
 @pytest.mark.wallclock
+@pytest.mark.slow
 def test_no_scheduler_is_bad_input(reference, tmp_path, capsys):
     spec, _ = reference
     address = f"tcp://127.0.0.1:{free_tcp_port()}"

@@ -53,6 +53,7 @@ def test_two_workers_give_the_same_rows(reference, tmp_path):
             "saturation_share_tau_r", "rudder_activity_deg_s", "effort_tau_u_N2s"} <= set(r)
 
 
+@pytest.mark.slow
 def test_row_equals_rerun_and_the_printed_command(reference, tmp_path, capsys):
     spec, rows = reference
     out = tmp_path / "out"

@@ -45,6 +45,7 @@ def test_s1_reaches_at_rate_w1(line_runs, scheme):
 
 @pytest.mark.parametrize("disturbance", ["constant", "sinusoidal", "pulse"])
 @pytest.mark.parametrize("scheme", list(PAPER))
+@pytest.mark.slow
 def test_disturbance_rejection(scheme, disturbance):
     _, s = run_case(Case(scheme=scheme, disturbance=disturbance))
     assert s["ok"], s["message"]

@@ -73,6 +73,7 @@ def test_the_reference_covers_every_shipped_mission_scheme_and_plant():
 
 
 @pytest.mark.parametrize("label", sorted(DATA))
+@pytest.mark.slow
 def test_run_equals_the_loop_before_the_kernels(label):
     ref = DATA[label]
     run = _run(ref["options"])

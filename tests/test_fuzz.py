@@ -288,6 +288,7 @@ def _fake_session(fake, seconds=4.0):
         fake.sock.close()
 
 
+@pytest.mark.slow
 def test_fuzz_session_sees_a_heartbeat_pause_and_answered_probes():
     rep = _fake_session(_FakeVehicle(pause=(1.5, 4.0)))
     assert rep.heartbeats >= 4
@@ -295,6 +296,7 @@ def test_fuzz_session_sees_a_heartbeat_pause_and_answered_probes():
     assert rep.probes and not rep.unanswered()
 
 
+@pytest.mark.slow
 def test_fuzz_session_does_not_take_a_parameter_burst_for_the_probe_answer():
     rep = _fake_session(_FakeVehicle(burst=True), seconds=2.5)
     assert rep.probes and len(rep.unanswered()) == len(rep.probes)

@@ -34,6 +34,7 @@ BAD_FILES = {
 
 
 @pytest.mark.parametrize("name", sorted(BAD_FILES))
+@pytest.mark.slow
 def test_malformed_file_is_refused_and_nothing_sent(tmp_path, name):
     text, where = BAD_FILES[name]
     path = tmp_path / name

@@ -96,6 +96,7 @@ def model_turn_radius_m(p, u0: float) -> float:
     return math.hypot(u, v) / r
 
 
+@pytest.mark.slow
 def test_truth_full_rudder_turn_within_5_percent_prestero(prestero):
     u0 = prestero.speeds[1]
     plant = ActuatorPlant(load_truth("remus100-prestero-2001"))
@@ -140,6 +141,7 @@ def test_the_shipped_nominals_are_what_auv_identify_writes(fossen, prestero):
         assert shipped.identification["plant_sha256"] == idn.info.sha256
 
 
+@pytest.mark.slow
 def test_report_gives_every_manoeuvre_and_where_the_fit_departs(prestero, tmp_path):
     path = write_report(prestero, tmp_path, "auv-identify remus100-prestero-2001")
     text = path.read_text()

@@ -40,6 +40,7 @@ def mine(tmp_path_factory):
     return truth, nominal, idn
 
 
+@pytest.mark.slow
 def test_the_identified_nominal_is_its_own(mine):
     truth, nominal, idn = mine
     v = load_vehicle(nominal)

@@ -116,6 +116,7 @@ RUN = ["--mission", "square", "--scheme", "ftsmc", "--duration", "20", "--json",
 
 
 @pytest.mark.parametrize("truth", NOMINALS)
+@pytest.mark.slow
 def test_a_run_is_the_same_with_and_without_compilation(truth):
     """The whole offline loop, interpreted (NUMBA_DISABLE_JIT=1, a process of its own) and
     compiled: the same JSON to the last digit."""

@@ -176,6 +176,7 @@ def test_garbage_gives_a_clear_error(tmp_path, content, needle):
     assert not list(tmp_path.glob("*.partial"))
 
 
+@pytest.mark.slow
 def test_cli_recover_errors_without_traceback(tmp_path, complete_file):
     bad = tmp_path / "garbage.mcap"
     bad.write_bytes(b"\x00" * 1000)

@@ -22,6 +22,7 @@ CASES = [("survey", "tsmc"), ("square", "ftsmc"), ("hairpin", "ntsmc"), ("loiter
 
 
 @pytest.mark.parametrize(("name", "scheme"), CASES)
+@pytest.mark.slow
 def test_shipped_mission_closed_loop(name, scheme):
     run = run_mission(MissionCase(str(MISSIONS / f"{name}.yaml"), scheme=scheme))
     s = run.summary
@@ -44,6 +45,7 @@ def test_shipped_mission_closed_loop(name, scheme):
     assert s["duration_s"] == pytest.approx(run.reference.suggested_duration_s, abs=0.01)
 
 
+@pytest.mark.slow
 def test_cli_mission_json_csv_plots(tmp_path, capsys):
     csv_path = tmp_path / "run.csv"
     rc = main(["--mission", str(MISSIONS / "line.yaml"), "--scheme", "ftsmc", "--duration",

@@ -17,6 +17,7 @@ in a row, about 0.2**13 ~ 1e-9 per window).
 import math
 import random
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from lossy_relay import SimNet
@@ -76,6 +77,7 @@ class Net:
 
 @settings(max_examples=60)
 @given(items=missions(), seed=st.integers(0, 2**32 - 1))
+@pytest.mark.slow
 def test_random_uploads_and_downloads_succeed_exactly(items, seed):
     n = Net(random.Random(seed), ROBUST_SERVER, ROBUST_CLIENT)
     up = n.run(lambda now: n.client.upload(items, now))
@@ -89,6 +91,7 @@ def test_random_uploads_and_downloads_succeed_exactly(items, seed):
 
 @settings(max_examples=60)
 @given(items=missions(1), seed=st.integers(0, 2**32 - 1))
+@pytest.mark.slow
 def test_spec_budget_never_leaves_a_partial_or_mixed_mission(items, seed):
     """With the spec's timeouts and retries: a success is exact; a failure leaves the old
     mission or (if only the final ACK never got through) exactly the new one."""
@@ -105,6 +108,7 @@ def test_spec_budget_never_leaves_a_partial_or_mixed_mission(items, seed):
 @settings(max_examples=40)
 @given(items=missions(2), cut=st.floats(0.0, 0.99),
        seed=st.integers(0, 2**32 - 1))
+@pytest.mark.slow
 def test_upload_cut_off_under_loss_keeps_the_old_mission(items, cut, seed):
     """The GCS goes silent right after sending item k = cut * (n - 2) (so the last item is
     never sent): the vehicle (spec budget) abandons the upload and keeps OLD. The GCS has
@@ -121,6 +125,7 @@ def test_upload_cut_off_under_loss_keeps_the_old_mission(items, cut, seed):
     assert n.server.items == OLD and n.missions == []
 
 
+@pytest.mark.slow
 def test_spec_budget_success_rates_at_20_percent_loss():
     """Measured, not assumed: 200 seeded 30-item uploads and downloads with the spec's
     budget. A download is the weaker of the two (only the GCS retries). Also checks that

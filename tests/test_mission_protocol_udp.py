@@ -98,6 +98,7 @@ def network():
     assert relay.error is None, relay.error
 
 
+@pytest.mark.slow
 def test_upload_and_download_over_lossy_udp(network):
     relay, vehicle = network
     new = [wp(i) for i in range(15)]
@@ -125,6 +126,7 @@ def test_upload_and_download_over_lossy_udp(network):
           f"duplicated {relay.duplicated}")
 
 
+@pytest.mark.slow
 def test_cut_off_upload_over_lossy_udp_leaves_the_old_mission(network):
     relay, vehicle = network
     new = [wp(i) for i in range(10)]

@@ -35,6 +35,7 @@ def _err(nav: Navigator, truth) -> tuple[float, float]:
 
 # ----------------------------------------------------------------------------- exact tracks
 @pytest.mark.parametrize("yaw_rate", [0.0, 0.05, -0.12])
+@pytest.mark.slow
 def test_exact_sensors_give_the_track(yaw_rate):
     # Exact DVL, AHRS and fixes: every innovation is zero and the mean integration is the
     # track's own midpoint rule, so the estimate is the truth to rounding (a straight
@@ -66,6 +67,7 @@ def test_exact_sensors_with_late_fixes_and_slow_rates():
 
 # ----------------------------------------------------------------------------- bias found
 @pytest.mark.parametrize("bias_deg", [2.0, -1.5])
+@pytest.mark.slow
 def test_the_filter_finds_the_heading_bias(bias_deg):
     # A constant AHRS heading bias is observable from the fixes once the vehicle moves (the
     # cross-track drift of the DVL track): after 300 s with a turn every 60 s the estimate
@@ -191,6 +193,7 @@ def _feed_with_fix_latency(latency: float, stop_s: float, dropouts=()) -> Naviga
 
 @pytest.mark.parametrize("dropouts", [(), ((39.9, 0.4),), ((35.0, 20.0),)],
                          ids=["lock", "lock lost and back within the delay", "lock lost"])
+@pytest.mark.slow
 def test_a_late_fix_gives_what_it_gives_on_time(dropouts):
     # The same fixes arriving 0.8 s late: once a fix has arrived the filter holds the
     # state and covariance it holds with it on time (the epochs since its time of validity
@@ -224,6 +227,7 @@ def test_a_fix_older_than_the_history_is_refused_and_counted():
 
 
 # ----------------------------------------------------------------------------- gating
+@pytest.mark.slow
 def test_outliers_are_refused_and_counted():
     # 5 % of the fixes 10 m off (a random direction each): none is fused, each is counted;
     # the genuine ones are all fused (the gate at p = 1e-4 of a consistent filter).

@@ -194,6 +194,7 @@ def test_switching_outliers_on_leaves_the_other_noise_unchanged():
             assert ra.dvl == rb.dvl
 
 
+@pytest.mark.slow
 def test_heading_bias_drift_is_gauss_markov():
     # Stationary standard deviation 2 deg, correlation time 20 s, sampled at 10 Hz for
     # 20000 s (1000 correlation times): the sample std within 10 % of 2 deg, the

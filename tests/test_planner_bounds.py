@@ -568,6 +568,7 @@ def mode_input_refusal(mode, north, east, start, r) -> str | None:
 @settings(max_examples=100)
 @given(extreme_missions(), start_state, extreme_limits(),
        start_time, mostly(st.just(0), st.integers(0, 5), 2))
+@pytest.mark.slow
 def test_any_mission_is_planned_within_the_budget_or_refused_saying_why(
         mission, start, limits, t0, first_item):
     if mission is None:
@@ -590,6 +591,7 @@ def test_any_mission_is_planned_within_the_budget_or_refused_saying_why(
 @given(coordinate, coordinate, start_state, extreme_limits(), st.sampled_from(["goto",
                                                                                "loiter"]),
        st.one_of(st.none(), radius))
+@pytest.mark.slow
 def test_any_goto_or_loiter_is_planned_within_the_budget_or_refused_saying_why(
         north, east, start, limits, mode, r):
     words = mode_input_refusal(mode, north, east, start, r)
@@ -680,6 +682,7 @@ def check_waypoints(ref, mission, start) -> None:
     # (31 of them in more than one pass).
     (True, 40, 30),
 ])
+@pytest.mark.slow
 def test_ordinary_missions_are_planned_within_the_limits(jerk_limited, n_cases, at_least):
     """The property tests above pass whatever share the planner refuses; this one fails if
     it refuses missions it should plan: seeded cases well inside every bound."""

@@ -404,6 +404,7 @@ def _run(args: list[str], timeout: float = 60.0, cwd=None) -> subprocess.Complet
     ["gcs_tools.cli", "log", "--udp", "127.0.0.1:9", "--out", "never.mcap"],
     ["gcs_tools.run", "--out", "never"],
 ], ids=["auv-sim", "auv-autopilot", "auv-gcs status", "auv-gcs log", "auv-run"])
+@pytest.mark.slow
 def test_a_key_file_others_can_read_is_refused(tmp_path, argv):
     path = write_key(tmp_path / "shared.key", new_key())
     path.chmod(0o644)
@@ -425,6 +426,7 @@ sys.exit(main(sys.argv[1:]))
 
 
 @pytest.mark.parametrize("address", ["0.0.0.0:14550", "192.0.2.10:14550"])
+@pytest.mark.slow
 def test_listen_beyond_loopback_without_a_key_is_refused_before_binding(address):
     done = _run([sys.executable, "-c", NO_BIND, "--listen", address])
     assert done.returncode == 2, done.stderr

@@ -101,6 +101,7 @@ def test_heartbeat_at_1_hz_of_wall_time():
 
 
 @pytest.mark.parametrize("seed", range(20))
+@pytest.mark.slow
 def test_sends_fall_on_the_first_step_of_each_interval(seed):
     """With steps shorter than the interval, the k-th send of a stream is the first step at
     or after k intervals (computed here from the step list, independently of the schedule)."""
