@@ -32,3 +32,13 @@ def test_headline_shares_medians_and_percentiles():
 def test_no_scheme_sweep_says_so():
     assert headline([_row("tsmc", "square", True, 1.0)], ["mission"])[0].startswith(
         "No scheme sweep")
+
+
+def test_complete_draws_keeps_the_samples_every_condition_flew():
+    from experiments.campaign.report import _complete, _ranges
+    rows = [{"condition": c, "sample": s} for c in range(3) for s in range(6)
+            if not (c == 2 and s in (1, 4))]
+    kept, samples = _complete(rows)
+    assert samples == [0, 2, 3, 5]
+    assert len(kept) == 12 and {r["sample"] for r in kept} == {0, 2, 3, 5}
+    assert _ranges(samples) == "0, 2-3, 5" and _ranges([]) == "none"

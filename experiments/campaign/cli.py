@@ -70,6 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("dir", type=Path, metavar="DIR")
     rep.add_argument("--out", type=Path, default=None, metavar="DIR",
                      help="where to write REPORT.md and the figures (default DIR/report)")
+    rep.add_argument("--complete-draws", action="store_true",
+                     help="only the draws every condition has flown (a campaign stopped "
+                          "early: the same draws in every condition)")
     return ap
 
 
@@ -224,7 +227,8 @@ def cmd_rerun(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from experiments.campaign.report import write_report
     store = Store(args.dir)
-    out = write_report(store, args.out or args.dir / "report")
+    out = write_report(store, args.out or args.dir / "report",
+                       complete_draws=args.complete_draws)
     print(f"wrote {out}")
     return 0
 

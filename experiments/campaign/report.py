@@ -276,21 +276,51 @@ def _paired(rows: list[dict[str, Any]], metrics: list[tuple], crn: bool,
     return lines or ["No metric with paired values.", ""]
 
 
-def write_report(store: Store, out: Path) -> Path:
-    """Write ``out/REPORT.md`` and its figures for the campaign in ``store``."""
+def _complete(rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[int]]:
+    """The rows of the samples (draws) that every condition has recorded, and those
+    samples: what a campaign stopped early can compare condition against condition."""
+    conditions = {r["condition"] for r in rows}
+    by_sample: dict[int, set[int]] = defaultdict(set)
+    for r in rows:
+        by_sample[r["sample"]].add(r["condition"])
+    keep = sorted(s for s, c in by_sample.items() if c == conditions)
+    kept = set(keep)
+    return [r for r in rows if r["sample"] in kept], keep
+
+
+def _ranges(xs: list[int]) -> str:
+    """``[0, 1, 2, 5]`` as ``0-2, 5``."""
+    out: list[str] = []
+    for _, g in itertools.groupby(enumerate(xs), lambda t: t[1] - t[0]):
+        run = [x for _, x in g]
+        out.append(str(run[0]) if len(run) == 1 else f"{run[0]}-{run[-1]}")
+    return ", ".join(out) or "none"
+
+
+def write_report(store: Store, out: Path, complete_draws: bool = False) -> Path:
+    """Write ``out/REPORT.md`` and its figures for the campaign in ``store``; with
+    ``complete_draws``, over the draws every condition has flown only."""
     out.mkdir(parents=True, exist_ok=True)
     manifest = store.manifest()
     spec = manifest["spec"]
     rows = store.rows()
+    n_recorded = len(rows)
+    n_failed = sum(1 for r in rows if r["status"] != "ok")
+    samples: list[int] | None = None
+    if complete_draws:
+        rows, samples = _complete(rows)
     by_label: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by_label.setdefault(r["label"], []).append(r)
     metrics = [m for m in METRICS if any(_values(rs, m[0]).size for rs in by_label.values())]
     if any(m[0] == "tracking_rms_m" for m in metrics):   # missions: the same as tracking
         metrics = [m for m in metrics if m[0] != "rms_pos_error_m"]
-    n_failed = sum(1 for r in rows if r["status"] != "ok")
+    scope = "" if samples is None else (
+        f" This report covers the {len(samples)} draws that every condition has flown "
+        f"({len(rows)} runs: samples {_ranges(samples)}); the campaign resumes with the "
+        "same command.")
     lines = [f"# Campaign {manifest['name']}", "",
-             f"{len(rows)} of {manifest['runs']} runs recorded, {n_failed} failed. Spec "
+             f"{n_recorded} of {manifest['runs']} runs recorded, {n_failed} failed.{scope} Spec "
              f"sha256 `{manifest['spec_sha256'][:16]}`, package {manifest['package_version']}"
              f", commit `{manifest.get('git_commit')}`.", "",
              f"## {SECTIONS[0]}", "", "```yaml", yaml.safe_dump(spec, sort_keys=False).strip(),
