@@ -8,10 +8,12 @@
    here on 127.0.0.1 before the clock starts, stopped after).
 
 Targets: engine overhead at most 10 % against the bare loop (1 worker vs bare), 2 workers
-at least 1.7x one. The machine's other load counts: run it on an idle machine.
+at least 1.7x one. The machine's other load counts: run it on an idle machine. The default
+runs (32 of 120 s, about 0.8 s of CPU each, compiled) are long enough that a worker's start
+(imports, kernels from the cache) does not set the figures; shorter runs measure that start.
 
-    python benchmarks/bench_campaign.py                      # 2 schemes x 6 samples, 30 s
-    python benchmarks/bench_campaign.py --samples 3 --duration 10
+    python benchmarks/bench_campaign.py                      # 2 schemes x 16 samples, 120 s
+    python benchmarks/bench_campaign.py --samples 6 --duration 30
 """
 
 from __future__ import annotations
@@ -80,8 +82,9 @@ def dask_run(spec: Path, out: Path, workers: int) -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--samples", type=int, default=6, help="draws per scheme (default 6)")
-    ap.add_argument("--duration", type=float, default=30.0, help="run length, s (default 30)")
+    ap.add_argument("--samples", type=int, default=16, help="draws per scheme (default 16)")
+    ap.add_argument("--duration", type=float, default=120.0,
+                    help="run length, s (default 120)")
     ap.add_argument("--no-dask", action="store_true", help="leave out the Dask cluster")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
