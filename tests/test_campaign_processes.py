@@ -104,3 +104,33 @@ def test_no_scheduler_is_bad_input(reference, tmp_path, capsys):
                      "--connect-timeout", "3", "--quiet"]) == 2
     assert "no Dask scheduler" in capsys.readouterr().err
     assert time.monotonic() - t < 60
+
+
+@pytest.mark.wallclock
+@pytest.mark.slow
+def test_sigterm_stops_the_campaign_and_its_workers_and_a_resume_completes(reference,
+                                                                          tmp_path):
+    spec, rows = reference
+    out = tmp_path / "out"
+    child = start("auv-campaign", module_cmd(
+        "experiments.campaign.cli", "run", str(spec), "--out", str(out), "--workers", "1",
+        "--batch-size", "3", "--quiet"), tmp_path / "campaign.log", env=env(),
+        new_session=True)
+    p = child.proc
+    try:
+        deadline = time.monotonic() + 60
+        while not Store(out).parts() and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.02)
+        os.kill(p.pid, signal.SIGTERM)
+        assert p.wait(20) == 130            # the interrupted exit, not killed by the signal
+        assert "interrupted; the same command resumes" in (tmp_path / "campaign.log").read_text()
+        deadline = time.monotonic() + 10    # no worker outlives it
+        while group_alive(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not group_alive(p.pid)
+    finally:
+        child.stop(signal.SIGKILL)
+        if group_alive(p.pid):
+            os.killpg(p.pid, signal.SIGKILL)
+    assert cli.run_campaign(spec, out, workers=1, quiet=True) == (6, 0)
+    assert Store(out).rows() == rows

@@ -87,8 +87,9 @@ def death_reason(exitcode: int | None) -> str:
 def _worker(conn: multiprocessing.connection.Connection, runner: Runner | None,
             parent_pid: int) -> None:
     """A local worker: fly batches from ``conn``, answer each run, then 'done'. It stops
-    when the pipe closes or, checked every second, when its parent is gone (a forked
-    worker holds copies of the parent's pipe ends, so a killed parent closes no pipe)."""
+    when the pipe closes or when its parent is gone, checked every second while idle and
+    before each run of a batch (a forked worker holds copies of the parent's pipe ends, so
+    a killed parent closes no pipe)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when to stop
     while True:
         try:
@@ -104,6 +105,8 @@ def _worker(conn: multiprocessing.connection.Connection, runner: Runner | None,
         batch_id, items = msg
         try:
             for key, argv in items:
+                if os.getppid() != parent_pid:   # the parent is gone: not the rest of it
+                    return
                 conn.send(("run", batch_id, fly(key, argv, runner)))
             conn.send(("done", batch_id, None))
         except (BrokenPipeError, OSError):   # the parent is gone
