@@ -44,15 +44,19 @@ def group_alive(pgid: int) -> bool:
     return True
 
 
+def start_campaign(spec: Path, out: Path, batch_size: int, log: Path):
+    """``auv-campaign run`` with one worker in a session of its own (its group killable)."""
+    return start("auv-campaign", module_cmd(
+        "experiments.campaign.cli", "run", str(spec), "--out", str(out), "--workers", "1",
+        "--batch-size", str(batch_size), "--quiet"), log, env=env(), new_session=True)
+
+
 @pytest.mark.wallclock
 @pytest.mark.slow
 def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     spec, rows = reference
     out = tmp_path / "out"
-    child = start("auv-campaign", module_cmd(
-        "experiments.campaign.cli", "run", str(spec), "--out", str(out), "--workers", "1",
-        "--batch-size", "1", "--quiet"), tmp_path / "campaign.log", env=env(),
-        new_session=True)
+    child = start_campaign(spec, out, 1, tmp_path / "campaign.log")
     p = child.proc
     try:
         deadline = time.monotonic() + 60
@@ -112,10 +116,7 @@ def test_sigterm_stops_the_campaign_and_its_workers_and_a_resume_completes(refer
                                                                           tmp_path):
     spec, rows = reference
     out = tmp_path / "out"
-    child = start("auv-campaign", module_cmd(
-        "experiments.campaign.cli", "run", str(spec), "--out", str(out), "--workers", "1",
-        "--batch-size", "3", "--quiet"), tmp_path / "campaign.log", env=env(),
-        new_session=True)
+    child = start_campaign(spec, out, 3, tmp_path / "campaign.log")
     p = child.proc
     try:
         deadline = time.monotonic() + 60
