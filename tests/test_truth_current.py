@@ -170,3 +170,31 @@ def test_varying_current_run_is_reproducible():
             runs.append(run_powered(plant, plant.initial_state((0, 0, 0, 1.0, 0, 0)), 1200.0,
                                     60.0))
         assert runs[0] == runs[1]
+
+
+class _ConstantButVarying:
+    """A constant current that says it varies: the plant takes its per-stage RK4 path."""
+
+    varying = True
+
+    def __init__(self, current) -> None:
+        self._c = current
+
+    def at(self, t: float) -> tuple[float, float, float, float]:
+        return self._c.at(t)
+
+
+def test_the_per_stage_rk4_equals_the_constant_current_kernel():
+    # the two RK4 bodies of ActuatorPlant (compiled for a constant current, per stage for a
+    # varying one) are one scheme: on a constant current they give the same bits
+    cur = make_current(CurrentParams(0.3, 70.0))
+    for name in truth_names():
+        truth = load_truth(name)
+        fixed = ActuatorPlant(truth, cur)
+        staged = ActuatorPlant(truth, _ConstantButVarying(cur))
+        xa = xb = fixed.initial_state((0, 0, 0.3, 1.2, 0.05, 0.01), 900.0)
+        for k in range(400):
+            cmd = (0.7 + 0.2 * math.sin(0.01 * k), 0.5 * math.sin(0.03 * k))
+            xa = fixed.step(0.005 * k, xa, *cmd, 0.005, 4)
+            xb = staged.step(0.005 * k, xb, *cmd, 0.005, 4)
+        assert xa == xb, name
