@@ -85,6 +85,9 @@ def test_mavproxy_uploads_arms_switches_to_auto_and_vehicle_moves(tmp_path, cloc
             console.expect("online system 1")
             console.send(f"wp load {MISSION}")
             console.expect("MISSION_ACK: TYPE_MISSION: ACCEPTED")
+            # arming needs a vehicle state: the vehicle's first LOCAL_POSITION_NED says it
+            # has one (a paced lockstep may start after MAVProxy sees the vehicle)
+            assert watcher.wait_type("LOCAL_POSITION_NED", 10) is not None
             # The vehicle's side of each step, seen by an independent observer.
             console.send("arm throttle")
             armed = watcher.wait_type("HEARTBEAT", 10, where=lambda m: m.base_mode & 128)
