@@ -44,6 +44,20 @@ def group_alive(pgid: int) -> bool:
     return True
 
 
+def group_gone(pgid: int, timeout_s: float) -> bool:
+    """Whether the process group ``pgid`` is gone within ``timeout_s`` (s)."""
+    deadline = time.monotonic() + timeout_s
+    while group_alive(pgid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return not group_alive(pgid)
+
+
+def kill_group(child) -> None:
+    child.stop(signal.SIGKILL)
+    if group_alive(child.proc.pid):
+        os.killpg(child.proc.pid, signal.SIGKILL)
+
+
 def start_campaign(spec: Path, out: Path, batch_size: int, log: Path):
     """``auv-campaign run`` with one worker in a session of its own (its group killable)."""
     return start("auv-campaign", module_cmd(
@@ -67,14 +81,9 @@ def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
         n_killed = len(Store(out).parts())
         assert 2 <= n_killed < 6, "the kill came after the campaign had finished"
         # the orphaned worker stops by itself (its pipe closed) once its run is over
-        deadline = time.monotonic() + 20
-        while group_alive(p.pid) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert not group_alive(p.pid)
+        assert group_gone(p.pid, 20)
     finally:
-        child.stop(signal.SIGKILL)
-        if group_alive(p.pid):
-            os.killpg(p.pid, signal.SIGKILL)
+        kill_group(child)
     # only whole part files count; a temporary one (if the kill came mid-write) is removed
     assert cli.run_campaign(spec, out, workers=2, batch_size=1, quiet=True) == (6, 0)
     assert not list((out / "runs").glob(".*"))
@@ -125,13 +134,8 @@ def test_sigterm_stops_the_campaign_and_its_workers_and_a_resume_completes(refer
         os.kill(p.pid, signal.SIGTERM)
         assert p.wait(20) == 130            # the interrupted exit, not killed by the signal
         assert "interrupted; the same command resumes" in (tmp_path / "campaign.log").read_text()
-        deadline = time.monotonic() + 10    # no worker outlives it
-        while group_alive(p.pid) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert not group_alive(p.pid)
+        assert group_gone(p.pid, 10)        # no worker outlives it
     finally:
-        child.stop(signal.SIGKILL)
-        if group_alive(p.pid):
-            os.killpg(p.pid, signal.SIGKILL)
+        kill_group(child)
     assert cli.run_campaign(spec, out, workers=1, quiet=True) == (6, 0)
     assert Store(out).rows() == rows
