@@ -247,3 +247,19 @@ def test_the_compensation_is_a_vehicle_parameter():
     assert err is None and {c.kinematics.kv for c in tuned.laws.values()} == {1.5}
     off, err = table.set(tuned, "KIN_CUR_COMP", 0.0)
     assert err is None and not any(c.kinematics.compensation for c in off.laws.values())
+
+
+def test_divisor_small_with_compensation_names_the_water_speed():
+    # with the compensation the divisor is M2 a13 ur - uc + ud (module text): the reason
+    # gives the value the law compared and the terms it came from
+    cfg = _cfg("tsmc")
+    law = make_law(cfg, P)
+    ref = RefSample(0, 0, 0.1, 0, 0, 0, 0, 0)
+    x = (0.0, 0.0, 0.5, 2.0, 0.0, 0.0)
+    cx, cy = -0.2, 0.1
+    out = law(ref, x, 0.0, 0.005, cx, cy)
+    assert out.status is LawStatus.DIVISOR_SMALL
+    uc = math.cos(0.5) * cx + math.sin(0.5) * cy
+    den = P.M2 * P.a13 * (2.0 - uc) - uc + out.ud
+    assert f"M2 a13 ur - uc + ud = {den:.4g} m/s" in out.reason
+    assert f"uc = {uc:.4g} m/s" in out.reason and "u = 2 m/s" in out.reason

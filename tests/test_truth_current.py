@@ -185,8 +185,9 @@ class _ConstantButVarying:
 
 
 def test_the_per_stage_rk4_equals_the_constant_current_kernel():
-    # the two RK4 bodies of ActuatorPlant (compiled for a constant current, per stage for a
-    # varying one) are one scheme: on a constant current they give the same bits
+    # ActuatorPlant's two paths through rk4_step (all substeps in one compiled call for a
+    # constant current, one call a substep with the stage currents for a varying one) give
+    # the same bits on a constant current
     cur = make_current(CurrentParams(0.3, 70.0))
     for name in truth_names():
         truth = load_truth(name)

@@ -441,6 +441,7 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
     div_min = cfg.guards.divisor_min_m_s
     statuses = _STATUSES
     fn = law_kernel
+    comp = P[0] != 0.0               # law_params: the compensation flies
 
     def step(ref: RefSample, x: State, eu_int: float, dt: float, cx: float = 0.0,
              cy: float = 0.0, su: float = 0.0, pv: float = 1.0) -> LawOutput:
@@ -456,6 +457,11 @@ def make_law(cfg: ControllerConfig, p: VehicleParams) -> LawFn:
         elif code == 2:
             reason = (f"desired surge ud = {o[6]:.4g} m/s <= {ud_min:g} m/s "
                       "(the laws assume the vehicle moves forward)")
+        elif code == 3 and comp:
+            uc = cos(x[2]) * cx + sin(x[2]) * cy
+            reason = (f"yaw-law divisor M2 a13 ur - uc + ud = {o[12]:.4g} m/s < {div_min:g} "
+                      f"m/s (u = {x[3]:.4g} m/s, current estimate along the body x axis uc = "
+                      f"{uc:.4g} m/s, ur = u - uc, ud = {o[6]:.4g} m/s)")
         elif code == 3:
             reason = (f"yaw-law divisor M2 a13 u + ud = {o[12]:.4g} m/s < {div_min:g} m/s "
                       f"(u = {x[3]:.4g} m/s, ud = {o[6]:.4g} m/s)")
