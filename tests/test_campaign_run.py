@@ -82,6 +82,20 @@ def test_row_equals_rerun_and_the_printed_command(reference, tmp_path, capsys):
                                        ("--csv", str(csv), "--json")]
 
 
+def test_a_row_with_the_ekf_equals_its_rerun(tmp_path):
+    # the navigation's mappings (its parameters, error and status) are JSON columns too:
+    # read back, they equal what the run printed
+    data = dict(SPEC, base=dict(SPEC["base"], navigation="ekf", fix_period=1.0,
+                                velocity_sigma=0.01, heading_sigma=0.5, yaw_rate_sigma=0.1),
+                sweep={"scheme": ["tsmc"]}, samples=1)
+    spec = write_spec(tmp_path / "ekf.yaml", data)
+    assert cli.run_campaign(spec, tmp_path / "out", workers=1, quiet=True) == (1, 0)
+    row = Store(tmp_path / "out").rows()[0]
+    fresh = default_runner(json.loads(row["argv"]))
+    assert {"nav_params", "navigation_error", "navigation_status"} <= set(fresh)
+    assert cli.compare(row, fresh) == []
+
+
 def test_resume_computes_only_what_is_missing(reference, tmp_path, capsys):
     spec, rows = reference
     out = tmp_path / "out"

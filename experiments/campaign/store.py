@@ -62,7 +62,8 @@ BOOL_KEYS = ("ok", "all_reached", "mission_ok", "current_compensation")
 INT_KEYS = ("plan_iterations", "items_reached", "items_total", "index", "condition",
             "sample", "seed")
 JSON_KEYS = ("items", "law_events", "current", "sensors", "plant_scale",
-             "current_compensation_gains", "argv")
+             "current_compensation_gains", "nav_params", "navigation_error",
+             "navigation_status", "argv")
 """Summary keys of a known type: a column whose values are all None in one part file
 still gets its type (numbers otherwise are float64)."""
 
