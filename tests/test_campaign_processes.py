@@ -65,6 +65,14 @@ def start_campaign(spec: Path, out: Path, batch_size: int, log: Path):
         "--batch-size", str(batch_size), "--quiet"), log, env=env(), new_session=True)
 
 
+def wait_for_parts(out: Path, n: int, proc, timeout_s: float = 60.0) -> None:
+    """Wait until the campaign in ``out`` has written ``n`` part files, its process ``proc``
+    has ended, or ``timeout_s`` has passed (the caller's assertions say which)."""
+    deadline = time.monotonic() + timeout_s
+    while len(Store(out).parts()) < n and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+
+
 @pytest.mark.wallclock
 @pytest.mark.slow
 def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
@@ -73,9 +81,7 @@ def test_sigkill_then_resume_gives_the_same_rows(reference, tmp_path):
     child = start_campaign(spec, out, 1, tmp_path / "campaign.log")
     p = child.proc
     try:
-        deadline = time.monotonic() + 60
-        while len(Store(out).parts()) < 2 and time.monotonic() < deadline and p.poll() is None:
-            time.sleep(0.02)
+        wait_for_parts(out, 2, p)
         os.kill(p.pid, signal.SIGKILL)
         assert p.wait(10) == -signal.SIGKILL
         n_killed = len(Store(out).parts())
@@ -128,9 +134,7 @@ def test_sigterm_stops_the_campaign_and_its_workers_and_a_resume_completes(refer
     child = start_campaign(spec, out, 3, tmp_path / "campaign.log")
     p = child.proc
     try:
-        deadline = time.monotonic() + 60
-        while not Store(out).parts() and time.monotonic() < deadline and p.poll() is None:
-            time.sleep(0.02)
+        wait_for_parts(out, 1, p)
         os.kill(p.pid, signal.SIGTERM)
         assert p.wait(20) == 130            # the interrupted exit, not killed by the signal
         assert "interrupted; the same command resumes" in (tmp_path / "campaign.log").read_text()

@@ -213,38 +213,38 @@ class ActuatorPlant:
 
 
 @kernel
-def rk4_step(model, k, x, c0, c1, c2, dlc, wc, h):
+def rk4_step(model, k, x, cur0, cur_mid, cur1, dlc, wc, h):
     """One classical RK4 step of length ``h`` (s) of the truth derivative
     (:func:`sim.truth.hydro.derivative`) of model ``model`` with coefficients ``k``
     (:func:`sim.truth.hydro.derivative_kernel`) from the state ``x`` (8 floats), the actuator
-    commands ``dlc`` (rad) and ``wc`` (rad/s) held. ``c0``, ``c1``, ``c2``: the current's
+    commands ``dlc`` (rad) and ``wc`` (rad/s) held. ``cur0``, ``cur_mid``, ``cur1``: the current's
     earth-fixed velocity (m/s) and acceleration (m/s^2), ``(vn, ve, an, ae)``, at the step's
     start, middle (RK4's second and third stages) and end."""
     f = derivative
     h2 = 0.5 * h
     h6 = h / 6.0
     px, py, psi, u, v, r, dl, w = x
-    vn, ve, an, ae = c0
+    vn, ve, an, ae = cur0
     a0, a1, a2, a3, a4, a5, a6, a7 = f(model, k, psi, u, v, r, dl, w, vn, ve, an, ae, dlc, wc)
-    vn, ve, an, ae = c1
+    vn, ve, an, ae = cur_mid
     b0, b1, b2, b3, b4, b5, b6, b7 = f(
         model, k, psi + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5, dl + h2 * a6,
         w + h2 * a7, vn, ve, an, ae, dlc, wc)
-    c0_, c1_, c2_, c3_, c4_, c5_, c6_, c7_ = f(
+    c0, c1, c2, c3, c4, c5, c6, c7 = f(
         model, k, psi + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5, dl + h2 * b6,
         w + h2 * b7, vn, ve, an, ae, dlc, wc)
-    vn, ve, an, ae = c2
+    vn, ve, an, ae = cur1
     d0, d1, d2, d3, d4, d5, d6, d7 = f(
-        model, k, psi + h * c2_, u + h * c3_, v + h * c4_, r + h * c5_, dl + h * c6_,
-        w + h * c7_, vn, ve, an, ae, dlc, wc)
-    return (px + h6 * (a0 + 2.0 * (b0 + c0_) + d0),
-            py + h6 * (a1 + 2.0 * (b1 + c1_) + d1),
-            psi + h6 * (a2 + 2.0 * (b2 + c2_) + d2),
-            u + h6 * (a3 + 2.0 * (b3 + c3_) + d3),
-            v + h6 * (a4 + 2.0 * (b4 + c4_) + d4),
-            r + h6 * (a5 + 2.0 * (b5 + c5_) + d5),
-            dl + h6 * (a6 + 2.0 * (b6 + c6_) + d6),
-            w + h6 * (a7 + 2.0 * (b7 + c7_) + d7))
+        model, k, psi + h * c2, u + h * c3, v + h * c4, r + h * c5, dl + h * c6,
+        w + h * c7, vn, ve, an, ae, dlc, wc)
+    return (px + h6 * (a0 + 2.0 * (b0 + c0) + d0),
+            py + h6 * (a1 + 2.0 * (b1 + c1) + d1),
+            psi + h6 * (a2 + 2.0 * (b2 + c2) + d2),
+            u + h6 * (a3 + 2.0 * (b3 + c3) + d3),
+            v + h6 * (a4 + 2.0 * (b4 + c4) + d4),
+            r + h6 * (a5 + 2.0 * (b5 + c5) + d5),
+            dl + h6 * (a6 + 2.0 * (b6 + c6) + d6),
+            w + h6 * (a7 + 2.0 * (b7 + c7) + d7))
 
 
 @kernel
